@@ -1,0 +1,14 @@
+# Simulator health, published once per step and whenever a command timeout occurs.
+std_msgs/Header header
+# Last completed step index.
+uint64 step
+# Number of step periods in which at least one drone command did not arrive in time.
+uint64 command_timeouts
+# Drone indexes (1..4) whose command for the current step is missing (empty when none).
+uint8[] missing_drones
+# Number of received messages rejected (non-finite or out of range).
+uint64 rejected_messages
+# True when the simulator stopped stepping (duration reached or fatal error).
+bool finished
+# Human-readable reason for the last warning or the finish ('' when none).
+string reason

@@ -1,0 +1,26 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'payload_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Payload transport maintainers',
+    maintainer_email='maintainers@payload-transport.invalid',
+    description='Simulator of eq. (1); owns sim time.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'payload_sim_node = payload_sim.sim_node:main',
+        ],
+    },
+)
