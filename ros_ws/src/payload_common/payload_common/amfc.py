@@ -1,0 +1,406 @@
+"""Adaptive model-free controller (AMFC) of the paper's Lemma-1, with ``B = I``.
+
+For a plant ``dx/dt = A x + B u + g`` with unknown ``A`` and ``g`` (eq. 6), Lemma-1 gives
+(with ``B = I`` in every module of the paper, errata 10)::
+
+    u      = dx_d - A_hat x - g_hat - zeta + (I + 2 P^-1 Q + A_hat) sigma - 1/4 R P sigma
+    dP     = A_hat^T P + P A_hat - P R P + 2 Q
+    dg_hat = -gamma1 P sigma - beta1 gamma1 g_hat
+    dnu    = -gamma2 P M_sigma (x - sigma) - beta2 gamma2 nu,     A_hat = diag(nu)
+
+with ``e = x_d - x`` (eq. 3), ``zeta = int_0^t e dt``, ``sigma = e + zeta`` and the initial
+values ``P = I``, ``A_hat = 0``, ``g_hat = 0``, ``zeta = 0`` (errata 10).
+
+Every matrix of the paper's Table I is diagonal (errata 8), so the law splits exactly into
+``n`` independent scalar channels. :func:`step` is that fast path (plain Python floats per
+channel, which is several times cheaper than NumPy on 3-vectors); :func:`step_matrix` is the
+full-matrix reference (full ``Q, R, gamma1, gamma2, P``; ``A_hat`` diagonal through ``nu``)
+and agrees with :func:`step` to round-off on diagonal data.
+
+Discretisation (sampled data, one call per control period ``dt``)
+----------------------------------------------------------------
+The output ``u`` is computed from the state at the start of the step and held over ``dt``
+(zero-order hold). The state is then advanced over ``dt`` with ``x``, ``x_d`` and therefore
+``e`` and ``sigma`` frozen at their sampled values:
+
+* ``zeta_{k+1} = zeta_k + dt e_k`` (exact for the held ``e``).
+* ``P``: the Riccati equation with ``A_hat`` frozen at ``A_hat_k`` is integrated *exactly*.
+  Scalar channel: ``dp = -r p^2 + 2 a p + 2 q = -r (p - p_+)(p - p_-)`` with the roots
+  ``p_+ > 0 > p_-``; ``y = (p - p_+)/(p - p_-)`` obeys ``y(t) = y_0 exp(-2 s t)``,
+  ``s = sqrt(a^2 + 2 r q)``, hence ``p_{k+1} = (p_+ - y p_-)/(1 - y)``. It stays positive for
+  any ``dt`` and converges monotonically to ``p_+``. Matrix path: the Hamiltonian form
+  ``P = Y X^-1``, ``d[X; Y] = [[-A, R], [2Q, A^T]] [X; Y]``, ``[X; Y](0) = [I; P_k]``.
+* ``g_hat`` and ``nu``: for frozen ``P_k``, ``sigma_k`` and ``x_k`` these ODEs are linear
+  with constant input, so they are integrated exactly (exponential / ZOH form),
+  ``g_{k+1} = E1 g_k + (I - E1) g_inf`` with ``E1 = exp(-beta1 gamma1 dt)`` and the
+  equilibrium ``g_inf = -P sigma / beta1`` (same for ``nu`` with ``beta2, gamma2`` and
+  ``nu_inf = -P M_sigma (x - sigma) / beta2``).
+
+Why: with Table I gains (``gamma = 1e3``, ``beta = 1``) the leakage rate
+``gamma beta dt = 5`` at ``dt = 5 ms``, so explicit Euler of the adaptation laws has the
+multiplier ``1 - 5 = -4`` and diverges; the exact form has ``exp(-5)`` and is
+unconditionally stable. The scheme reduces to the continuous law as ``dt -> 0``.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.linalg import expm
+
+
+def _vector(name: str, value, n: int) -> np.ndarray:
+    arr = np.array(value, dtype=float).reshape(-1) if np.ndim(value) else None
+    if arr is None or arr.shape != (n,):
+        raise ValueError(f'{name} must have shape ({n},), got {np.shape(value)}')
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0.0):
+        raise ValueError(f'{name} must be finite and positive, got {arr}')
+    arr.setflags(write=False)
+    return arr
+
+
+def _positive_scalar(name: str, value) -> float:
+    try:
+        val = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a positive finite float, got {value!r}') from None
+    if not math.isfinite(val) or val <= 0.0:
+        raise ValueError(f'{name} must be a positive finite float, got {value!r}')
+    return val
+
+
+def _check_dt(dt: float) -> float:
+    dt = float(dt)
+    if not math.isfinite(dt) or dt <= 0.0:
+        raise ValueError(f'dt must be positive and finite, got {dt!r}')
+    return dt
+
+
+@dataclass(frozen=True)
+class AmfcConfig:
+    """Gains of one diagonal AMFC (Lemma-1, Table I).
+
+    Attributes
+    ----------
+    n : int
+        Number of channels (plant states).
+    q, r : (n,) array
+        Diagonals of the Riccati weights ``Q`` and ``R`` (positive).
+    gamma1, gamma2 : (n,) array
+        Diagonals of the adaptation gains of ``g_hat`` and ``A_hat`` (positive).
+    beta1, beta2 : float
+        Leakage (sigma-modification) factors of ``g_hat`` and ``A_hat`` (positive).
+    """
+
+    n: int
+    q: np.ndarray
+    r: np.ndarray
+    gamma1: np.ndarray
+    gamma2: np.ndarray
+    beta1: float
+    beta2: float
+
+    def __post_init__(self):
+        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
+            raise ValueError(f'n must be a positive int, got {self.n!r}')
+        object.__setattr__(self, 'n', int(self.n))
+        for name in ('q', 'r', 'gamma1', 'gamma2'):
+            object.__setattr__(self, name, _vector(name, getattr(self, name), self.n))
+        for name in ('beta1', 'beta2'):
+            object.__setattr__(self, name, _positive_scalar(name, getattr(self, name)))
+
+    @classmethod
+    def uniform(cls, n: int, q: float = 1.0, r: float = 1.0, gamma1: float = 1.0,
+                gamma2: float = 1.0, beta1: float = 1.0, beta2: float = 1.0) -> 'AmfcConfig':
+        """Config with the same scalar gain on every channel (``Q = q I`` etc.)."""
+        one = np.ones(n)
+        return cls(n=n, q=q * one, r=r * one, gamma1=gamma1 * one, gamma2=gamma2 * one,
+                   beta1=beta1, beta2=beta2)
+
+
+@dataclass(frozen=True)
+class AmfcState:
+    """State of a diagonal AMFC.
+
+    Attributes
+    ----------
+    p : (n,) array
+        Diagonal of the Riccati matrix ``P`` (positive).
+    a_hat : (n,) array
+        ``nu``, the diagonal of ``A_hat``.
+    g_hat : (n,) array
+        Estimate of the unknown nonlinearity ``g``.
+    zeta : (n,) array
+        Integral of the tracking error ``e = x_d - x``.
+    """
+
+    p: np.ndarray
+    a_hat: np.ndarray
+    g_hat: np.ndarray
+    zeta: np.ndarray
+
+    def __post_init__(self):
+        shape = np.shape(self.p)
+        if len(shape) != 1:
+            raise ValueError(f'p must be 1-D, got shape {shape}')
+        for name in ('a_hat', 'g_hat', 'zeta'):
+            if np.shape(getattr(self, name)) != shape:
+                raise ValueError(f'{name} must have shape {shape}, '
+                                 f'got {np.shape(getattr(self, name))}')
+
+
+def initial_state(cfg: AmfcConfig) -> AmfcState:
+    """Errata-10 initial values: ``P = I``, ``A_hat = 0``, ``g_hat = 0``, ``zeta = 0``."""
+    return AmfcState(p=np.ones(cfg.n), a_hat=np.zeros(cfg.n), g_hat=np.zeros(cfg.n),
+                     zeta=np.zeros(cfg.n))
+
+
+def riccati_scalar_exact(p0: float, a: float, q: float, r: float, dt: float) -> float:
+    """Exact solution at ``dt`` of ``dp/dt = 2 a p - r p^2 + 2 q``, ``p(0) = p0 > 0``.
+
+    Parameters
+    ----------
+    p0 : float
+        Initial value (positive).
+    a : float
+        Frozen ``A_hat`` entry.
+    q, r : float
+        Positive weights.
+    dt : float
+        Horizon [s], non-negative.
+
+    Returns
+    -------
+    float
+        ``p(dt)``, positive, between ``p0`` and the stable root ``p_+``.
+    """
+    s = math.sqrt(a * a + 2.0 * r * q)
+    # Roots of -r p^2 + 2 a p + 2 q, written without cancellation (p_+ p_- = -2 q / r).
+    if a >= 0.0:
+        p_plus = (a + s) / r
+        p_minus = -2.0 * q / (a + s)
+    else:
+        p_plus = 2.0 * q / (s - a)
+        p_minus = (a - s) / r
+    y = (p0 - p_plus) / (p0 - p_minus) * math.exp(-2.0 * s * dt)
+    return (p_plus - y * p_minus) / (1.0 - y)
+
+
+def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
+         dx_d: np.ndarray, dt: float) -> tuple:
+    """One sampled step of the diagonal AMFC (Lemma-1, ``B = I``; fast scalar path).
+
+    Parameters
+    ----------
+    cfg : AmfcConfig
+    state : AmfcState
+        State at the start of the step.
+    x : (n,) array
+        Measured plant state (units of the loop, e.g. [m/s] for AMFC-1).
+    x_d : (n,) array
+        Desired plant state.
+    dx_d : (n,) array
+        Time derivative of ``x_d`` (units of ``x`` per second).
+    dt : float
+        Step length [s] (the control period, 5 ms at 200 Hz).
+
+    Returns
+    -------
+    next_state : AmfcState
+        State advanced by ``dt`` (exact integration for frozen ``x``, ``x_d``; module doc).
+    u : (n,) array
+        Control output from the state at the start of the step (units of ``dx/dt``).
+    """
+    dt = _check_dt(dt)
+    xs = np.asarray(x, dtype=float).tolist()
+    xds = np.asarray(x_d, dtype=float).tolist()
+    dxds = np.asarray(dx_d, dtype=float).tolist()
+    n = cfg.n
+    if not (len(xs) == len(xds) == len(dxds) == n):
+        raise ValueError(f'x, x_d, dx_d must have shape ({n},)')
+    ps = state.p.tolist()
+    avs = state.a_hat.tolist()
+    gs = state.g_hat.tolist()
+    zs = state.zeta.tolist()
+    qs = cfg.q.tolist()
+    rs = cfg.r.tolist()
+    g1s = cfg.gamma1.tolist()
+    g2s = cfg.gamma2.tolist()
+    b1 = cfg.beta1
+    b2 = cfg.beta2
+    u = [0.0] * n
+    p_new = [0.0] * n
+    a_new = [0.0] * n
+    g_new = [0.0] * n
+    z_new = [0.0] * n
+    for i in range(n):
+        p = ps[i]
+        a = avs[i]
+        g = gs[i]
+        z = zs[i]
+        q = qs[i]
+        r = rs[i]
+        xi = xs[i]
+        e = xds[i] - xi
+        sig = e + z
+        u[i] = (dxds[i] - a * xi - g - z + (1.0 + 2.0 * q / p + a) * sig
+                - 0.25 * r * p * sig)
+        p_new[i] = riccati_scalar_exact(p, a, q, r, dt)
+        e1 = math.exp(-b1 * g1s[i] * dt)
+        g_new[i] = e1 * g + (1.0 - e1) * (-p * sig / b1)
+        e2 = math.exp(-b2 * g2s[i] * dt)
+        a_new[i] = e2 * a + (1.0 - e2) * (-p * sig * (xi - sig) / b2)
+        z_new[i] = z + dt * e
+    nxt = AmfcState(p=np.array(p_new), a_hat=np.array(a_new), g_hat=np.array(g_new),
+                    zeta=np.array(z_new))
+    return nxt, np.array(u)
+
+
+@dataclass(frozen=True)
+class AmfcMatrixConfig:
+    """Full-matrix AMFC gains (reference implementation of Lemma-1, ``B = I``).
+
+    Attributes
+    ----------
+    q, r : (n, n) array
+        Symmetric positive-definite Riccati weights ``Q``, ``R``.
+    gamma1, gamma2 : (n, n) array
+        Adaptation gain matrices (eigenvalues with positive real part).
+    beta1, beta2 : float
+        Positive leakage factors.
+    """
+
+    q: np.ndarray
+    r: np.ndarray
+    gamma1: np.ndarray
+    gamma2: np.ndarray
+    beta1: float
+    beta2: float
+
+    def __post_init__(self):
+        shape = np.shape(self.q)
+        if len(shape) != 2 or shape[0] != shape[1] or shape[0] < 1:
+            raise ValueError(f'q must be a square (n, n) matrix, got shape {shape}')
+        for name in ('q', 'r', 'gamma1', 'gamma2'):
+            mat = np.array(getattr(self, name), dtype=float)
+            if mat.shape != shape or not np.all(np.isfinite(mat)):
+                raise ValueError(f'{name} must be a finite {shape} matrix')
+            mat.setflags(write=False)
+            object.__setattr__(self, name, mat)
+        for name in ('q', 'r'):
+            mat = getattr(self, name)
+            if (not np.allclose(mat, mat.T, rtol=0.0, atol=1e-12)
+                    or np.min(np.linalg.eigvalsh(mat)) <= 0.0):
+                raise ValueError(f'{name} must be symmetric positive definite')
+        for name in ('gamma1', 'gamma2'):
+            if np.min(np.linalg.eigvals(getattr(self, name)).real) <= 0.0:
+                raise ValueError(f'{name} must have eigenvalues with positive real part')
+        for name in ('beta1', 'beta2'):
+            object.__setattr__(self, name, _positive_scalar(name, getattr(self, name)))
+
+    @property
+    def n(self) -> int:
+        """Number of channels."""
+        return self.q.shape[0]
+
+    @classmethod
+    def from_diagonal(cls, cfg: AmfcConfig) -> 'AmfcMatrixConfig':
+        """The matrix form of a diagonal :class:`AmfcConfig`."""
+        return cls(q=np.diag(cfg.q), r=np.diag(cfg.r), gamma1=np.diag(cfg.gamma1),
+                   gamma2=np.diag(cfg.gamma2), beta1=cfg.beta1, beta2=cfg.beta2)
+
+
+@dataclass(frozen=True)
+class AmfcMatrixState:
+    """Full-matrix AMFC state: ``p`` (n, n) SPD; ``a_hat`` (= nu), ``g_hat``, ``zeta`` (n,)."""
+
+    p: np.ndarray
+    a_hat: np.ndarray
+    g_hat: np.ndarray
+    zeta: np.ndarray
+
+    @classmethod
+    def from_diagonal(cls, state: AmfcState) -> 'AmfcMatrixState':
+        """The matrix form of a diagonal :class:`AmfcState`."""
+        return cls(p=np.diag(state.p), a_hat=state.a_hat.copy(), g_hat=state.g_hat.copy(),
+                   zeta=state.zeta.copy())
+
+
+def initial_matrix_state(cfg: AmfcMatrixConfig) -> AmfcMatrixState:
+    """Errata-10 initial values in matrix form (``P = I``)."""
+    n = cfg.n
+    return AmfcMatrixState(p=np.eye(n), a_hat=np.zeros(n), g_hat=np.zeros(n),
+                           zeta=np.zeros(n))
+
+
+def riccati_matrix_exact(p0: np.ndarray, a_hat: np.ndarray, q: np.ndarray, r: np.ndarray,
+                         dt: float) -> np.ndarray:
+    """Exact ``P(dt)`` of ``dP = A^T P + P A - P R P + 2 Q`` for constant ``A``.
+
+    Uses ``P = Y X^-1`` with ``d[X; Y]/dt = [[-A, R], [2 Q, A^T]] [X; Y]``,
+    ``[X; Y](0) = [I; P0]``.
+
+    Parameters
+    ----------
+    p0 : (n, n) array
+    a_hat : (n, n) array
+        Frozen ``A_hat``.
+    q, r : (n, n) array
+    dt : float
+        Horizon [s].
+
+    Returns
+    -------
+    (n, n) array
+    """
+    n = p0.shape[0]
+    ham = np.block([[-a_hat, r], [2.0 * q, a_hat.T]])
+    xy = expm(ham * dt) @ np.vstack([np.eye(n), p0])
+    x_blk, y_blk = xy[:n], xy[n:]
+    return np.linalg.solve(x_blk.T, y_blk.T).T
+
+
+def _exact_leaky(value: np.ndarray, equilibrium: np.ndarray, rate: np.ndarray,
+                 dt: float) -> np.ndarray:
+    """Exact solution at dt of ``dv = -rate (v - equilibrium)`` for constant inputs."""
+    decay = expm(-rate * dt)
+    return decay @ value + (np.eye(len(value)) - decay) @ equilibrium
+
+
+def step_matrix(cfg: AmfcMatrixConfig, state: AmfcMatrixState, x: np.ndarray,
+                x_d: np.ndarray, dx_d: np.ndarray, dt: float) -> tuple:
+    """Full-matrix reference of :func:`step` (Lemma-1, ``B = I``; same discretisation).
+
+    Parameters
+    ----------
+    cfg : AmfcMatrixConfig
+    state : AmfcMatrixState
+    x, x_d, dx_d : (n,) array
+        Plant state, desired state and its time derivative.
+    dt : float
+        Step length [s].
+
+    Returns
+    -------
+    next_state : AmfcMatrixState
+    u : (n,) array
+    """
+    dt = _check_dt(dt)
+    x = np.asarray(x, dtype=float)
+    x_d = np.asarray(x_d, dtype=float)
+    dx_d = np.asarray(dx_d, dtype=float)
+    n = cfg.n
+    eye = np.eye(n)
+    p = state.p
+    a_mat = np.diag(state.a_hat)
+    e = x_d - x
+    sig = e + state.zeta
+    u = (dx_d - a_mat @ x - state.g_hat - state.zeta
+         + (eye + 2.0 * np.linalg.solve(p, cfg.q) + a_mat) @ sig
+         - 0.25 * cfg.r @ p @ sig)
+    p_new = riccati_matrix_exact(p, a_mat, cfg.q, cfg.r, dt)
+    # Equilibria of the leaky laws: (beta gamma)^-1 gamma = I / beta.
+    g_new = _exact_leaky(state.g_hat, -(p @ sig) / cfg.beta1, cfg.beta1 * cfg.gamma1, dt)
+    nu_inf = -(p @ np.diag(sig) @ (x - sig)) / cfg.beta2
+    a_new = _exact_leaky(state.a_hat, nu_inf, cfg.beta2 * cfg.gamma2, dt)
+    nxt = AmfcMatrixState(p=p_new, a_hat=a_new, g_hat=g_new, zeta=state.zeta + dt * e)
+    return nxt, u
