@@ -1,0 +1,377 @@
+"""Linear Kalman filter of the link unit vector (paper Lemma-4, eqs. 25-30).
+
+Drone ``i`` hangs on a rigid link of length ``l`` whose payload joint sits at ``rho_i``
+(``payload_frd``). With ``q_i`` the unit vector from the drone to its joint (eq. 25,
+``p_i = p_o + R_o rho_i - l q_i``) the link obeys the linear kinematics (eq. 29-30)::
+
+    d/dt [q; dq] = [[0, I], [0, 0]] [q; dq] + [0; I] u_ob,     y_ob = [I, 0] [q; dq]
+
+with the measurement (eq. 26) and the input (eq. 28), both built from onboard data only::
+
+    y_ob = (R_o rho_i - (p_i - p_o)) / l
+    u_ob = (-(ddp_i - ddp_o) + R_o (w_o x (w_o x rho_i) + dw_o x rho_i)) / l
+
+where ``p_i - p_o`` and ``ddp_i - ddp_o`` are the drone's relative position / acceleration
+measurements (``world_ned``) and ``R_o``, ``w_o``, ``dw_o`` come from the payload
+(``R_world_payload``; rates in ``payload_frd``).
+
+Discretisation
+--------------
+Exact zero-order hold at ``dt``: ``F = expm(A dt) = [[I, dt I], [0, I]]``,
+``B_d = int_0^dt expm(A s) B ds = [dt^2/2 I; dt I]``. The input of the interval
+``[t_{k-1}, t_k]`` is the last measured ``u_ob`` (taken at ``t_{k-1}``, held).
+
+Noise (errata 11: the paper's "variance sigma" is a standard deviation per axis)
+--------------------------------------------------------------------------------
+* Measurement: ``R = (sigma_pos / l)^2 I_3`` (``y_ob`` is the relative position over ``l``;
+  the ``R_o rho_i`` term is noise-free).
+* Process: the measured input is ``u_ob`` plus white noise of std ``sigma_acc / l`` per
+  axis, held over the step, so ``Q = B_d B_d^T (sigma_acc^2 + sigma_acc_model^2) / l^2``;
+  ``sigma_acc_model`` (default 0) is an optional extra for unmodelled effects (input
+  variation within a step, payload rate noise, delays).
+
+Axis-separable fast path
+------------------------
+``A``, ``B``, ``C``, ``Q``, ``R`` and the initial covariance are all ``M kron I_3`` with a
+2x2 ``M`` (state ordered ``[q; dq]``), so the 6-state filter is exactly three identical
+2-state filters (one per world axis) that share one 2x2 covariance. :func:`step` runs that
+path with plain floats for the covariance (Joseph-form update, as filterpy);
+:func:`step_filterpy` runs the same filter on the full 6-state matrices with
+``filterpy.kalman.predict`` / ``update`` and serves as the reference (agreement to 1e-12 in
+the tests).
+
+Unit norm
+---------
+The filter state is *not* renormalised: ``|q| = 1`` is a nonlinear constraint and a
+projection inside the filter would make the estimate inconsistent with its covariance.
+For use, :class:`LinkEstimate` also gives ``q_unit = q / |q|`` and the rate projected on
+the tangent plane, ``dq_tangent = (I - q_unit q_unit^T) dq`` (``q . dq = 0`` for a unit
+vector); the controller uses those.
+
+Initialisation
+--------------
+From the first measurement: ``q = y_ob``, ``dq = 0``, ``P = diag((sigma_pos/l)^2,
+sigma_rate_init^2) kron I_3`` (no predict on that call).
+"""
+from dataclasses import dataclass, field
+import math
+
+from filterpy.kalman import predict as kf_predict
+from filterpy.kalman import update as kf_update
+import numpy as np
+from payload_common.so3 import skew
+from scipy.linalg import expm
+
+
+def _finite_vector(name: str, value, shape: tuple) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != shape:
+        raise ValueError(f'{name} must have shape {shape}, got {np.shape(value)}')
+    if not math.isfinite(float(arr.sum())):
+        raise ValueError(f'{name} must be finite, got {arr}')
+    return arr
+
+
+def _check_dt(dt: float) -> float:
+    dt = float(dt)
+    if not math.isfinite(dt) or dt <= 0.0:
+        raise ValueError(f'dt must be positive and finite, got {dt!r}')
+    return dt
+
+
+@dataclass(frozen=True)
+class LinkKfConfig:
+    """Geometry and noise of the link observer of one drone (Lemma-4).
+
+    Attributes
+    ----------
+    link_length : float
+        ``l`` [m] (Sec. IV: 2 m).
+    rho_payload : (3,) array
+        Joint offset ``rho_i`` of this drone's link, ``payload_frd`` [m]
+        (Assumption-1: ``[d1, 0, 0]``, ``[-d1, 0, 0]``, ``[0, d2, 0]``, ``[0, -d2, 0]``).
+    sigma_pos : float
+        Std dev per axis of the relative position ``p_i - p_o`` [m] (Sec. IV: 0.01).
+    sigma_acc : float
+        Std dev per axis of the relative acceleration ``ddp_i - ddp_o`` [m/s^2] (0.01).
+    sigma_acc_model : float
+        Extra process-noise std dev [m/s^2] for unmodelled input error (>= 0; default 0).
+    sigma_rate_init : float
+        Initial std dev of ``dq`` [1/s] (the first measurement gives ``q`` only).
+    skew_rho : (3, 3) array
+        Derived, ``rho_i^x`` (not an init argument).
+    """
+
+    link_length: float = 2.0
+    rho_payload: np.ndarray = (1.0, 0.0, 0.0)
+    sigma_pos: float = 0.01
+    sigma_acc: float = 0.01
+    sigma_acc_model: float = 0.0
+    sigma_rate_init: float = 1.0
+    skew_rho: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        for name in ('link_length', 'sigma_pos', 'sigma_acc', 'sigma_rate_init'):
+            val = float(getattr(self, name))
+            if not math.isfinite(val) or val <= 0.0:
+                raise ValueError(f'{name} must be positive and finite, got {val!r}')
+            object.__setattr__(self, name, val)
+        val = float(self.sigma_acc_model)
+        if not math.isfinite(val) or val < 0.0:
+            raise ValueError(f'sigma_acc_model must be >= 0 and finite, got {val!r}')
+        object.__setattr__(self, 'sigma_acc_model', val)
+        rho = np.array(_finite_vector('rho_payload', self.rho_payload, (3,)))
+        rho.setflags(write=False)
+        object.__setattr__(self, 'rho_payload', rho)
+        skew_rho = skew(rho)
+        skew_rho.setflags(write=False)
+        object.__setattr__(self, 'skew_rho', skew_rho)
+
+    @property
+    def meas_var(self) -> float:
+        """Per-axis variance of ``y_ob`` [-]: ``(sigma_pos / l)^2``."""
+        return (self.sigma_pos / self.link_length) ** 2
+
+    @property
+    def input_var(self) -> float:
+        """Per-axis variance of ``u_ob`` [1/s^4]: ``(sigma_acc^2 + sigma_acc_model^2) / l^2``."""
+        return (self.sigma_acc ** 2 + self.sigma_acc_model ** 2) / self.link_length ** 2
+
+
+@dataclass(frozen=True)
+class LinkKfState:
+    """State of the link observer (immutable).
+
+    Attributes
+    ----------
+    q : (3,) array
+        Estimate of ``q_i``, ``world_ned`` [-] (not renormalised).
+    dq : (3,) array
+        Estimate of ``dq_i/dt``, ``world_ned`` [1/s].
+    p_qq, p_qd, p_dd : float
+        Per-axis 2x2 covariance ``[[p_qq, p_qd], [p_qd, p_dd]]``; the 6x6 covariance is
+        that matrix ``kron I_3`` (see :func:`covariance_6x6`).
+    u_prev : (3,) array
+        Input ``u_ob`` of the last call [1/s^2], held over the next interval.
+    initialized : bool
+        False until the first measurement.
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    p_qq: float
+    p_qd: float
+    p_dd: float
+    u_prev: np.ndarray
+    initialized: bool
+
+
+@dataclass(frozen=True)
+class LinkEstimate:
+    """Output of the link observer.
+
+    Attributes
+    ----------
+    q : (3,) array
+        Filter estimate of ``q_i``, ``world_ned`` [-].
+    dq : (3,) array
+        Filter estimate of ``dq_i``, ``world_ned`` [1/s].
+    q_unit : (3,) array
+        ``q / |q|`` [-], the direction used by the controller.
+    dq_tangent : (3,) array
+        ``(I - q_unit q_unit^T) dq`` [1/s].
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    q_unit: np.ndarray
+    dq_tangent: np.ndarray
+
+
+def initial_state(cfg: LinkKfConfig) -> LinkKfState:
+    """Uninitialised state; the first :func:`step` initialises from its measurement."""
+    zero = np.zeros(3)
+    return LinkKfState(q=zero, dq=zero, p_qq=cfg.meas_var, p_qd=0.0,
+                       p_dd=cfg.sigma_rate_init ** 2, u_prev=zero, initialized=False)
+
+
+def measurement_eq26(cfg: LinkKfConfig, rel_pos_world: np.ndarray,
+                     R_world_payload: np.ndarray) -> np.ndarray:
+    """Measurement ``y_ob`` of eq. (26).
+
+    Parameters
+    ----------
+    cfg : LinkKfConfig
+    rel_pos_world : (3,) array
+        ``p_i - p_o``, ``world_ned`` [m].
+    R_world_payload : (3, 3) array
+        ``R_o``.
+
+    Returns
+    -------
+    (3,) array
+        ``(p_o - p_i + R_o rho_i) / l`` [-].
+    """
+    return (R_world_payload @ cfg.rho_payload - rel_pos_world) / cfg.link_length
+
+
+def input_eq28(cfg: LinkKfConfig, rel_acc_world: np.ndarray, R_world_payload: np.ndarray,
+               omega_payload: np.ndarray, domega_payload: np.ndarray) -> np.ndarray:
+    """Input ``u_ob`` of eq. (28).
+
+    ``R_o w^x w^x rho + R_o dw^x rho`` is evaluated with ``w x (w x rho) = w (w.rho) -
+    rho |w|^2`` and ``dw x rho = -rho^x dw`` (``rho^x`` cached in the config), i.e. without
+    building skew matrices per call.
+
+    Parameters
+    ----------
+    cfg : LinkKfConfig
+    rel_acc_world : (3,) array
+        ``ddp_i - ddp_o``, ``world_ned`` [m/s^2].
+    R_world_payload : (3, 3) array
+        ``R_o``.
+    omega_payload, domega_payload : (3,) array
+        ``w_o`` [rad/s] and ``dw_o`` [rad/s^2], ``payload_frd``.
+
+    Returns
+    -------
+    (3,) array
+        ``ddq_i`` [1/s^2].
+    """
+    rho = cfg.rho_payload
+    w = omega_payload
+    centripetal = (w @ rho) * w - (w @ w) * rho
+    rho_x_dw = cfg.skew_rho @ domega_payload
+    return (R_world_payload @ (centripetal - rho_x_dw) - rel_acc_world) / cfg.link_length
+
+
+def _estimate(q: np.ndarray, dq: np.ndarray) -> LinkEstimate:
+    norm = math.sqrt(float(q @ q))
+    q_unit = q / norm if norm > 0.0 else np.array([0.0, 0.0, 1.0])
+    dq_tangent = dq - float(q_unit @ dq) * q_unit
+    return LinkEstimate(q=q, dq=dq, q_unit=q_unit, dq_tangent=dq_tangent)
+
+
+def step(cfg: LinkKfConfig, state: LinkKfState, rel_pos_world: np.ndarray,
+         rel_acc_world: np.ndarray, R_world_payload: np.ndarray, omega_payload: np.ndarray,
+         domega_payload: np.ndarray, dt: float) -> tuple:
+    """One predict/update of the link observer (fast axis-separable path; module doc).
+
+    Parameters
+    ----------
+    cfg : LinkKfConfig
+    state : LinkKfState
+        State at ``t_{k-1}``.
+    rel_pos_world : (3,) array
+        ``p_i - p_o`` at ``t_k``, ``world_ned`` [m].
+    rel_acc_world : (3,) array
+        ``ddp_i - ddp_o`` at ``t_k``, ``world_ned`` [m/s^2].
+    R_world_payload : (3, 3) array
+        ``R_o`` at ``t_k``.
+    omega_payload, domega_payload : (3,) array
+        ``w_o`` [rad/s], ``dw_o`` [rad/s^2] at ``t_k``, ``payload_frd``.
+    dt : float
+        ``t_k - t_{k-1}`` [s] (ignored on the initialising call).
+
+    Returns
+    -------
+    next_state : LinkKfState
+    estimate : LinkEstimate
+    """
+    y = measurement_eq26(cfg, rel_pos_world, R_world_payload)
+    u = input_eq28(cfg, rel_acc_world, R_world_payload, omega_payload, domega_payload)
+    r = cfg.meas_var
+    if not state.initialized:
+        nxt = LinkKfState(q=y, dq=np.zeros(3), p_qq=r, p_qd=0.0,
+                          p_dd=cfg.sigma_rate_init ** 2, u_prev=u, initialized=True)
+        return nxt, _estimate(nxt.q, nxt.dq)
+    dt = _check_dt(dt)
+    # predict: x = F x + B_d u_prev ; P = F P F^T + s_u B_d B_d^T
+    b0 = 0.5 * dt * dt
+    u_prev = state.u_prev
+    q = state.q + dt * state.dq + b0 * u_prev
+    dq = state.dq + dt * u_prev
+    p11, p12, p22 = state.p_qq, state.p_qd, state.p_dd
+    s_u = cfg.input_var
+    p11 = p11 + 2.0 * dt * p12 + dt * dt * p22 + s_u * b0 * b0
+    p12 = p12 + dt * p22 + s_u * b0 * dt
+    p22 = p22 + s_u * dt * dt
+    # update with H = [1, 0], Joseph form (as filterpy.kalman.update)
+    s = p11 + r
+    k0 = p11 / s
+    k1 = p12 / s
+    innov = y - q
+    q = q + k0 * innov
+    dq = dq + k1 * innov
+    a = 1.0 - k0
+    n11 = a * a * p11 + k0 * k0 * r
+    n12 = a * (p12 - k1 * p11) + k0 * k1 * r
+    n22 = p22 - 2.0 * k1 * p12 + k1 * k1 * p11 + k1 * k1 * r
+    nxt = LinkKfState(q=q, dq=dq, p_qq=n11, p_qd=n12, p_dd=n22, u_prev=u, initialized=True)
+    return nxt, _estimate(q, dq)
+
+
+def matrices_eq30(cfg: LinkKfConfig, dt: float) -> tuple:
+    """Discrete matrices of eq. (29)-(30) at ``dt`` (reference path).
+
+    ``F`` and ``B_d`` come from ``expm`` of the augmented matrix ``[[A, B], [0, 0]] dt``.
+
+    Returns
+    -------
+    F : (6, 6) array
+    B_d : (6, 3) array
+    H : (3, 6) array
+        ``C_ob``.
+    Q : (6, 6) array
+        ``B_d B_d^T input_var``.
+    R : (3, 3) array
+        ``meas_var I_3``.
+    """
+    eye = np.eye(3)
+    zero = np.zeros((3, 3))
+    a_ob = np.block([[zero, eye], [zero, zero]])
+    b_ob = np.vstack([zero, eye])
+    c_ob = np.hstack([eye, zero])
+    aug = np.zeros((9, 9))
+    aug[:6, :6] = a_ob
+    aug[:6, 6:] = b_ob
+    e_aug = expm(aug * dt)
+    f_d = e_aug[:6, :6]
+    b_d = e_aug[:6, 6:]
+    q_d = cfg.input_var * (b_d @ b_d.T)
+    return f_d, b_d, c_ob, q_d, cfg.meas_var * eye
+
+
+def covariance_6x6(state: LinkKfState) -> np.ndarray:
+    """Full covariance of ``[q; dq]``: ``[[p_qq, p_qd], [p_qd, p_dd]] kron I_3``, (6, 6)."""
+    p2 = np.array([[state.p_qq, state.p_qd], [state.p_qd, state.p_dd]])
+    return np.kron(p2, np.eye(3))
+
+
+def step_filterpy(cfg: LinkKfConfig, x: np.ndarray, P: np.ndarray, u_prev: np.ndarray,
+                  y: np.ndarray, dt: float) -> tuple:
+    """Reference predict/update on the full 6-state model with filterpy's pure functions.
+
+    Parameters
+    ----------
+    cfg : LinkKfConfig
+    x : (6,) array
+        ``[q; dq]`` at ``t_{k-1}``.
+    P : (6, 6) array
+        Covariance at ``t_{k-1}``.
+    u_prev : (3,) array
+        Held input ``u_ob`` [1/s^2].
+    y : (3,) array
+        Measurement ``y_ob`` at ``t_k``.
+    dt : float
+        [s].
+
+    Returns
+    -------
+    x : (6,) array
+    P : (6, 6) array
+    """
+    f_d, b_d, c_ob, q_d, r = matrices_eq30(cfg, _check_dt(dt))
+    x, P = kf_predict(x, P, F=f_d, Q=q_d, u=u_prev, B=b_d)
+    x, P = kf_update(x, P, y, r, c_ob)
+    return x, P
