@@ -8,9 +8,12 @@ uint8 drone_index
 float64 thrust
 # Body torque tau_i in drone_<i>/base_link_frd [N m].
 geometry_msgs/Vector3 torque_body
-# Diagnostics (not used by the simulator): desired force u_i in world_ned [N],
-# desired attitude [phi, theta, psi] [rad] (eq. 5), link estimate q_hat and its rate (world_ned).
+# Diagnostics below (not used by the simulator).
+# Desired force u_i = u_par + u_perp (eq. 4) in world_ned [N].
 geometry_msgs/Vector3 force_des_world
+# Desired attitude [phi, theta, psi] of eq. (5) [rad] (Z-Y-X Euler angles, world_ned).
 geometry_msgs/Vector3 attitude_des_euler
+# Kalman estimate of the link unit vector q_i, world_ned [-].
 geometry_msgs/Vector3 q_hat_world
+# Kalman estimate of dq_i/dt, world_ned [1/s].
 geometry_msgs/Vector3 dq_hat_world

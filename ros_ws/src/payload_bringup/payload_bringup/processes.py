@@ -1,0 +1,177 @@
+"""Start ROS 2 node processes from Python and always end them (no rclpy import here).
+
+The ``launch`` packages are not available as wheels, so the graph is started with plain
+:mod:`subprocess`: every process gets its own session (process group), its output goes to a
+log file, and :meth:`ProcessGroup.stop_all` ends each one by its PID (SIGINT, then SIGTERM,
+then SIGKILL), also when the caller fails.
+
+Executables are resolved exactly as ``ros2 run <package> <executable>`` resolves them: the
+first ``<prefix>/lib/<package>/<executable>`` over the prefixes of ``AMENT_PREFIX_PATH``.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+import signal
+import subprocess
+import time
+from dataclasses import dataclass, field
+
+LOOPBACK_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+
+
+def resolve_executable(package: str, executable: str, env: dict | None = None) -> pathlib.Path:
+    """Return ``<prefix>/lib/<package>/<executable>`` as ``ros2 run`` would find it.
+
+    Raises
+    ------
+    FileNotFoundError
+        When no prefix of ``AMENT_PREFIX_PATH`` has the package's marker or the executable.
+    """
+    env = os.environ if env is None else env
+    prefixes = [p for p in env.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    for prefix in prefixes:
+        marker = pathlib.Path(prefix, 'share', 'ament_index', 'resource_index', 'packages',
+                              package)
+        if marker.is_file():
+            exe = pathlib.Path(prefix, 'lib', package, executable)
+            if exe.is_file() and os.access(exe, os.X_OK):
+                return exe
+            raise FileNotFoundError(f'package {package!r} (prefix {prefix}) has no executable '
+                                    f'{executable!r} in lib/{package}')
+    raise FileNotFoundError(f'package {package!r} not found in AMENT_PREFIX_PATH={prefixes}')
+
+
+def ros_env(domain_id: int, log_dir: str | os.PathLike, base: dict | None = None) -> dict:
+    """Environment for a node process: loopback DDS, its own domain and log directory."""
+    if not 0 <= int(domain_id) <= 101:
+        raise ValueError(f'ROS_DOMAIN_ID must be in [0, 101], got {domain_id}')
+    env = dict(os.environ if base is None else base)
+    env.update(LOOPBACK_ENV)
+    env['ROS_DOMAIN_ID'] = str(int(domain_id))
+    env['ROS_LOG_DIR'] = str(log_dir)
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def ros_args(params_files=(), overrides: dict | None = None, remaps: dict | None = None,
+             namespace: str | None = None, node_name: str | None = None,
+             log_level: str | None = None) -> list[str]:
+    """Build a ``--ros-args`` argument list (params files, ``-p`` overrides, remaps)."""
+    args = ['--ros-args']
+    for path in params_files:
+        args += ['--params-file', str(path)]
+    for key, value in (overrides or {}).items():
+        if isinstance(value, bool):
+            text = 'true' if value else 'false'
+        elif isinstance(value, (list, tuple)):
+            text = '[' + ','.join(repr(float(v)) if isinstance(v, float) else str(v)
+                                  for v in value) + ']'
+        else:
+            text = str(value)
+        args += ['-p', f'{key}:={text}']
+    if namespace:
+        args += ['-r', f'__ns:={namespace}']
+    if node_name:
+        args += ['-r', f'__node:={node_name}']
+    for src, dst in (remaps or {}).items():
+        args += ['-r', f'{src}:={dst}']
+    if log_level:
+        args += ['--log-level', log_level]
+    return args
+
+
+@dataclass
+class ManagedProcess:
+    """One started process, its argv and its log file."""
+
+    name: str
+    argv: list
+    popen: subprocess.Popen
+    log_path: pathlib.Path
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def log_text(self) -> str:
+        try:
+            return self.log_path.read_text(errors='replace')
+        except OSError:
+            return ''
+
+
+@dataclass
+class ProcessGroup:
+    """Processes started together and ended together (use as a context manager)."""
+
+    env: dict
+    log_dir: pathlib.Path
+    procs: list = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.log_dir = pathlib.Path(self.log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+
+    def start(self, name: str, argv: list, env: dict | None = None) -> ManagedProcess:
+        """Start ``argv`` in its own session; stdout and stderr go to ``<log_dir>/<name>.log``."""
+        log_path = self.log_dir / f'{name}.log'
+        with open(log_path, 'wb') as log:
+            popen = subprocess.Popen([str(a) for a in argv], env=env or self.env,
+                                     stdout=log, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
+        proc = ManagedProcess(name, list(argv), popen, log_path)
+        self.procs.append(proc)
+        return proc
+
+    def start_node(self, name: str, package: str, executable: str, args: list,
+                   env: dict | None = None) -> ManagedProcess:
+        exe = resolve_executable(package, executable, env or self.env)
+        return self.start(name, [exe, *args], env)
+
+    def failed(self) -> list:
+        """Processes that have exited with a non-zero code."""
+        return [p for p in self.procs if p.popen.poll() not in (None, 0)]
+
+    def stop(self, proc: ManagedProcess, timeout_s: float = 5.0) -> int:
+        """End one process by its PID: SIGINT, then SIGTERM, then SIGKILL. Return its code."""
+        for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 2.0),
+                            (signal.SIGKILL, 2.0)):
+            if proc.popen.poll() is not None:
+                break
+            try:
+                os.kill(proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                proc.popen.wait(wait_s)
+            except subprocess.TimeoutExpired:
+                continue
+        # Reap anything the process left in its own session.
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        return proc.popen.wait()
+
+    def stop_all(self, timeout_s: float = 5.0) -> dict:
+        """End every process (SIGINT to all first, so they shut down in parallel)."""
+        for proc in self.procs:
+            if proc.popen.poll() is None:
+                try:
+                    os.kill(proc.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + timeout_s
+        for proc in self.procs:
+            try:
+                proc.popen.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        return {proc.name: self.stop(proc, 0.5) for proc in self.procs}
+
+    def __enter__(self) -> 'ProcessGroup':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop_all()
