@@ -1,0 +1,184 @@
+"""Payload reference trajectory: per-axis sums of sinusoids with a hold and a C2 start.
+
+Position in ``world_ned`` [m]: for each axis ``j``,
+
+    f_j(tau) = offset_j + sum_k amplitude_jk sin(omega_jk tau + phase_jk),
+
+with ``tau = t - hold_time`` the time since the end of the hold. The reference is
+
+    p_d(t) = f(0)                                    for t <= hold_time,
+    p_d(t) = f(0) + s(tau / T) (f(tau) - f(0))       for 0 < tau < T = blend_time,
+    p_d(t) = f(tau)                                  afterwards,
+
+where ``s(x) = 10 x^3 - 15 x^4 + 6 x^5`` (quintic smoothstep; s, s', s'' are 0 at x = 0
+and s = 1, s' = s'' = 0 at x = 1), so position, velocity and acceleration are continuous
+(C2): the payload starts from rest at ``f(0)`` without the velocity step that errata 12
+warns about. Velocity and acceleration are analytic (product rule). With
+``hold_time = blend_time = 0`` the reference is exactly ``f(t)``: the paper's Sec. IV
+instance ``p_d = [1.2 sin(0.2 pi t), 4.2 cos(0.1 pi t), -0.5]`` is :meth:`ReferenceConfig.paper`.
+
+The attitude reference is a constant Z-Y-X Euler triple ``euler_des = [phi, theta, psi]``
+[rad] (``R_world_payload`` of the desired attitude; zero = payload aligned with NED).
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+
+def _as_table(name: str, value, n_terms: int = None) -> np.ndarray:
+    arr = np.array(value, dtype=float)
+    if arr.shape == (3,):
+        arr = arr.reshape(3, 1)  # one term per axis
+    if arr.ndim != 2 or arr.shape[0] != 3 or (n_terms is not None and arr.shape[1] != n_terms):
+        want = '(3, K)' if n_terms is None else f'(3, {n_terms})'
+        raise ValueError(f'{name} must have shape {want}, got {np.shape(value)}')
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f'{name} must be finite')
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceConfig:
+    """Parameters of the payload reference (module doc).
+
+    Attributes
+    ----------
+    amplitude : (3, K) array
+        Sinusoid amplitudes per axis of world_ned [m].
+    omega : (3, K) array
+        Angular frequencies [rad/s], non-negative.
+    phase : (3, K) array
+        Phases [rad].
+    offset : (3,) array
+        Constant offsets per axis [m].
+    hold_time : float
+        Time the start point f(0) is held [s], >= 0.
+    blend_time : float
+        Duration of the C2 blend into the sinusoids [s], >= 0.
+    euler_des : (3,) array
+        Desired payload attitude [phi, theta, psi] (Z-Y-X) [rad].
+    """
+
+    amplitude: np.ndarray = ((1.2, 0.0), (0.0, 4.2), (0.0, 0.0))
+    omega: np.ndarray = ((0.2 * math.pi, 0.0), (0.0, 0.1 * math.pi), (0.0, 0.0))
+    phase: np.ndarray = ((0.0, 0.0), (0.0, 0.5 * math.pi), (0.0, 0.0))
+    offset: np.ndarray = (0.0, 0.0, -0.5)
+    hold_time: float = 0.0
+    blend_time: float = 0.0
+    euler_des: np.ndarray = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        amp = _as_table('amplitude', self.amplitude)
+        object.__setattr__(self, 'amplitude', amp)
+        object.__setattr__(self, 'omega', _as_table('omega', self.omega, amp.shape[1]))
+        object.__setattr__(self, 'phase', _as_table('phase', self.phase, amp.shape[1]))
+        if np.any(self.omega < 0.0):
+            raise ValueError('omega must be non-negative [rad/s]')
+        for name in ('offset', 'euler_des'):
+            vec = np.array(getattr(self, name), dtype=float)
+            if vec.shape != (3,) or not np.all(np.isfinite(vec)):
+                raise ValueError(f'{name} must be a finite (3,) vector, got {vec!r}')
+            vec.setflags(write=False)
+            object.__setattr__(self, name, vec)
+        for name in ('hold_time', 'blend_time'):
+            val = float(getattr(self, name))
+            if not math.isfinite(val) or val < 0.0:
+                raise ValueError(f'{name} must be finite and >= 0 [s], got {val!r}')
+            object.__setattr__(self, name, val)
+        terms = tuple((j, a, w, p) for j in range(3) for a, w, p in
+                      zip(amp[j].tolist(), self.omega[j].tolist(), self.phase[j].tolist())
+                      if a != 0.0)
+        object.__setattr__(self, '_terms', terms)
+
+    @classmethod
+    def paper(cls, hold_time: float = 0.0, blend_time: float = 0.0) -> 'ReferenceConfig':
+        """Sec. IV reference ``[1.2 sin(0.2 pi t), 4.2 cos(0.1 pi t), -0.5]`` [m]."""
+        return cls(hold_time=hold_time, blend_time=blend_time)
+
+    @classmethod
+    def paper_smooth(cls, hold_time: float = 2.0, blend_time: float = 6.0) -> 'ReferenceConfig':
+        """The Sec. IV reference held at its start point, then blended in C2 (errata 12)."""
+        return cls(hold_time=hold_time, blend_time=blend_time)
+
+    @classmethod
+    def hover(cls, pos_world: tuple = (0.0, 0.0, -0.5)) -> 'ReferenceConfig':
+        """A constant set-point [m] (no sinusoid)."""
+        return cls(amplitude=np.zeros((3, 1)), omega=np.zeros((3, 1)), phase=np.zeros((3, 1)),
+                   offset=pos_world)
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceSample:
+    """Reference at one time.
+
+    Attributes
+    ----------
+    pos_world, vel_world, acc_world : (3,) array
+        Desired payload position [m], velocity [m/s], acceleration [m/s^2] in world_ned.
+    euler_des : (3,) array
+        Desired [phi, theta, psi] [rad] (constant; its rates are zero).
+    """
+
+    pos_world: np.ndarray
+    vel_world: np.ndarray
+    acc_world: np.ndarray
+    euler_des: np.ndarray
+
+
+def _sinusoids(cfg: ReferenceConfig, tau: float) -> tuple:
+    pos = cfg.offset.tolist()
+    vel = [0.0, 0.0, 0.0]
+    acc = [0.0, 0.0, 0.0]
+    for j, a, w, p in cfg._terms:
+        arg = w * tau + p
+        s, c = math.sin(arg), math.cos(arg)
+        pos[j] += a * s
+        vel[j] += a * w * c
+        acc[j] -= a * w * w * s
+    return pos, vel, acc
+
+
+def smoothstep(x: float) -> tuple:
+    """Quintic smoothstep ``s(x)`` and its first two derivatives, clipped to [0, 1]."""
+    if x <= 0.0:
+        return 0.0, 0.0, 0.0
+    if x >= 1.0:
+        return 1.0, 0.0, 0.0
+    x2 = x * x
+    return (x2 * x * (10.0 - 15.0 * x + 6.0 * x2), 30.0 * x2 * (1.0 - x) ** 2,
+            60.0 * x * (1.0 - x) * (1.0 - 2.0 * x))
+
+
+def sample(cfg: ReferenceConfig, t: float) -> ReferenceSample:
+    """Reference position, velocity and acceleration at time ``t`` [s] (world_ned).
+
+    Parameters
+    ----------
+    cfg : ReferenceConfig
+    t : float
+        Time [s] since the start of the run.
+
+    Returns
+    -------
+    ReferenceSample
+    """
+    tau = float(t) - cfg.hold_time
+    if tau < 0.0:
+        pos, _, _ = _sinusoids(cfg, 0.0)
+        vel = acc = [0.0, 0.0, 0.0]
+    elif tau >= cfg.blend_time:
+        pos, vel, acc = _sinusoids(cfg, tau)
+    else:
+        p0, _, _ = _sinusoids(cfg, 0.0)
+        f, df, ddf = _sinusoids(cfg, tau)
+        inv_t = 1.0 / cfg.blend_time
+        s, ds, dds = smoothstep(tau * inv_t)
+        ds *= inv_t
+        dds *= inv_t * inv_t
+        pos = [p0[j] + s * (f[j] - p0[j]) for j in range(3)]
+        vel = [ds * (f[j] - p0[j]) + s * df[j] for j in range(3)]
+        acc = [dds * (f[j] - p0[j]) + 2.0 * ds * df[j] + s * ddf[j] for j in range(3)]
+    return ReferenceSample(pos_world=np.array(pos), vel_world=np.array(vel),
+                           acc_world=np.array(acc), euler_des=cfg.euler_des)
