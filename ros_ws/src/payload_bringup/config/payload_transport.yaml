@@ -1,0 +1,228 @@
+# Parameters of the cooperative payload transport (ROS 2 parameter file).
+# Generated from payload_common/params.py by tools/gen_params_yaml.py: edit the
+# schema there, not this file. Read by every node (--params-file) and by
+# ./fly --mode inprocess. Units and ranges are in the comments.
+/**:
+  ros__parameters:
+    # control rate of the lockstep graph [Hz]; range [1, 5000]; read-only; read by sim,controller,agent
+    rate_hz: 200.0
+    # flight duration [s] (sim time); range [0, inf]; read by sim
+    duration_s: 60.0
+    # seed of the one noise generator of the simulator; range [0, inf]; read by sim
+    seed: 0
+    # controller configuration: paper | tracking; read by controller,agent
+    controller: 'tracking'
+    # gravity g_e [m/s^2] (NED: +z is down); range [0, inf]; read-only; read by sim,controller,agent
+    gravity: 9.81
+    payload:
+      # payload mass m_o [kg]; range [1e-06, inf]; read-only; read by sim,controller
+      mass: 5.0
+      # payload inertia J_o diagonal in payload_frd [kg m^2]; range [1e-09, inf]; read-only; read by sim,controller
+      inertia_diag: [0.83, 0.83, 0.83]
+      # d1: joints of links 1, 2 at [+-d1, 0, 0] in payload_frd [m]; range [1e-06, inf]; read-only; read by sim,controller,agent
+      joint_offset_x: 1.0
+      # d2: joints of links 3, 4 at [0, +-d2, 0] in payload_frd [m]; range [1e-06, inf]; read-only; read by sim,controller,agent
+      joint_offset_y: 1.0
+    link:
+      # length l of every rigid link [m]; range [1e-06, inf]; read-only; read by sim,controller,agent
+      length: 2.0
+    drones:
+      # mass m_i of drones 1..4 [kg] (sim only); range [1e-06, inf]; read-only; read by sim
+      mass: [1.0, 1.0, 1.0, 1.0]
+      # drone inertia J_i diagonal in base_link_frd [kg m^2] (sim only); range [1e-09, inf]; read-only; read by sim
+      inertia_diag: [0.08, 0.08, 0.14]
+      # per-drone factor on drones.inertia_diag [-] (sim only); range [1e-06, inf]; read-only; read by sim
+      inertia_scale: [1.0, 1.0, 1.0, 1.0]
+    formation:
+      # desired x-distance r_x^d of drones 1-2 in payload_frd [m]; range [1e-06, inf]; read by controller
+      r_x: 3.0
+      # desired y-distance r_y^d of drones 3-4 in payload_frd [m]; range [1e-06, inf]; read by controller
+      r_y: 3.0
+    reference:
+      x:
+        # x: sinusoid amplitudes [m]; read by controller
+        amplitude: [1.2]
+        # x: angular frequencies [rad/s]; read by controller
+        omega: [0.6283185307179586]
+        # x: phases [rad]; read by controller
+        phase: [0.0]
+        # x: offset [m]; read by controller
+        offset: 0.0
+      y:
+        # y: sinusoid amplitudes [m]; read by controller
+        amplitude: [4.2]
+        # y: angular frequencies [rad/s]; read by controller
+        omega: [0.3141592653589793]
+        # y: phases [rad] (cos = sin + pi/2); read by controller
+        phase: [1.5707963267948966]
+        # y: offset [m]; read by controller
+        offset: 0.0
+      z:
+        # z: sinusoid amplitudes [m]; read by controller
+        amplitude: [0.0]
+        # z: angular frequencies [rad/s]; read by controller
+        omega: [0.0]
+        # z: phases [rad]; read by controller
+        phase: [0.0]
+        # z: offset [m] (NED: negative is up); read by controller
+        offset: -0.5
+      # desired payload yaw [rad] (roll, pitch are zero); read by controller
+      yaw: 0.0
+    initial:
+      # initial payload position, world_ned [m]; read by sim
+      position: [0.0, 4.2, -0.5]
+    noise:
+      # relative position noise std per axis [m]; range [0, inf]; read by sim,controller,agent
+      rel_position_std: 0.01
+      # relative acceleration noise std per axis [m/s^2]; range [0, inf]; read by sim,controller,agent
+      rel_acceleration_std: 0.01
+      # payload position noise std [m]; range [0, inf]; read by sim
+      payload_position_std: 0.0
+      # payload velocity noise std [m/s]; range [0, inf]; read by sim
+      payload_velocity_std: 0.0
+      # payload angular velocity noise std [rad/s]; range [0, inf]; read by sim
+      payload_angular_velocity_std: 0.0
+      # payload angular acceleration noise std [rad/s^2]; range [0, inf]; read by sim
+      payload_angular_acceleration_std: 0.0
+    sim:
+      # integrator sub-steps per control period [-]; range [1, 1000]; read by sim
+      substeps: 1
+      # wall time to wait for the four commands of a step before reporting a timeout [s]; range [0.01, inf]; read by sim
+      command_timeout_s: 2.0
+      # consecutive timeouts after which the simulator gives up and finishes with an error [-]; range [1, inf]; read by sim
+      max_timeouts: 3
+    gains:
+      paper:
+        # position P gain k_p [1/s]; range [0, inf]; read by controller
+        k_p: 1.0
+        # attitude P gain k_a [1/s]; range [0, inf]; read by controller
+        k_a: 1.0
+        # link direction P gain k_q [1/s]; range [0, inf]; read by agent
+        k_q: 10.0
+        # add the reference velocity to the AMFC-1 set-point (errata 12); read by controller
+        velocity_feedforward: false
+        # add the reference acceleration to X^d (errata 14); read by controller
+        acceleration_feedforward: false
+        # hold the reference start point for this long [s] (errata 12); range [0, inf]; read by controller
+        reference_hold_s: 0.0
+        # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
+        reference_blend_s: 0.0
+        amfc1:
+          # gains.paper.amfc1 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
+          q: [1.0, 1.0, 1.0]
+          # gains.paper.amfc1 (Lemma-1, diagonal of the 3x3 matrix) R; range [1e-12, inf]; read by controller
+          r: [1.0, 1.0, 1.0]
+          # gains.paper.amfc1 (Lemma-1, diagonal of the 3x3 matrix) gamma1; range [1e-12, inf]; read by controller
+          gamma1: [1000.0, 1000.0, 1000.0]
+          # gains.paper.amfc1 (Lemma-1, diagonal of the 3x3 matrix) gamma2; range [1e-12, inf]; read by controller
+          gamma2: [1000.0, 1000.0, 1000.0]
+          # gains.paper.amfc1 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by controller
+          beta1: 1.0
+          # gains.paper.amfc1 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
+          beta2: 1.0
+        amfc2:
+          # gains.paper.amfc2 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
+          q: [1.0, 1.0, 1.0]
+          # gains.paper.amfc2 (Lemma-1, diagonal of the 3x3 matrix) R; range [1e-12, inf]; read by controller
+          r: [1.0, 1.0, 1.0]
+          # gains.paper.amfc2 (Lemma-1, diagonal of the 3x3 matrix) gamma1; range [1e-12, inf]; read by controller
+          gamma1: [1000.0, 1000.0, 1000.0]
+          # gains.paper.amfc2 (Lemma-1, diagonal of the 3x3 matrix) gamma2; range [1e-12, inf]; read by controller
+          gamma2: [1000.0, 1000.0, 1000.0]
+          # gains.paper.amfc2 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by controller
+          beta1: 1.0
+          # gains.paper.amfc2 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
+          beta2: 0.001
+        amfc3:
+          # gains.paper.amfc3 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by agent
+          q: [1.0, 1.0, 1.0]
+          # gains.paper.amfc3 (Lemma-1, diagonal of the 3x3 matrix) R; range [1e-12, inf]; read by agent
+          r: [1.0, 1.0, 1.0]
+          # gains.paper.amfc3 (Lemma-1, diagonal of the 3x3 matrix) gamma1; range [1e-12, inf]; read by agent
+          gamma1: [0.01, 0.01, 0.01]
+          # gains.paper.amfc3 (Lemma-1, diagonal of the 3x3 matrix) gamma2; range [1e-12, inf]; read by agent
+          gamma2: [0.01, 0.01, 0.01]
+          # gains.paper.amfc3 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by agent
+          beta1: 1.0
+          # gains.paper.amfc3 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by agent
+          beta2: 1.0
+        amfc4:
+          # gains.paper.amfc4 (Lemma-1, diagonal of the 6x6 matrix) Q; range [1e-12, inf]; read by agent
+          q: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+          # gains.paper.amfc4 (Lemma-1, diagonal of the 6x6 matrix) R; range [1e-12, inf]; read by agent
+          r: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+          # gains.paper.amfc4 (Lemma-1, diagonal of the 6x6 matrix) gamma1; range [1e-12, inf]; read by agent
+          gamma1: [1.0, 1.0, 1.0, 1000.0, 1000.0, 1000.0]
+          # gains.paper.amfc4 (Lemma-1, diagonal of the 6x6 matrix) gamma2; range [1e-12, inf]; read by agent
+          gamma2: [1.0, 1.0, 1.0, 1000.0, 1000.0, 1000.0]
+          # gains.paper.amfc4 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by agent
+          beta1: 1.0
+          # gains.paper.amfc4 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by agent
+          beta2: 1.0
+      tracking:
+        # position P gain k_p [1/s]; range [0, inf]; read by controller
+        k_p: 1.0
+        # attitude P gain k_a [1/s]; range [0, inf]; read by controller
+        k_a: 1.0
+        # link direction P gain k_q [1/s]; range [0, inf]; read by agent
+        k_q: 10.0
+        # add the reference velocity to the AMFC-1 set-point (errata 12); read by controller
+        velocity_feedforward: true
+        # add the reference acceleration to X^d (errata 14); read by controller
+        acceleration_feedforward: true
+        # hold the reference start point for this long [s] (errata 12); range [0, inf]; read by controller
+        reference_hold_s: 2.0
+        # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
+        reference_blend_s: 6.0
+        amfc1:
+          # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
+          q: [1.0, 1.0, 1.0]
+          # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) R; range [1e-12, inf]; read by controller
+          r: [1.0, 1.0, 1.0]
+          # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) gamma1; range [1e-12, inf]; read by controller
+          gamma1: [1000.0, 1000.0, 1000.0]
+          # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) gamma2; range [1e-12, inf]; read by controller
+          gamma2: [1000.0, 1000.0, 1000.0]
+          # gains.tracking.amfc1 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by controller
+          beta1: 1.0
+          # gains.tracking.amfc1 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
+          beta2: 1.0
+        amfc2:
+          # gains.tracking.amfc2 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
+          q: [1.0, 1.0, 1.0]
+          # gains.tracking.amfc2 (Lemma-1, diagonal of the 3x3 matrix) R; range [1e-12, inf]; read by controller
+          r: [1.0, 1.0, 1.0]
+          # gains.tracking.amfc2 (Lemma-1, diagonal of the 3x3 matrix) gamma1; range [1e-12, inf]; read by controller
+          gamma1: [1000.0, 1000.0, 1000.0]
+          # gains.tracking.amfc2 (Lemma-1, diagonal of the 3x3 matrix) gamma2; range [1e-12, inf]; read by controller
+          gamma2: [1000.0, 1000.0, 1000.0]
+          # gains.tracking.amfc2 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by controller
+          beta1: 1.0
+          # gains.tracking.amfc2 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
+          beta2: 0.001
+        amfc3:
+          # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by agent
+          q: [1.0, 1.0, 1.0]
+          # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) R; range [1e-12, inf]; read by agent
+          r: [1.0, 1.0, 1.0]
+          # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) gamma1; range [1e-12, inf]; read by agent
+          gamma1: [0.01, 0.01, 0.01]
+          # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) gamma2; range [1e-12, inf]; read by agent
+          gamma2: [0.01, 0.01, 0.01]
+          # gains.tracking.amfc3 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by agent
+          beta1: 1.0
+          # gains.tracking.amfc3 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by agent
+          beta2: 1.0
+        amfc4:
+          # gains.tracking.amfc4 (Lemma-1, diagonal of the 6x6 matrix) Q; range [1e-12, inf]; read by agent
+          q: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+          # gains.tracking.amfc4 (Lemma-1, diagonal of the 6x6 matrix) R; range [1e-12, inf]; read by agent
+          r: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+          # gains.tracking.amfc4 (Lemma-1, diagonal of the 6x6 matrix) gamma1; range [1e-12, inf]; read by agent
+          gamma1: [1.0, 1.0, 1.0, 1000.0, 1000.0, 1000.0]
+          # gains.tracking.amfc4 (Lemma-1, diagonal of the 6x6 matrix) gamma2; range [1e-12, inf]; read by agent
+          gamma2: [1.0, 1.0, 1.0, 1000.0, 1000.0, 1000.0]
+          # gains.tracking.amfc4 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by agent
+          beta1: 1.0
+          # gains.tracking.amfc4 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by agent
+          beta2: 1.0

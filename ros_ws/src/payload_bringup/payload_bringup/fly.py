@@ -1,0 +1,130 @@
+"""``./fly``: fly the paper's scenario (or any other, through parameters) and report.
+
+Modes:
+
+- ``graph`` (default): the simulator, the payload controller, four drone agents and a
+  recorder as separate processes over DDS (loopback), in lockstep sim time; the bag is
+  recorded by the recorder node.
+- ``inprocess``: the same cores composed in one Python process (no DDS), same dataflow;
+  writes the same ground-truth topics to a bag, so both modes are analysed by one code path.
+- ``analyze BAG``: metrics, figures and a markdown report of a recorded bag.
+
+Exit codes: 0 success; 1 the flight failed (a node died, commands timed out, diverged);
+2 bad usage or parameters; 130 interrupted (Ctrl-C; the bag is closed and readable).
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import pathlib
+import sys
+
+EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def default_params_file() -> pathlib.Path:
+    """The installed (or source) ``payload_transport.yaml``."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = pathlib.Path(get_package_share_directory('payload_bringup'), 'config',
+                            'payload_transport.yaml')
+        if path.is_file():
+            return path
+    except (ImportError, LookupError, ValueError):
+        pass
+    return pathlib.Path(__file__).resolve().parents[1] / 'config' / 'payload_transport.yaml'
+
+
+def project_root() -> pathlib.Path:
+    import os
+    return pathlib.Path(os.environ.get('PAYLOAD_ROOT', pathlib.Path.cwd()))
+
+
+def _parse_set(items) -> dict:
+    out = {}
+    for item in items or ():
+        name, sep, text = item.partition('=')
+        if not sep:
+            raise ValueError(f'--set expects NAME=VALUE, got {item!r}')
+        import yaml
+        out[name.strip()] = yaml.safe_load(text)
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='fly',
+        description='Fly four quadrotors carrying one payload (graph over DDS, or in one '
+                    'process), record a rosbag2 MCAP bag and report metrics and figures. '
+                    '`fly analyze BAG` reports on a recorded bag.',
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--mode', choices=('graph', 'inprocess'), default='graph',
+                        help='graph: one process per node over DDS; inprocess: one process')
+    parser.add_argument('--duration', type=float, default=None, metavar='S',
+                        help='flight duration in sim seconds (default: duration_s of the '
+                             'parameter file, 60 s)')
+    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+                        help='ROS 2 parameter file overlaid on the default '
+                             'payload_transport.yaml (repeatable; later files win)')
+    parser.add_argument('--controller', choices=('paper', 'tracking'), default=None,
+                        help='controller configuration (default: the parameter file\'s)')
+    parser.add_argument('--seed', type=int, default=None, help='noise seed')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='override one parameter, e.g. --set payload.mass=7.0')
+    parser.add_argument('--bag', default=None, metavar='DIR',
+                        help='rosbag2 output folder (must not exist; default: a new folder '
+                             'under bags/)')
+    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--quiet', action='store_true', help='no progress bar')
+    return parser
+
+
+def resolve_params(args) -> dict:
+    from payload_common import params
+    overrides = _parse_set(args.set)
+    if args.duration is not None:
+        overrides['duration_s'] = args.duration
+    if args.controller is not None:
+        overrides['controller'] = args.controller
+    if args.seed is not None:
+        overrides['seed'] = args.seed
+    files = [default_params_file(), *args.params]
+    return params.load_files(files, overrides), files, overrides
+
+
+def default_bag_path(mode: str) -> pathlib.Path:
+    stamp = datetime.datetime.now().strftime('%Y%m%d_%H%M%S')
+    return project_root() / 'bags' / f'{mode}_{stamp}'
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] == 'analyze':
+        from payload_bringup import analyze
+        return analyze.main(argv[1:])
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        flat, files, overrides = resolve_params(args)
+    except ValueError as exc:
+        print(f'fly: error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    bag = pathlib.Path(args.bag) if args.bag else default_bag_path(args.mode)
+    if bag.exists():
+        print(f'fly: error: bag folder {bag} exists already', file=sys.stderr)
+        return EXIT_USAGE
+    bag.parent.mkdir(parents=True, exist_ok=True)
+    if args.mode == 'inprocess':
+        from payload_bringup import inprocess
+        code = inprocess.fly(flat, bag, progress=not args.quiet)
+    else:
+        from payload_bringup import graph
+        code = graph.fly(flat, files, overrides, bag, progress=not args.quiet)
+    if bag.exists() and code in (EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_INTERRUPTED):
+        from payload_bringup import analyze
+        analyze.report(bag, figures=not args.no_figures)
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

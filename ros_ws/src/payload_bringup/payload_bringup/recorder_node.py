@@ -1,0 +1,140 @@
+"""Record topics to a rosbag2 MCAP bag with rosbags (rosbag2 is not available as a wheel).
+
+Subscribes with ``raw=True`` (the serialized CDR bytes go to the bag untouched) to a fixed
+list of topics (the graph's contract, so nothing is missed at start-up) and, when
+``discover`` is true, to every other topic that appears. Bag timestamps are the node's clock,
+i.e. sim time with ``use_sim_time``.
+
+Durability of the bag: the MCAP chunk is closed and the file flushed every
+``flush_period_s`` of wall time, so a SIGKILL loses at most that much; SIGINT/SIGTERM close
+the bag properly (metadata.yaml written). With ``stop_on_finish`` the recorder ends by
+itself ``drain_s`` after the simulator reports ``finished`` on /sim/status.
+
+Parameters: bag_path (string, required), topics (string array, 'name:pkg/msg/Type'),
+discover (bool), flush_period_s, drain_s, stop_on_finish.
+QoS: RELIABLE, KEEP_LAST 1000 (TRANSIENT_LOCAL for /tf_static).
+"""
+import importlib
+import pathlib
+import time
+
+from payload_bringup import bagio
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                        reliability=ReliabilityPolicy.RELIABLE)
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def msg_class(type_name: str):
+    """'pkg/msg/Name' -> the rclpy message class."""
+    pkg, kind, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+class RecorderNode(Node):
+    """Record topics to MCAP (see module doc)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('recorder', **kwargs)
+        bag_path = self.declare_parameter('bag_path', '').value
+        topics = self.declare_parameter('topics', ['/clock:rosgraph_msgs/msg/Clock']).value
+        self._discover = self.declare_parameter('discover', True).value
+        self._flush_period_s = self.declare_parameter('flush_period_s', 0.5).value
+        self._drain_s = self.declare_parameter('drain_s', 1.0).value
+        self._stop_on_finish = self.declare_parameter('stop_on_finish', True).value
+        if not bag_path:
+            raise ValueError('parameter bag_path is required (a directory that does not exist)')
+        if pathlib.Path(bag_path).exists():
+            raise ValueError(f'bag_path {bag_path} exists already: rosbag2 bags are new folders')
+        self._store = bagio.typestore()
+        self._writer = Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer.open()
+        self._connections = {}
+        self._subs = {}
+        self.count = 0
+        self.finished_at = None
+        for entry in topics:
+            name, _, type_name = entry.partition(':')
+            self._add_topic(name, type_name)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._last_flush = time.monotonic()
+        self.create_timer(0.2, self._on_timer, clock=steady)
+
+    def _add_topic(self, name: str, type_name: str) -> None:
+        if name in self._subs:
+            return
+        try:
+            cls = msg_class(type_name)
+            conn = self._writer.add_connection(name, type_name, typestore=self._store)
+        except (ImportError, AttributeError, ValueError, KeyError) as exc:
+            self.get_logger().warning(f'not recording {name} ({type_name}): {exc}')
+            self._subs[name] = None
+            return
+        qos = LATCHED_QOS if name == '/tf_static' else RECORD_QOS
+        self._connections[name] = conn
+        self._subs[name] = self.create_subscription(
+            cls, name, lambda data, c=conn, n=name: self._on_message(c, n, data), qos, raw=True)
+
+    def _on_message(self, conn, name: str, data: bytes) -> None:
+        self._writer.write(conn, self.get_clock().now().nanoseconds, data)
+        self.count += 1
+        if name == '/sim/status' and self._stop_on_finish and self.finished_at is None:
+            msg = self._store.deserialize_cdr(data, 'payload_msgs/msg/SimStatus')
+            if msg.finished:
+                self.finished_at = time.monotonic()
+
+    def _on_timer(self) -> None:
+        if self._discover:
+            for name, types in self.get_topic_names_and_types():
+                if name not in self._subs and types:
+                    self._add_topic(name, types[0])
+        now = time.monotonic()
+        if now - self._last_flush >= self._flush_period_s:
+            self.flush()
+            self._last_flush = now
+        if self.finished_at is not None and now - self.finished_at >= self._drain_s:
+            self.get_logger().info(f'simulation finished; {self.count} messages recorded')
+            raise SystemExit(0)
+
+    def flush(self) -> None:
+        """Close the pending MCAP chunk and flush the file (bounded loss on SIGKILL)."""
+        storage = self._writer.storage
+        if storage is not None and storage.chunk.bio.tell():
+            storage.close_chunk()
+        if storage is not None and storage.bio is not None:
+            storage.bio.flush()
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = RecorderNode()
+    except ValueError as exc:
+        rclpy.logging.get_logger('recorder').fatal(str(exc))
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    code = 0
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SystemExit as exc:
+        code = exc.code or 0
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(code)

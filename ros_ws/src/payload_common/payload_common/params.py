@@ -1,0 +1,331 @@
+"""The project's parameters: one schema, one YAML file, read the same way by every mode.
+
+Every parameter of the scenario and the controllers is declared once here, in
+:data:`SCHEMA`, with its default (the paper's value), unit, allowed range, whether it is a
+physical constant (read-only in the nodes) and which roles may read it:
+
+- ``sim``: the simulator (the only role that knows the drones' mass and inertia),
+- ``controller``: the payload controller (knows the payload's mass, inertia, geometry),
+- ``agent``: a drone agent (onboard information only: no drone mass or inertia).
+
+The YAML file (``payload_bringup/config/payload_transport.yaml``) is a ROS 2 parameter file
+(``/**: ros__parameters:`` with nested groups); nested keys become dotted parameter names
+(``payload.mass``), exactly as rclpy reads them. :func:`load_files` reads such files for the
+in-process mode and the tests; the nodes get the same values through ``--params-file``.
+
+Controller gains exist twice, as ``gains.paper.*`` and ``gains.tracking.*``; the string
+parameter ``controller`` selects one. :func:`gains_view` returns the selected group with the
+prefix removed.
+
+No ROS import here (``ros_params.py`` does the rclpy side).
+"""
+from __future__ import annotations
+
+import math
+import pathlib
+from dataclasses import dataclass
+
+import yaml
+
+SIM, CTRL, AGENT = 'sim', 'controller', 'agent'
+ALL = (SIM, CTRL, AGENT)
+CONTROLLERS = ('paper', 'tracking')
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: dotted name, default, description (with unit), range, roles."""
+
+    name: str
+    default: object
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    read_only: bool = False
+    roles: tuple = ALL
+
+    def check(self, value) -> object:
+        """Return ``value`` converted to the default's type; raise ValueError when invalid."""
+        d = self.default
+        try:
+            if isinstance(d, bool):
+                if not isinstance(value, bool):
+                    raise TypeError
+                return value
+            if isinstance(d, int):
+                if isinstance(value, bool) or not float(value).is_integer():
+                    raise TypeError
+                v = int(value)
+            elif isinstance(d, float):
+                v = float(value)
+            elif isinstance(d, str):
+                if not isinstance(value, str):
+                    raise TypeError
+                v = value
+            else:
+                v = [float(x) for x in value]
+                if len(d) and len(v) != len(d):
+                    raise ValueError(f'parameter {self.name!r} must have {len(d)} elements '
+                                     f'({self.description}), got {len(v)}')
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, ValueError) and 'elements' in str(exc):
+                raise
+            raise ValueError(f'parameter {self.name!r} must be {type(d).__name__} '
+                             f'({self.description}), got {value!r}') from None
+        values = v if isinstance(v, list) else [v] if isinstance(v, (int, float)) else []
+        for x in values:
+            if not math.isfinite(x):
+                raise ValueError(f'parameter {self.name!r} must be finite, got {value!r}')
+            if (self.lo is not None and x < self.lo) or (self.hi is not None and x > self.hi):
+                raise ValueError(f'parameter {self.name!r} = {value!r} is out of its allowed '
+                                 f'range {self.range_text()} ({self.description})')
+        if isinstance(d, str) and self.name == 'controller' and v not in CONTROLLERS:
+            raise ValueError(f'parameter controller must be one of {CONTROLLERS}, got {v!r}')
+        return v
+
+    def range_text(self) -> str:
+        lo = '-inf' if self.lo is None else f'{self.lo:g}'
+        hi = 'inf' if self.hi is None else f'{self.hi:g}'
+        return f'[{lo}, {hi}]'
+
+
+def _amfc(prefix: str, n: int, q, r, gamma1, gamma2, beta1, beta2, roles) -> list:
+    text = f'{prefix} (Lemma-1, diagonal of the {n}x{n} matrix)'
+    return [
+        ParamSpec(f'{prefix}.q', [float(v) for v in q], f'{text} Q', 1e-12, None, roles=roles),
+        ParamSpec(f'{prefix}.r', [float(v) for v in r], f'{text} R', 1e-12, None, roles=roles),
+        ParamSpec(f'{prefix}.gamma1', [float(v) for v in gamma1], f'{text} gamma1', 1e-12, None,
+                  roles=roles),
+        ParamSpec(f'{prefix}.gamma2', [float(v) for v in gamma2], f'{text} gamma2', 1e-12, None,
+                  roles=roles),
+        ParamSpec(f'{prefix}.beta1', float(beta1), f'{prefix} beta1 (leakage of g_hat) [-]',
+                  1e-12, None, roles=roles),
+        ParamSpec(f'{prefix}.beta2', float(beta2), f'{prefix} beta2 (leakage of A_hat) [-]',
+                  1e-12, None, roles=roles),
+    ]
+
+
+def _gains(name: str, tracking: bool) -> list:
+    g = f'gains.{name}'
+    specs = [
+        ParamSpec(f'{g}.k_p', 1.0, 'position P gain k_p [1/s]', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.k_a', 1.0, 'attitude P gain k_a [1/s]', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.k_q', 10.0, 'link direction P gain k_q [1/s]', 0.0, None,
+                  roles=(AGENT,)),
+        ParamSpec(f'{g}.velocity_feedforward', tracking,
+                  'add the reference velocity to the AMFC-1 set-point (errata 12)',
+                  roles=(CTRL,)),
+        ParamSpec(f'{g}.acceleration_feedforward', tracking,
+                  'add the reference acceleration to X^d (errata 14)', roles=(CTRL,)),
+        ParamSpec(f'{g}.reference_hold_s', 2.0 if tracking else 0.0,
+                  'hold the reference start point for this long [s] (errata 12)', 0.0, None,
+                  roles=(CTRL,)),
+        ParamSpec(f'{g}.reference_blend_s', 6.0 if tracking else 0.0,
+                  'smooth (C2) start: blend from the hold point into the trajectory over '
+                  'this long [s]; 0 starts on the trajectory', 0.0, None, roles=(CTRL,)),
+    ]
+    specs += _amfc(f'{g}.amfc1', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1.0, (CTRL,))
+    specs += _amfc(f'{g}.amfc2', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1e-3, (CTRL,))
+    specs += _amfc(f'{g}.amfc3', 3, [1] * 3, [1] * 3, [0.01] * 3, [0.01] * 3, 1.0, 1.0,
+                   (AGENT,))
+    specs += _amfc(f'{g}.amfc4', 6, [1] * 6, [1] * 6, [1, 1, 1, 1e3, 1e3, 1e3],
+                   [1, 1, 1, 1e3, 1e3, 1e3], 1.0, 1.0, (AGENT,))
+    return specs
+
+
+SCHEMA_LIST = [
+    # Run
+    ParamSpec('rate_hz', 200.0, 'control rate of the lockstep graph [Hz]', 1.0, 5000.0,
+              read_only=True),
+    ParamSpec('duration_s', 60.0, 'flight duration [s] (sim time)', 0.0, None, roles=(SIM,)),
+    ParamSpec('seed', 0, 'seed of the one noise generator of the simulator', 0, None,
+              roles=(SIM,)),
+    ParamSpec('controller', 'tracking', 'controller configuration: paper | tracking',
+              roles=(CTRL, AGENT)),
+    # Physics (the simulator's truth; the controller is told the payload's values)
+    ParamSpec('gravity', 9.81, 'gravity g_e [m/s^2] (NED: +z is down)', 0.0, None,
+              read_only=True),
+    ParamSpec('payload.mass', 5.0, 'payload mass m_o [kg]', 1e-6, None, read_only=True,
+              roles=(SIM, CTRL)),
+    ParamSpec('payload.inertia_diag', [0.83, 0.83, 0.83],
+              'payload inertia J_o diagonal in payload_frd [kg m^2]', 1e-9, None,
+              read_only=True, roles=(SIM, CTRL)),
+    ParamSpec('payload.joint_offset_x', 1.0, 'd1: joints of links 1, 2 at [+-d1, 0, 0] in '
+              'payload_frd [m]', 1e-6, None, read_only=True),
+    ParamSpec('payload.joint_offset_y', 1.0, 'd2: joints of links 3, 4 at [0, +-d2, 0] in '
+              'payload_frd [m]', 1e-6, None, read_only=True),
+    ParamSpec('link.length', 2.0, 'length l of every rigid link [m]', 1e-6, None,
+              read_only=True),
+    ParamSpec('drones.mass', [1.0, 1.0, 1.0, 1.0], 'mass m_i of drones 1..4 [kg] (sim only)',
+              1e-6, None, read_only=True, roles=(SIM,)),
+    ParamSpec('drones.inertia_diag', [0.08, 0.08, 0.14],
+              'drone inertia J_i diagonal in base_link_frd [kg m^2] (sim only)', 1e-9, None,
+              read_only=True, roles=(SIM,)),
+    ParamSpec('drones.inertia_scale', [1.0, 1.0, 1.0, 1.0],
+              'per-drone factor on drones.inertia_diag [-] (sim only)', 1e-6, None,
+              read_only=True, roles=(SIM,)),
+    # Formation (Lemma-3, Remark 2)
+    ParamSpec('formation.r_x', 3.0, 'desired x-distance r_x^d of drones 1-2 in payload_frd [m]',
+              1e-6, None, roles=(CTRL,)),
+    ParamSpec('formation.r_y', 3.0, 'desired y-distance r_y^d of drones 3-4 in payload_frd [m]',
+              1e-6, None, roles=(CTRL,)),
+    # Reference trajectory of the payload, world_ned: per axis a sum of sinusoids
+    # offset + sum_j amplitude_j sin(omega_j t + phase_j), after a hold and a smooth start.
+    ParamSpec('reference.x.amplitude', [1.2], 'x: sinusoid amplitudes [m]', roles=(CTRL,)),
+    ParamSpec('reference.x.omega', [0.2 * math.pi], 'x: angular frequencies [rad/s]',
+              roles=(CTRL,)),
+    ParamSpec('reference.x.phase', [0.0], 'x: phases [rad]', roles=(CTRL,)),
+    ParamSpec('reference.x.offset', 0.0, 'x: offset [m]', roles=(CTRL,)),
+    ParamSpec('reference.y.amplitude', [4.2], 'y: sinusoid amplitudes [m]', roles=(CTRL,)),
+    ParamSpec('reference.y.omega', [0.1 * math.pi], 'y: angular frequencies [rad/s]',
+              roles=(CTRL,)),
+    ParamSpec('reference.y.phase', [0.5 * math.pi], 'y: phases [rad] (cos = sin + pi/2)',
+              roles=(CTRL,)),
+    ParamSpec('reference.y.offset', 0.0, 'y: offset [m]', roles=(CTRL,)),
+    ParamSpec('reference.z.amplitude', [0.0], 'z: sinusoid amplitudes [m]', roles=(CTRL,)),
+    ParamSpec('reference.z.omega', [0.0], 'z: angular frequencies [rad/s]', roles=(CTRL,)),
+    ParamSpec('reference.z.phase', [0.0], 'z: phases [rad]', roles=(CTRL,)),
+    ParamSpec('reference.z.offset', -0.5, 'z: offset [m] (NED: negative is up)',
+              roles=(CTRL,)),
+    ParamSpec('reference.yaw', 0.0, 'desired payload yaw [rad] (roll, pitch are zero)',
+              roles=(CTRL,)),
+    # Initial condition (the simulator starts at rest in the desired formation here)
+    ParamSpec('initial.position', [0.0, 4.2, -0.5], 'initial payload position, world_ned [m]',
+              roles=(SIM,)),
+    # Sensors (Sec. IV; errata 11: sigma is a standard deviation per axis)
+    ParamSpec('noise.rel_position_std', 0.01, 'relative position noise std per axis [m]',
+              0.0, None),
+    ParamSpec('noise.rel_acceleration_std', 0.01,
+              'relative acceleration noise std per axis [m/s^2]', 0.0, None),
+    ParamSpec('noise.payload_position_std', 0.0, 'payload position noise std [m]', 0.0, None,
+              roles=(SIM,)),
+    ParamSpec('noise.payload_velocity_std', 0.0, 'payload velocity noise std [m/s]', 0.0, None,
+              roles=(SIM,)),
+    ParamSpec('noise.payload_angular_velocity_std', 0.0,
+              'payload angular velocity noise std [rad/s]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.payload_angular_acceleration_std', 0.0,
+              'payload angular acceleration noise std [rad/s^2]', 0.0, None, roles=(SIM,)),
+    # Simulator
+    ParamSpec('sim.substeps', 1, 'integrator sub-steps per control period [-]', 1, 1000,
+              roles=(SIM,)),
+    ParamSpec('sim.command_timeout_s', 2.0, 'wall time to wait for the four commands of a '
+              'step before reporting a timeout [s]', 0.01, None, roles=(SIM,)),
+    ParamSpec('sim.max_timeouts', 3, 'consecutive timeouts after which the simulator gives '
+              'up and finishes with an error [-]', 1, None, roles=(SIM,)),
+] + _gains('paper', False) + _gains('tracking', True)
+
+SCHEMA = {spec.name: spec for spec in SCHEMA_LIST}
+
+
+def specs_for(role: str) -> list:
+    """The parameters a role may read."""
+    if role not in ALL:
+        raise ValueError(f'unknown role {role!r}, expected one of {ALL}')
+    return [s for s in SCHEMA_LIST if role in s.roles]
+
+
+def defaults(role: str | None = None) -> dict:
+    """``{name: default}`` for a role (or all parameters)."""
+    specs = SCHEMA_LIST if role is None else specs_for(role)
+    return {s.name: s.default for s in specs}
+
+
+def _flatten(tree: dict, prefix: str = '') -> dict:
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def read_param_file(path: str | pathlib.Path, node_names=('/**',)) -> dict:
+    """Flat ``{dotted name: value}`` of a ROS 2 parameter file's matching sections."""
+    path = pathlib.Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'cannot read parameter file {path}: {exc}') from None
+    flat = {}
+    for section, body in doc.items():
+        if section in node_names or section.lstrip('/') in node_names:
+            if not isinstance(body, dict) or 'ros__parameters' not in body:
+                raise ValueError(f'{path}: section {section!r} has no ros__parameters')
+            flat.update(_flatten(body['ros__parameters']))
+    return flat
+
+
+def resolve(values: dict, role: str | None = None, strict: bool = True) -> dict:
+    """Defaults overlaid with ``values``, each checked against :data:`SCHEMA`.
+
+    Unknown names raise ValueError (a typo must not be ignored) when ``strict``.
+    """
+    out = defaults(role)
+    for name, value in values.items():
+        spec = SCHEMA.get(name)
+        if spec is None:
+            if strict:
+                raise ValueError(f'unknown parameter {name!r} (see payload_common.params)')
+            continue
+        if role is not None and role not in spec.roles:
+            continue
+        out[name] = spec.check(value)
+    return out
+
+
+def load_files(paths, overrides: dict | None = None, role: str | None = None) -> dict:
+    """Read parameter files in order (later ones overlay), then ``overrides``; check all."""
+    values = {}
+    for path in paths:
+        values.update(read_param_file(path))
+    values.update(overrides or {})
+    return resolve(values, role)
+
+
+def gains_view(flat: dict) -> dict:
+    """The selected controller's gains, ``gains.<controller>.`` stripped from the names."""
+    prefix = f'gains.{flat["controller"]}.'
+    return {k[len(prefix):]: v for k, v in flat.items() if k.startswith(prefix)}
+
+
+def _yaml_value(value) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, str):
+        return f"'{value}'"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
+    return '[' + ', '.join(repr(float(v)) for v in value) + ']'
+
+
+def schema_yaml() -> str:
+    """The default parameter file, generated from :data:`SCHEMA` (one source of defaults).
+
+    ``payload_bringup/config/payload_transport.yaml`` is this text; a test keeps them equal.
+    """
+    lines = ['# Parameters of the cooperative payload transport (ROS 2 parameter file).',
+             '# Generated from payload_common/params.py by tools/gen_params_yaml.py: edit the',
+             '# schema there, not this file. Read by every node (--params-file) and by',
+             '# ./fly --mode inprocess. Units and ranges are in the comments.',
+             '/**:', '  ros__parameters:']
+    opened: list = []
+    for spec in SCHEMA_LIST:
+        parts = spec.name.split('.')
+        groups, leaf = parts[:-1], parts[-1]
+        common = 0
+        while common < min(len(opened), len(groups)) and opened[common] == groups[common]:
+            common += 1
+        for depth in range(common, len(groups)):
+            lines.append('    ' + '  ' * depth + f'{groups[depth]}:')
+        opened = groups
+        indent = '    ' + '  ' * len(groups)
+        rng = '' if spec.lo is None and spec.hi is None else f'; range {spec.range_text()}'
+        ro = '; read-only' if spec.read_only else ''
+        roles = ','.join(spec.roles)
+        lines.append(f'{indent}# {spec.description}{rng}{ro}; read by {roles}')
+        lines.append(f'{indent}{leaf}: {_yaml_value(spec.default)}')
+    return '\n'.join(lines) + '\n'
