@@ -97,7 +97,10 @@ class LinkKfConfig:
     sigma_acc_model : float
         Extra process-noise std dev [m/s^2] for unmodelled input error (>= 0; default 0).
     sigma_rate_init : float
-        Initial std dev of ``dq`` [1/s] (the first measurement gives ``q`` only).
+        Initial std dev of ``dq`` [1/s] (the first measurement gives ``q`` only). Small by
+        default: the system starts near rest, and a large value lets the first measurement
+        differences (noise ``~ sqrt(2) sigma_pos / (l dt)``, 1.4 1/s at 5 ms) into
+        ``dq_hat``; in closed loop on a link plant 1.0 made AMFC-4 diverge within 20 ms.
     skew_rho : (3, 3) array
         Derived, ``rho_i^x`` (not an init argument).
     """
@@ -107,7 +110,7 @@ class LinkKfConfig:
     sigma_pos: float = 0.01
     sigma_acc: float = 0.01
     sigma_acc_model: float = 0.0
-    sigma_rate_init: float = 1.0
+    sigma_rate_init: float = 0.05
     skew_rho: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):

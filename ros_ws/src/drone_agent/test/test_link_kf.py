@@ -80,7 +80,7 @@ def test_first_call_initialises_from_measurement():
     np.testing.assert_allclose(st.q, _q(0.0), atol=1e-14)
     np.testing.assert_array_equal(st.dq, np.zeros(3))
     assert st.p_qq == pytest.approx((0.01 / L) ** 2)
-    assert st.p_dd == pytest.approx(1.0)
+    assert st.p_dd == pytest.approx(0.05 ** 2)
     np.testing.assert_allclose(np.linalg.norm(est.q_unit), 1.0, atol=1e-14)
 
 

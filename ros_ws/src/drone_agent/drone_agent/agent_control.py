@@ -1,0 +1,548 @@
+"""Onboard control law of one drone: link loop, AMFC-3, eq. (4)-(5), AMFC-4 (paper Fig. 2).
+
+Everything here uses only what drone ``i`` has onboard: its relative position / acceleration
+to the payload, what the payload transmits (``R_o``, ``w_o``, ``dw_o``), its own IMU
+(``R_world_drone``, body rates) and its link set-point ``(q_i^d, dq_i^d, f_i^d)`` from the
+payload controller. No drone mass or inertia, no other drone, no absolute drone position.
+
+Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = I - q q^T``):
+
+1. Link observer (Lemma-4, :mod:`drone_agent.link_kf`): ``q_hat``, ``dq_hat``, used
+   renormalised: ``q`` and ``dq = P_q dq_hat``.
+2. Link loop (Prop.-4, gain ``k_q``): ``dq_ref = P_q (dq_des + k_q (q_des - q))``. The
+   projection keeps the reference tangent to the sphere (``q . dq = 0``): the component along
+   ``q`` cannot be produced by ``u_perp`` and would only wind up the AMFC-3 integrators.
+3. AMFC-3 (Lemma-1, ``n = 3``, ``x = dq``, ``x_d = dq_ref``) gives ``N_i``. Errata 5: the
+   corrected eq. (1) gives ``ddq = (1/l) P_q (ddp_joint - G) - u_perp / (m l) - |w|^2 q``,
+   so with the model-free ``B = +I`` the output enters as ``u_perp = -P_q N_i``.
+4. Parallel force. The link pulls the payload with ``mu_i = -f_i q_i`` (Def.-2); the drone's
+   force along the link is ``q^T u`` and the tension is ``f_i = -q^T u + m_i q^T (ddp_i - G)``
+   (drone Newton law with the link force ``+f_i q_i`` on the drone), so a tension ``f_i^d``
+   needs ``u_par = -f_i^d q`` (the drone weight is not known onboard: the payload controller's
+   integral action takes it up, errata 13). ``u_par_mode='projected'`` (default) uses the
+   component of the desired link force along the actual link, ``u_par = q q^T mu_i^d =
+   -f_i^d (q . q_des) q`` (as refs [8], [9]; ``q . q_des`` clipped at 0 so the drone never
+   pushes); ``'along_link'`` uses ``-f_i^d q``.
+5. Eq. (4) ``u = u_par + u_perp``; ``T = |u|``. Eq. (5) with errata 2, the exact inverse of
+   ``u = -T R(phi, theta, 0) e3 = -T [c_phi s_theta, -s_phi, c_phi c_theta]``:
+   ``phi_d = arcsin(u(2) / T)``, ``theta_d = atan2(-u(1), -u(3))`` (= ``arctan(u(1)/u(3))``
+   for ``u(3) < 0``, i.e. thrust up in NED), ``psi_d = 0``.
+6. AMFC-4 (errata 8): one six-channel AMFC on ``x = [Phi; Omega]``,
+   ``x_d = [Phi_d; u4(1:3)]``, ``tau = u4(4:6)`` with diagonal gains. Being diagonal it is
+   exactly two three-channel AMFCs run in sequence (angles, then rates with the angle
+   output as the body-rate reference, same step); ``cfg.amfc4`` holds the six-channel gains
+   and is split once at construction.
+
+The thrust ``T`` [N] is applied by the vehicle along its *actual* body ``-z`` axis; the
+torque ``tau`` [N m] is in ``drone_<i>/base_link_frd``.
+
+Feed-forward ``dx_d`` (errata 9; Lemma-1 needs it, the paper does not say where it comes
+from). Each AMFC has its own :class:`FeedForwardConfig`:
+
+* ``'analytic'`` (AMFC-3 only, default there): the time derivative of step 2 with
+  ``d(dq_des)/dt = 0``: ``d/dt dq_ref = -(dq (q.w) + q (dq.w)) + k_q P_q (dq_des - dq)``,
+  ``w = dq_des + k_q (q_des - q)``. It is built from the filter's smooth ``dq``, so it adds
+  the ``k_q`` rate damping of the link without differentiating noise.
+* ``'levant'``: first-order super-twisting (Levant) differentiator, ``s = z0 - f``,
+  ``v = z1 - k1 |s|^1/2 sat(s/eps)``, ``dz0 = v``, ``dz1 = -k2 sat(s/eps)``, output ``v``
+  (explicit Euler); the authors' constants ``k1 = 10``, ``k2 = 1``, ``eps = 0.01``.
+  Default for the AMFC-4 angle channels (``dPhi_d/dt``), which the attitude loop needs to
+  keep up with the links (inverted-pendulum-like, ``sqrt(g/l) ~ 2.2 rad/s``).
+* ``'filtered'``: dirty derivative of the first-order low-pass ``z0`` (time constant
+  ``tau``, exact step ``z0 <- f + (z0 - f) exp(-dt/tau)``); the output
+  ``(f - z0) (1 - exp(-dt/tau)) / dt`` (-> ``(f - z0) / tau`` as ``dt -> 0``) is exact on
+  ramps.
+* ``'none'``: zero. Default for the AMFC-4 rate channels: differentiating the rate
+  reference (itself built from estimates) makes the torques chatter; that loop is fast
+  anyway (small inertia, ``gamma = 1e3``).
+
+The differentiators start at the first sample (zero output on the first call).
+"""
+from dataclasses import dataclass, field
+import math
+
+from drone_agent import link_kf
+import numpy as np
+from payload_common import amfc
+from payload_common.so3 import rot_to_euler_zyx
+
+FF_MODES = ('none', 'analytic', 'levant', 'filtered')
+U_PAR_MODES = ('projected', 'along_link')
+THRUST_EPS = 1e-9  # [N] below this |u| the direction of eq. (5) is undefined: Phi_d = 0
+
+
+def _positive(name: str, value) -> float:
+    try:
+        val = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a positive finite float, got {value!r}') from None
+    if not math.isfinite(val) or val <= 0.0:
+        raise ValueError(f'{name} must be a positive finite float, got {value!r}')
+    return val
+
+
+def _array(name: str, value, shape: tuple) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a float array of shape {shape}') from None
+    if arr.shape != shape:
+        raise ValueError(f'{name} must have shape {shape}, got {arr.shape}')
+    if not math.isfinite(float(arr.sum())):
+        raise ValueError(f'{name} must be finite, got {arr}')
+    return arr
+
+
+def _default_amfc3() -> amfc.AmfcConfig:
+    """Table I, AMFC-3: Q = R = I3, gamma1 = gamma2 = 0.01 I3, beta1 = beta2 = 1."""
+    return amfc.AmfcConfig.uniform(3, q=1.0, r=1.0, gamma1=0.01, gamma2=0.01,
+                                   beta1=1.0, beta2=1.0)
+
+
+def _default_amfc4() -> amfc.AmfcConfig:
+    """Table I / errata 8, AMFC-4: Q = R = I6, gamma = diag(1, 1, 1, 1e3, 1e3, 1e3)."""
+    gamma = np.array([1.0, 1.0, 1.0, 1e3, 1e3, 1e3])
+    return amfc.AmfcConfig(n=6, q=np.ones(6), r=np.ones(6), gamma1=gamma, gamma2=gamma,
+                           beta1=1.0, beta2=1.0)
+
+
+def _sub_amfc(cfg: amfc.AmfcConfig, sl: slice) -> amfc.AmfcConfig:
+    return amfc.AmfcConfig(n=3, q=cfg.q[sl], r=cfg.r[sl], gamma1=cfg.gamma1[sl],
+                           gamma2=cfg.gamma2[sl], beta1=cfg.beta1, beta2=cfg.beta2)
+
+
+@dataclass(frozen=True)
+class FeedForwardConfig:
+    """How the reference derivative ``dx_d`` of one AMFC is obtained (module doc).
+
+    Attributes
+    ----------
+    mode : str
+        ``'none'``, ``'analytic'`` (AMFC-3 only), ``'levant'`` or ``'filtered'``.
+    k1 : float
+        Levant square-root gain [unit^1/2 / s].
+    k2 : float
+        Levant integral gain [unit / s^2].
+    eps : float
+        Levant boundary layer of ``sign`` [unit of the signal].
+    tau : float
+        Time constant of the filtered derivative [s].
+    """
+
+    mode: str = 'levant'
+    k1: float = 10.0
+    k2: float = 1.0
+    eps: float = 0.01
+    tau: float = 0.02
+
+    def __post_init__(self):
+        if self.mode not in FF_MODES:
+            raise ValueError(f'mode must be one of {FF_MODES}, got {self.mode!r}')
+        for name in ('k1', 'k2', 'eps', 'tau'):
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """Configuration of one drone agent.
+
+    Attributes
+    ----------
+    kf : link_kf.LinkKfConfig
+        Link observer, including this drone's ``link_length`` [m] and joint offset
+        ``rho_payload`` (``payload_frd``, [m]) (Lemma-4).
+    k_q : float
+        Link attitude gain [1/s] (Table I: 10).
+    amfc3 : amfc.AmfcConfig
+        AMFC-3 gains, ``n = 3`` (Table I).
+    amfc4 : amfc.AmfcConfig
+        AMFC-4 gains, ``n = 6`` on ``[Phi; Omega]`` (Table I, errata 8).
+    ff3, ff4_angle, ff4_rate : FeedForwardConfig
+        ``dx_d`` of AMFC-3, of the AMFC-4 angle channels and of its rate channels.
+    u_par_mode : str
+        ``'projected'`` or ``'along_link'`` (module doc, step 4).
+    amfc4_angle, amfc4_rate : amfc.AmfcConfig
+        Derived (not init arguments): the two diagonal halves of ``amfc4``.
+    """
+
+    kf: link_kf.LinkKfConfig = field(default_factory=link_kf.LinkKfConfig)
+    k_q: float = 10.0
+    amfc3: amfc.AmfcConfig = field(default_factory=_default_amfc3)
+    amfc4: amfc.AmfcConfig = field(default_factory=_default_amfc4)
+    ff3: FeedForwardConfig = field(default_factory=lambda: FeedForwardConfig(mode='analytic'))
+    ff4_angle: FeedForwardConfig = field(
+        default_factory=lambda: FeedForwardConfig(mode='levant'))
+    ff4_rate: FeedForwardConfig = field(default_factory=lambda: FeedForwardConfig(mode='none'))
+    u_par_mode: str = 'projected'
+    amfc4_angle: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
+    amfc4_rate: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if not isinstance(self.kf, link_kf.LinkKfConfig):
+            raise ValueError(f'kf must be a LinkKfConfig, got {type(self.kf).__name__}')
+        object.__setattr__(self, 'k_q', _positive('k_q', self.k_q))
+        for name, n in (('amfc3', 3), ('amfc4', 6)):
+            val = getattr(self, name)
+            if not isinstance(val, amfc.AmfcConfig) or val.n != n:
+                raise ValueError(f'{name} must be an AmfcConfig with n = {n}, got {val!r}')
+        for name in ('ff3', 'ff4_angle', 'ff4_rate'):
+            val = getattr(self, name)
+            if not isinstance(val, FeedForwardConfig):
+                raise ValueError(f'{name} must be a FeedForwardConfig, got {val!r}')
+            if name != 'ff3' and val.mode == 'analytic':
+                raise ValueError(f"{name}.mode 'analytic' exists only for ff3")
+        if self.u_par_mode not in U_PAR_MODES:
+            raise ValueError(f'u_par_mode must be one of {U_PAR_MODES}, '
+                             f'got {self.u_par_mode!r}')
+        object.__setattr__(self, 'amfc4_angle', _sub_amfc(self.amfc4, slice(0, 3)))
+        object.__setattr__(self, 'amfc4_rate', _sub_amfc(self.amfc4, slice(3, 6)))
+
+    @property
+    def link_length(self) -> float:
+        """``l`` [m] (from ``kf``)."""
+        return self.kf.link_length
+
+    @property
+    def rho_payload(self) -> np.ndarray:
+        """``rho_i`` of this drone, ``payload_frd`` [m] (from ``kf``)."""
+        return self.kf.rho_payload
+
+
+@dataclass(frozen=True)
+class DiffState:
+    """State of one three-channel differentiator.
+
+    Attributes
+    ----------
+    z0 : (3,) array
+        Tracked signal (Levant) or low-passed signal (filtered).
+    z1 : (3,) array
+        Derivative estimate (Levant only).
+    initialized : bool
+        False until the first sample.
+    """
+
+    z0: np.ndarray
+    z1: np.ndarray
+    initialized: bool
+
+
+@dataclass(frozen=True)
+class AgentState:
+    """State of one drone agent (immutable).
+
+    Attributes
+    ----------
+    kf : link_kf.LinkKfState
+    amfc3 : amfc.AmfcState
+        ``n = 3``.
+    amfc4_angle, amfc4_rate : amfc.AmfcState
+        The angle and rate halves of the six-channel AMFC-4 state (``n = 3`` each).
+    ff3, ff4_angle, ff4_rate : DiffState
+    """
+
+    kf: link_kf.LinkKfState
+    amfc3: amfc.AmfcState
+    amfc4_angle: amfc.AmfcState
+    amfc4_rate: amfc.AmfcState
+    ff3: DiffState
+    ff4_angle: DiffState
+    ff4_rate: DiffState
+
+
+_INPUT_SHAPES = (
+    ('rel_pos_world', (3,)), ('rel_acc_world', (3,)), ('R_world_payload', (3, 3)),
+    ('omega_payload_frd', (3,)), ('domega_payload_frd', (3,)), ('R_world_drone', (3, 3)),
+    ('omega_drone_frd', (3,)), ('q_des_world', (3,)), ('dq_des_world', (3,)),
+)
+
+
+@dataclass(frozen=True)
+class AgentInputs:
+    """Onboard data of one drone for one control step.
+
+    Attributes
+    ----------
+    rel_pos_world : (3,) array
+        ``p_i - p_o``, ``world_ned`` [m] (relative measurement, noisy).
+    rel_acc_world : (3,) array
+        ``ddp_i - ddp_o``, ``world_ned`` [m/s^2] (relative measurement, noisy).
+    R_world_payload : (3, 3) array
+        ``R_o`` (transmitted by the payload).
+    omega_payload_frd : (3,) array
+        ``w_o``, ``payload_frd`` [rad/s] (transmitted).
+    domega_payload_frd : (3,) array
+        ``dw_o``, ``payload_frd`` [rad/s^2] (transmitted).
+    R_world_drone : (3, 3) array
+        ``R_world_drone`` from the drone's IMU.
+    omega_drone_frd : (3,) array
+        ``Omega_i``, body rates, ``drone_<i>/base_link_frd`` [rad/s].
+    q_des_world : (3,) array
+        ``q_i^d`` (eq. 13), ``world_ned`` [-]; non-zero, normalised in :func:`step`.
+    dq_des_world : (3,) array
+        ``dq_i^d/dt``, ``world_ned`` [1/s] (zeros if not available).
+    force_des : float
+        ``f_i^d >= 0`` (eq. 13) [N].
+    """
+
+    rel_pos_world: np.ndarray
+    rel_acc_world: np.ndarray
+    R_world_payload: np.ndarray
+    omega_payload_frd: np.ndarray
+    domega_payload_frd: np.ndarray
+    R_world_drone: np.ndarray
+    omega_drone_frd: np.ndarray
+    q_des_world: np.ndarray
+    dq_des_world: np.ndarray
+    force_des: float
+
+    def __post_init__(self):
+        for name, shape in _INPUT_SHAPES:
+            object.__setattr__(self, name, _array(name, getattr(self, name), shape))
+        try:
+            f_d = float(self.force_des)
+        except (TypeError, ValueError):
+            raise ValueError(f'force_des must be a float, got {self.force_des!r}') from None
+        if not math.isfinite(f_d) or f_d < 0.0:
+            raise ValueError(f'force_des must be finite and >= 0, got {f_d!r}')
+        object.__setattr__(self, 'force_des', f_d)
+        if not float(self.q_des_world @ self.q_des_world) > 0.0:
+            raise ValueError('q_des_world must be non-zero')
+
+
+@dataclass(frozen=True)
+class AgentOutputs:
+    """Commands and diagnostics of one step.
+
+    Attributes
+    ----------
+    thrust : float
+        ``T_i = |u_i|`` [N], along the drone's actual body ``-z``.
+    torque_body : (3,) array
+        ``tau_i``, ``drone_<i>/base_link_frd`` [N m].
+    q_hat : (3,) array
+        Unit link estimate, ``world_ned`` [-].
+    dq_hat : (3,) array
+        Tangent link-rate estimate, ``world_ned`` [1/s].
+    u_world : (3,) array
+        ``u_i`` of eq. (4), ``world_ned`` [N].
+    Phi_d : (3,) array
+        ``[phi_d, theta_d, psi_d]`` of eq. (5) [rad].
+    """
+
+    thrust: float
+    torque_body: np.ndarray
+    q_hat: np.ndarray
+    dq_hat: np.ndarray
+    u_world: np.ndarray
+    Phi_d: np.ndarray
+
+
+def initial_diff_state() -> DiffState:
+    """Uninitialised differentiator (set from its first sample)."""
+    return DiffState(z0=np.zeros(3), z1=np.zeros(3), initialized=False)
+
+
+def initial_state(cfg: AgentConfig) -> AgentState:
+    """Initial agent state: filter waits for its first measurement; AMFCs per errata 10."""
+    return AgentState(kf=link_kf.initial_state(cfg.kf),
+                      amfc3=amfc.initial_state(cfg.amfc3),
+                      amfc4_angle=amfc.initial_state(cfg.amfc4_angle),
+                      amfc4_rate=amfc.initial_state(cfg.amfc4_rate),
+                      ff3=initial_diff_state(), ff4_angle=initial_diff_state(),
+                      ff4_rate=initial_diff_state())
+
+
+def differentiate(cfg: FeedForwardConfig, state: DiffState, signal: np.ndarray,
+                  dt: float) -> tuple:
+    """One step of the configured differentiator (module doc), three channels.
+
+    Parameters
+    ----------
+    cfg : FeedForwardConfig
+        ``mode`` must be ``'levant'``, ``'filtered'`` or ``'none'``.
+    state : DiffState
+    signal : (3,) array
+        Sample ``f(t_k)`` (any unit).
+    dt : float
+        [s].
+
+    Returns
+    -------
+    next_state : DiffState
+    derivative : (3,) array
+        Estimate of ``df/dt`` at ``t_k`` [unit/s].
+    """
+    if cfg.mode == 'none':
+        return state, np.zeros(3)
+    if not state.initialized:
+        return DiffState(z0=signal, z1=np.zeros(3), initialized=True), np.zeros(3)
+    if cfg.mode == 'filtered':
+        decay = math.exp(-dt / cfg.tau)
+        deriv = (signal - state.z0) * ((1.0 - decay) / dt)
+        return DiffState(z0=signal + decay * (state.z0 - signal), z1=state.z1,
+                         initialized=True), deriv
+    if cfg.mode == 'levant':
+        s = state.z0 - signal
+        sat = np.clip(s / cfg.eps, -1.0, 1.0)
+        deriv = state.z1 - cfg.k1 * np.sqrt(np.abs(s)) * sat
+        return DiffState(z0=state.z0 + dt * deriv, z1=state.z1 - (dt * cfg.k2) * sat,
+                         initialized=True), deriv
+    raise ValueError(f'differentiate: unsupported mode {cfg.mode!r}')
+
+
+def link_rate_reference(q: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray,
+                        k_q: float) -> np.ndarray:
+    """Link loop: ``dq_ref = (I - q q^T) (dq_des + k_q (q_des - q))`` (Prop.-4).
+
+    Parameters
+    ----------
+    q : (3,) array
+        Unit link estimate, ``world_ned``.
+    q_des : (3,) array
+        Unit desired link, ``world_ned``.
+    dq_des : (3,) array
+        Desired link rate [1/s].
+    k_q : float
+        [1/s].
+
+    Returns
+    -------
+    (3,) array
+        ``dq_ref`` [1/s], orthogonal to ``q``.
+    """
+    w = dq_des + k_q * (q_des - q)
+    return w - float(q @ w) * q
+
+
+def link_rate_reference_derivative(q: np.ndarray, dq: np.ndarray, q_des: np.ndarray,
+                                   dq_des: np.ndarray, k_q: float) -> np.ndarray:
+    """Analytic ``d(dq_ref)/dt`` of :func:`link_rate_reference` with ``d(dq_des)/dt = 0``.
+
+    ``d/dt [P_q w] = -(dq (q.w) + q (dq.w)) + P_q dw``, ``w = dq_des + k_q (q_des - q)``,
+    ``dw = k_q (dq_des - dq)``.
+
+    Parameters
+    ----------
+    q, dq : (3,) array
+        Unit link estimate and its (tangent) rate [1/s], ``world_ned``.
+    q_des, dq_des : (3,) array
+        Desired link and its rate [1/s].
+    k_q : float
+        [1/s].
+
+    Returns
+    -------
+    (3,) array
+        [1/s^2].
+    """
+    w = dq_des + k_q * (q_des - q)
+    dw = k_q * (dq_des - dq)
+    return -(float(q @ w) * dq + float(dq @ w) * q) + dw - float(q @ dw) * q
+
+
+def perpendicular_force(q: np.ndarray, n_amfc3: np.ndarray) -> np.ndarray:
+    """``u_perp = -(I - q q^T) N_i`` (errata 5), ``world_ned`` [N], (3,)."""
+    return float(q @ n_amfc3) * q - n_amfc3
+
+
+def parallel_force(q: np.ndarray, q_des: np.ndarray, force_des: float,
+                   mode: str = 'projected') -> np.ndarray:
+    """Desired force along the link ``u_par`` (module doc, step 4), ``world_ned`` [N], (3,).
+
+    Parameters
+    ----------
+    q, q_des : (3,) array
+        Unit link estimate and unit desired link.
+    force_des : float
+        ``f_i^d`` [N].
+    mode : str
+        ``'projected'``: ``-f_d max(q.q_des, 0) q``; ``'along_link'``: ``-f_d q``.
+    """
+    if mode == 'projected':
+        return (-force_des * max(float(q @ q_des), 0.0)) * q
+    if mode == 'along_link':
+        return -force_des * q
+    raise ValueError(f'mode must be one of {U_PAR_MODES}, got {mode!r}')
+
+
+def thrust_to_attitude(u_world: np.ndarray) -> tuple:
+    """Eq. (5) with errata 2: exact inverse of ``u = -T R(phi, theta, 0) e3``.
+
+    Parameters
+    ----------
+    u_world : (3,) array
+        Desired drone force ``u_i``, ``world_ned`` [N].
+
+    Returns
+    -------
+    thrust : float
+        ``T = |u|`` [N].
+    Phi_d : (3,) array
+        ``[arcsin(u(2)/T), atan2(-u(1), -u(3)), 0]`` [rad] (zeros if ``T`` < ``THRUST_EPS``).
+    """
+    u0, u1, u2 = (float(v) for v in u_world)
+    thrust = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    if thrust < THRUST_EPS:
+        return thrust, np.zeros(3)
+    phi = math.asin(max(-1.0, min(1.0, u1 / thrust)))
+    theta = math.atan2(-u0, -u2)
+    return thrust, np.array([phi, theta, 0.0])
+
+
+def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) -> tuple:
+    """One control step of the drone agent (module doc, steps 1-6).
+
+    Parameters
+    ----------
+    cfg : AgentConfig
+    state : AgentState
+    inputs : AgentInputs
+        Validated onboard data at ``t_k`` (finite, right shapes).
+    dt : float
+        Control period [s] (positive).
+
+    Returns
+    -------
+    next_state : AgentState
+    outputs : AgentOutputs
+    """
+    dt = float(dt)
+    if not math.isfinite(dt) or dt <= 0.0:
+        raise ValueError(f'dt must be positive and finite, got {dt!r}')
+    kf_state, est = link_kf.step(cfg.kf, state.kf, inputs.rel_pos_world, inputs.rel_acc_world,
+                                 inputs.R_world_payload, inputs.omega_payload_frd,
+                                 inputs.domega_payload_frd, dt)
+    q = est.q_unit
+    dq = est.dq_tangent
+    q_des = inputs.q_des_world
+    q_des = q_des / math.sqrt(float(q_des @ q_des))
+    dq_des = inputs.dq_des_world
+
+    # link loop + AMFC-3 -> u_perp (errata 5)
+    dq_ref = link_rate_reference(q, q_des, dq_des, cfg.k_q)
+    ff3_state = state.ff3
+    if cfg.ff3.mode == 'analytic':
+        ddq_ref = link_rate_reference_derivative(q, dq, q_des, dq_des, cfg.k_q)
+    else:
+        ff3_state, ddq_ref = differentiate(cfg.ff3, ff3_state, dq_ref, dt)
+    amfc3_state, n_i = amfc.step(cfg.amfc3, state.amfc3, dq, dq_ref, ddq_ref, dt)
+    u_world = (parallel_force(q, q_des, inputs.force_des, cfg.u_par_mode)
+               + perpendicular_force(q, n_i))
+
+    # eq. (5) -> AMFC-4 (errata 8): angles, then rates with the angle output as reference
+    thrust, phi_d = thrust_to_attitude(u_world)
+    phi = rot_to_euler_zyx(inputs.R_world_drone)
+    ff4a_state, dphi_d = differentiate(cfg.ff4_angle, state.ff4_angle, phi_d, dt)
+    amfc4a_state, omega_ref = amfc.step(cfg.amfc4_angle, state.amfc4_angle, phi, phi_d,
+                                        dphi_d, dt)
+    ff4r_state, domega_ref = differentiate(cfg.ff4_rate, state.ff4_rate, omega_ref, dt)
+    amfc4r_state, torque = amfc.step(cfg.amfc4_rate, state.amfc4_rate,
+                                     inputs.omega_drone_frd, omega_ref, domega_ref, dt)
+
+    nxt = AgentState(kf=kf_state, amfc3=amfc3_state, amfc4_angle=amfc4a_state,
+                     amfc4_rate=amfc4r_state, ff3=ff3_state, ff4_angle=ff4a_state,
+                     ff4_rate=ff4r_state)
+    out = AgentOutputs(thrust=thrust, torque_body=torque, q_hat=q, dq_hat=dq,
+                       u_world=u_world, Phi_d=phi_d)
+    return nxt, out

@@ -1,0 +1,334 @@
+"""Tests of the drone agent core: link loop, AMFC-3 sign, eq. (4)-(5), AMFC-4."""
+import dataclasses
+import math
+
+from drone_agent import agent_control as ac
+from drone_agent import link_kf
+import numpy as np
+from payload_common import amfc
+from payload_common.so3 import euler_zyx_to_rot, exp_so3, rot_to_euler_zyx
+import pytest
+
+E3 = np.array([0.0, 0.0, 1.0])
+G_NED = 9.81 * E3
+L = 2.0
+RHO = np.array([1.0, 0.0, 0.0])
+Q_DES_1 = np.array([-0.25, 0.0, math.sqrt(1.0 - 0.25 ** 2)])  # drone 1, r_x = 3 m (Sec. IV)
+
+
+def _cfg(**kw):
+    return ac.AgentConfig(kf=link_kf.LinkKfConfig(link_length=L, rho_payload=RHO), **kw)
+
+
+def _inputs(**kw):
+    base = dict(rel_pos_world=RHO - L * E3, rel_acc_world=np.zeros(3),
+                R_world_payload=np.eye(3), omega_payload_frd=np.zeros(3),
+                domega_payload_frd=np.zeros(3), R_world_drone=np.eye(3),
+                omega_drone_frd=np.zeros(3), q_des_world=E3, dq_des_world=np.zeros(3),
+                force_des=12.0)
+    base.update(kw)
+    return ac.AgentInputs(**base)
+
+
+# --- eq. (5), errata 2 -----------------------------------------------------------------------
+
+def test_eq5_is_exact_inverse_of_thrust_direction():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        phi, theta = rng.uniform(-1.2, 1.2, size=2)
+        thrust = rng.uniform(0.5, 40.0)
+        u = -thrust * euler_zyx_to_rot([phi, theta, 0.0]) @ E3
+        t_out, phi_d = ac.thrust_to_attitude(u)
+        assert t_out == pytest.approx(thrust, rel=1e-13)
+        np.testing.assert_allclose(phi_d, [phi, theta, 0.0], rtol=0.0, atol=1e-12)
+        # the printed theta_d = arctan(u(1)/u(3)) is the same (u(3) < 0: thrust up in NED)
+        assert math.atan(u[0] / u[2]) == pytest.approx(theta, abs=1e-12)
+
+
+def test_eq5_printed_roll_arctan_is_not_exact():
+    """Errata 2: the paper's arctan(u(2)/T) differs from the exact arcsin at larger tilts."""
+    u = -10.0 * euler_zyx_to_rot([0.5, 0.2, 0.0]) @ E3
+    assert abs(math.atan(u[1] / 10.0) - 0.5) > 0.02
+    assert ac.thrust_to_attitude(u)[1][0] == pytest.approx(0.5, abs=1e-12)
+
+
+def test_eq5_zero_force_gives_level_attitude():
+    thrust, phi_d = ac.thrust_to_attitude(np.zeros(3))
+    assert thrust == 0.0
+    np.testing.assert_array_equal(phi_d, np.zeros(3))
+
+
+# --- eq. (4): parallel force sign from eq. (1) and mu_i = -f_i q_i ----------------------------
+
+def test_parallel_force_at_hover_points_up_with_tension_f_des():
+    u_par = ac.parallel_force(E3, E3, 12.0)
+    np.testing.assert_allclose(u_par, [0.0, 0.0, -12.0])
+    # tension of a massless drone on the link: f = -q^T u (drone Newton law, link force +f q)
+    assert -E3 @ u_par == pytest.approx(12.0)
+    thrust, phi_d = ac.thrust_to_attitude(u_par)
+    assert thrust == pytest.approx(12.0)
+    np.testing.assert_allclose(phi_d, np.zeros(3), atol=1e-15)
+
+
+def test_parallel_force_modes():
+    q = np.array([math.sin(math.pi / 3), 0.0, math.cos(math.pi / 3)])
+    np.testing.assert_allclose(ac.parallel_force(q, E3, 10.0, 'projected'), -5.0 * q)
+    np.testing.assert_allclose(ac.parallel_force(q, E3, 10.0, 'along_link'), -10.0 * q)
+    # never pushes on the link when it is more than 90 deg off its set-point
+    np.testing.assert_array_equal(ac.parallel_force(q, -E3, 10.0, 'projected'), np.zeros(3))
+    with pytest.raises(ValueError, match='mode'):
+        ac.parallel_force(q, E3, 10.0, 'sideways')
+
+
+# --- link loop -------------------------------------------------------------------------------
+
+def test_link_rate_reference_is_tangent_and_zero_on_target():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q = rng.normal(size=3)
+        q /= np.linalg.norm(q)
+        q_des = rng.normal(size=3)
+        q_des /= np.linalg.norm(q_des)
+        ref = ac.link_rate_reference(q, q_des, rng.normal(size=3), 10.0)
+        assert abs(q @ ref) < 1e-12
+    np.testing.assert_allclose(ac.link_rate_reference(E3, E3, np.zeros(3), 10.0), 0.0)
+    # small error: dq_ref = k_q (q_des - q) to first order
+    q_des = np.array([0.01, 0.0, 1.0]) / np.linalg.norm([0.01, 0.0, 1.0])
+    np.testing.assert_allclose(ac.link_rate_reference(E3, q_des, np.zeros(3), 10.0),
+                               [0.1, 0.0, 0.0], rtol=1e-3)
+
+
+def test_analytic_feed_forward_is_derivative_of_rate_reference():
+    """Exact when q_des moves with the constant rate dq_des (d(dq_des)/dt = 0)."""
+    dq_des = np.array([0.02, -0.05, 0.01])
+
+    def q_des_of(t):
+        return Q_DES_1 + dq_des * t
+
+    def q_of(t):
+        a = 0.2 + 0.1 * math.sin(1.5 * t)
+        b = 0.4 * t
+        return np.array([math.sin(a) * math.cos(b), math.sin(a) * math.sin(b), math.cos(a)])
+
+    def ref(t):
+        return ac.link_rate_reference(q_of(t), q_des_of(t), dq_des, 10.0)
+
+    h = 1e-5
+    for t in (0.1, 0.8, 2.3):
+        dq = (q_of(t + h) - q_of(t - h)) / (2.0 * h)
+        fd = (ref(t + h) - ref(t - h)) / (2.0 * h)
+        an = ac.link_rate_reference_derivative(q_of(t), dq, q_des_of(t), dq_des, 10.0)
+        np.testing.assert_allclose(an, fd, rtol=0.0, atol=1e-7)
+
+
+# --- AMFC-3 output sign, errata 5 ------------------------------------------------------------
+
+def _pendulum_run(sign, t_end=5.0, dt=0.005):
+    """Drone on a link over a fixed joint, linearised about q = e3 (corrected eq. 1).
+
+    delta = q(1:2): dd(delta) = (g/l) delta - u_perp(1:2) / (m l), m = 1 kg. The agent's link
+    loop and AMFC-3 (Table I) act on exact q, dq; u_perp = sign * (I - q q^T) N.
+    """
+    m = 1.0
+    cfg3 = _cfg().amfc3
+    st = amfc.initial_state(cfg3)
+    delta = np.array([0.05, -0.03])
+    ddelta = np.zeros(2)
+    peak = 0.0
+    for _ in range(int(t_end / dt)):
+        q = np.array([delta[0], delta[1], 1.0])
+        q /= np.linalg.norm(q)
+        dq = np.array([ddelta[0], ddelta[1], 0.0])
+        dq_ref = ac.link_rate_reference(q, E3, np.zeros(3), 10.0)
+        ff = ac.link_rate_reference_derivative(q, dq, E3, np.zeros(3), 10.0)
+        st, n_i = amfc.step(cfg3, st, dq, dq_ref, ff, dt)
+        u_perp = -sign * ac.perpendicular_force(q, n_i)  # sign=-1: the module's law
+        acc = (9.81 / L) * delta - u_perp[:2] / (m * L)
+        ddelta = ddelta + dt * acc
+        delta = delta + dt * ddelta
+        peak = max(peak, float(np.linalg.norm(delta)))
+        if peak > 10.0:
+            break
+    return float(np.linalg.norm(delta)), peak
+
+
+def test_perpendicular_force_is_minus_projected_n():
+    n_i = np.array([1.0, 2.0, 3.0])
+    q = np.array([0.0, 0.6, 0.8])
+    u_perp = ac.perpendicular_force(q, n_i)
+    np.testing.assert_allclose(u_perp, -(np.eye(3) - np.outer(q, q)) @ n_i, atol=1e-15)
+
+
+def test_u_perp_minus_n_converges_plus_n_diverges():
+    final, _ = _pendulum_run(sign=-1, t_end=8.0)
+    assert final < 1e-3  # from 0.058
+    final_plus, peak_plus = _pendulum_run(sign=+1, t_end=1.0)
+    assert peak_plus > 1.0
+
+
+# --- AMFC-4, errata 8 ------------------------------------------------------------------------
+
+def test_amfc4_split_equals_one_six_channel_amfc():
+    cfg = _cfg(ff4_angle=ac.FeedForwardConfig(mode='none'))
+    st = ac.initial_state(cfg)
+    rng = np.random.default_rng(4)
+    st6 = amfc.initial_state(cfg.amfc4)
+    for k in range(30):
+        r_drone = exp_so3(0.2 * rng.normal(size=3))
+        omega = rng.normal(size=3)
+        inp = _inputs(R_world_drone=r_drone, omega_drone_frd=omega, q_des_world=Q_DES_1,
+                      rel_pos_world=RHO - L * E3 + 0.01 * rng.normal(size=3))
+        st, out = ac.step(cfg, st, inp, 0.005)
+        x = np.concatenate([rot_to_euler_zyx(r_drone), omega])
+        # the angle outputs do not depend on the rate references (diagonal gains) ...
+        _, u_probe = amfc.step(cfg.amfc4, st6, x, np.concatenate([out.Phi_d, np.zeros(3)]),
+                               np.zeros(6), 0.005)
+        # ... so feed them back as x_d(4:6), as errata 8 prescribes
+        st6, u6 = amfc.step(cfg.amfc4, st6, x, np.concatenate([out.Phi_d, u_probe[:3]]),
+                            np.zeros(6), 0.005)
+        np.testing.assert_allclose(u6[3:], out.torque_body, rtol=1e-12, atol=1e-12)
+        for name in ('p', 'a_hat', 'g_hat', 'zeta'):
+            np.testing.assert_allclose(
+                getattr(st6, name),
+                np.concatenate([getattr(st.amfc4_angle, name), getattr(st.amfc4_rate, name)]),
+                rtol=1e-12, atol=1e-12)
+
+
+def test_default_gains_are_table_one():
+    cfg = _cfg()
+    assert cfg.k_q == 10.0
+    np.testing.assert_array_equal(cfg.amfc3.gamma1, [0.01] * 3)
+    np.testing.assert_array_equal(cfg.amfc3.q, [1.0] * 3)
+    np.testing.assert_array_equal(cfg.amfc4.gamma2, [1.0, 1.0, 1.0, 1e3, 1e3, 1e3])
+    np.testing.assert_array_equal(cfg.amfc4_rate.gamma1, [1e3] * 3)
+    assert cfg.amfc4.beta1 == cfg.amfc4.beta2 == 1.0
+    assert cfg.link_length == L
+    np.testing.assert_array_equal(cfg.rho_payload, RHO)
+
+
+# --- feed-forward differentiators ------------------------------------------------------------
+
+@pytest.mark.parametrize('mode, tol', [('levant', 0.02), ('filtered', 0.02)])
+def test_differentiators_track_a_slow_sine(mode, tol):
+    ffc = ac.FeedForwardConfig(mode=mode)
+    st = ac.initial_diff_state()
+    dt = 0.005
+    errs = []
+    for k in range(int(12.0 / dt)):
+        t = k * dt
+        f = np.array([math.sin(0.5 * t), 0.3 * math.cos(0.5 * t), 0.1 * t])
+        st, d = ac.differentiate(ffc, st, f, dt)
+        if k == 0:
+            np.testing.assert_array_equal(d, np.zeros(3))
+        if t > 4.0:
+            errs.append(d - [0.5 * math.cos(0.5 * t), -0.15 * math.sin(0.5 * t), 0.1])
+    assert np.max(np.abs(errs)) < tol
+
+
+def test_differentiator_none_is_zero():
+    st, d = ac.differentiate(ac.FeedForwardConfig(mode='none'), ac.initial_diff_state(),
+                             np.ones(3), 0.005)
+    np.testing.assert_array_equal(d, np.zeros(3))
+
+
+# --- a tiny closed loop: drone on a link over a fixed joint ----------------------------------
+
+def test_closed_loop_link_over_fixed_joint_converges():
+    """Full agent step on a local plant (not the project simulator).
+
+    The joint is fixed (payload held, R_o = I), the drone is a point mass m = 1 kg with
+    J = diag(0.08, 0.08, 0.14) on a 2 m link; thrust acts along its actual body -z. The
+    agent sees noisy relative measurements (0.01 m, 0.01 m/s^2) and its IMU only. Start
+    upright, set-point tilted 14.5 deg (drone 1, r_x = 3 m).
+    """
+    rng = np.random.default_rng(5)
+    cfg = _cfg()
+    m = 1.0
+    inertia = np.diag([0.08, 0.08, 0.14])
+    dt, sub = 0.005, 5
+    h = dt / sub
+    q, dq = E3.copy(), np.zeros(3)
+    r_drone, omega = np.eye(3), np.zeros(3)
+    st = ac.initial_state(cfg)
+    force = -12.0 * E3
+
+    def ddq_of(q, dq, force):
+        a = (m * G_NED + force) / (m * L)
+        return -(a - (q @ a) * q) - (dq @ dq) * q
+
+    errs, torque_max = [], 0.0
+    for _ in range(int(12.0 / dt)):
+        inp = _inputs(rel_pos_world=RHO - L * q + rng.normal(scale=0.01, size=3),
+                      rel_acc_world=-L * ddq_of(q, dq, force) + rng.normal(scale=0.01, size=3),
+                      R_world_drone=r_drone, omega_drone_frd=omega, q_des_world=Q_DES_1)
+        st, out = ac.step(cfg, st, inp, dt)
+        torque_max = max(torque_max, float(np.max(np.abs(out.torque_body))))
+        assert abs(np.linalg.norm(out.q_hat) - 1.0) < 1e-12
+        for _ in range(sub):
+            force = -out.thrust * (r_drone @ E3)
+            dq = dq + h * ddq_of(q, dq, force)
+            q = q + h * dq
+            q /= np.linalg.norm(q)
+            dq = dq - (q @ dq) * q
+            omega = omega + h * np.linalg.solve(
+                inertia, out.torque_body - np.cross(omega, inertia @ omega))
+            r_drone = r_drone @ exp_so3(h * omega)
+        errs.append(np.linalg.norm(q - Q_DES_1))
+    assert np.mean(errs[-200:]) < 0.01
+    assert torque_max < 20.0
+
+
+# --- validation ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize('name', [n for n, _ in ac._INPUT_SHAPES])
+def test_non_finite_inputs_raise(name):
+    good = _inputs()
+    bad = np.array(getattr(good, name), dtype=float)
+    bad.flat[0] = float('nan')
+    with pytest.raises(ValueError, match=name):
+        dataclasses.replace(good, **{name: bad})
+    with pytest.raises(ValueError, match=name):
+        dataclasses.replace(good, **{name: np.zeros(7)})
+
+
+@pytest.mark.parametrize('kw, match', [
+    ({'force_des': float('inf')}, 'force_des'),
+    ({'force_des': -1.0}, 'force_des'),
+    ({'force_des': 'ten'}, 'force_des'),
+    ({'q_des_world': np.zeros(3)}, 'q_des_world'),
+])
+def test_bad_inputs_raise(kw, match):
+    with pytest.raises(ValueError, match=match):
+        _inputs(**kw)
+
+
+def test_bad_dt_raises():
+    cfg = _cfg()
+    with pytest.raises(ValueError, match='dt'):
+        ac.step(cfg, ac.initial_state(cfg), _inputs(), 0.0)
+    with pytest.raises(ValueError, match='dt'):
+        ac.step(cfg, ac.initial_state(cfg), _inputs(), float('nan'))
+
+
+@pytest.mark.parametrize('kw, match', [
+    ({'k_q': 0.0}, 'k_q'),
+    ({'k_q': float('nan')}, 'k_q'),
+    ({'amfc3': amfc.AmfcConfig.uniform(6)}, 'amfc3'),
+    ({'amfc4': amfc.AmfcConfig.uniform(3)}, 'amfc4'),
+    ({'ff4_angle': ac.FeedForwardConfig(mode='analytic')}, 'ff4_angle'),
+    ({'ff4_rate': 'levant'}, 'ff4_rate'),
+    ({'u_par_mode': 'push'}, 'u_par_mode'),
+    ({'kf': None}, 'kf'),
+])
+def test_bad_config_raises(kw, match):
+    with pytest.raises(ValueError, match=match):
+        _cfg(**kw) if 'kf' not in kw else ac.AgentConfig(**kw)
+
+
+@pytest.mark.parametrize('kw, match', [
+    ({'mode': 'magic'}, 'mode'), ({'k1': 0.0}, 'k1'), ({'k2': -1.0}, 'k2'),
+    ({'eps': float('nan')}, 'eps'), ({'tau': 0.0}, 'tau'),
+])
+def test_bad_feed_forward_config_raises(kw, match):
+    with pytest.raises(ValueError, match=match):
+        ac.FeedForwardConfig(**kw)
