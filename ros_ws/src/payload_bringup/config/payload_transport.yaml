@@ -107,6 +107,49 @@
         reference_hold_s: 0.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 0.0
+        # parallel force: projected (-f_d (q.q_d) q) or along_link (-f_d q); read by agent
+        u_par_mode: 'projected'
+        ff3:
+          # AMFC-3 dx_d source: none | analytic | levant | filtered (errata 9); read by agent
+          mode: 'analytic'
+        ff4_angle:
+          # AMFC-4 angle-channel dx_d source; read by agent
+          mode: 'levant'
+        ff4_rate:
+          # AMFC-4 rate-channel dx_d source; read by agent
+          mode: 'none'
+        ff3:
+          # ff3 Levant gain k1 [unit^0.5/s]; range [1e-12, inf]; read by agent
+          k1: 10.0
+          # ff3 Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
+          k2: 1.0
+          # ff3 Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          eps: 0.01
+          # ff3 filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
+          tau: 0.02
+        ff4_angle:
+          # ff4_angle Levant gain k1 [unit^0.5/s]; range [1e-12, inf]; read by agent
+          k1: 10.0
+          # ff4_angle Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
+          k2: 1.0
+          # ff4_angle Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          eps: 0.01
+          # ff4_angle filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
+          tau: 0.02
+        ff4_rate:
+          # ff4_rate Levant gain k1 [unit^0.5/s]; range [1e-12, inf]; read by agent
+          k1: 10.0
+          # ff4_rate Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
+          k2: 1.0
+          # ff4_rate Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          eps: 0.01
+          # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
+          tau: 0.02
+        kf:
+          # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
+          sigma_acc_model: 0.0
+          # link KF initial std of dq [1/s]; range [1e-12, inf]; read by agent
+          sigma_rate_init: 0.05
         amfc1:
           # gains.paper.amfc1 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
           q: [1.0, 1.0, 1.0]
@@ -174,6 +217,49 @@
         reference_hold_s: 2.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 6.0
+        # parallel force: projected (-f_d (q.q_d) q) or along_link (-f_d q); read by agent
+        u_par_mode: 'projected'
+        ff3:
+          # AMFC-3 dx_d source: none | analytic | levant | filtered (errata 9); read by agent
+          mode: 'analytic'
+        ff4_angle:
+          # AMFC-4 angle-channel dx_d source; read by agent
+          mode: 'levant'
+        ff4_rate:
+          # AMFC-4 rate-channel dx_d source; read by agent
+          mode: 'none'
+        ff3:
+          # ff3 Levant gain k1 [unit^0.5/s]; range [1e-12, inf]; read by agent
+          k1: 10.0
+          # ff3 Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
+          k2: 1.0
+          # ff3 Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          eps: 0.01
+          # ff3 filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
+          tau: 0.02
+        ff4_angle:
+          # ff4_angle Levant gain k1 [unit^0.5/s]; range [1e-12, inf]; read by agent
+          k1: 10.0
+          # ff4_angle Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
+          k2: 1.0
+          # ff4_angle Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          eps: 0.01
+          # ff4_angle filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
+          tau: 0.02
+        ff4_rate:
+          # ff4_rate Levant gain k1 [unit^0.5/s]; range [1e-12, inf]; read by agent
+          k1: 10.0
+          # ff4_rate Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
+          k2: 1.0
+          # ff4_rate Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          eps: 0.01
+          # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
+          tau: 0.02
+        kf:
+          # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
+          sigma_acc_model: 0.0
+          # link KF initial std of dq [1/s]; range [1e-12, inf]; read by agent
+          sigma_rate_init: 0.05
         amfc1:
           # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
           q: [1.0, 1.0, 1.0]

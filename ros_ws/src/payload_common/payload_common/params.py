@@ -43,6 +43,7 @@ class ParamSpec:
     hi: float | None = None
     read_only: bool = False
     roles: tuple = ALL
+    choices: tuple = ()
 
     def check(self, value) -> object:
         """Return ``value`` converted to the default's type; raise ValueError when invalid."""
@@ -79,8 +80,9 @@ class ParamSpec:
             if (self.lo is not None and x < self.lo) or (self.hi is not None and x > self.hi):
                 raise ValueError(f'parameter {self.name!r} = {value!r} is out of its allowed '
                                  f'range {self.range_text()} ({self.description})')
-        if isinstance(d, str) and self.name == 'controller' and v not in CONTROLLERS:
-            raise ValueError(f'parameter controller must be one of {CONTROLLERS}, got {v!r}')
+        if self.choices and v not in self.choices:
+            raise ValueError(f'parameter {self.name!r} must be one of {self.choices}, '
+                             f'got {v!r}')
         return v
 
     def range_text(self) -> str:
@@ -124,6 +126,34 @@ def _gains(name: str, tracking: bool) -> list:
                   'smooth (C2) start: blend from the hold point into the trajectory over '
                   'this long [s]; 0 starts on the trajectory', 0.0, None, roles=(CTRL,)),
     ]
+    ff_modes = ('none', 'analytic', 'levant', 'filtered')
+    specs += [
+        ParamSpec(f'{g}.u_par_mode', 'projected', 'parallel force: projected (-f_d (q.q_d) q) '
+                  'or along_link (-f_d q)', roles=(AGENT,), choices=('projected', 'along_link')),
+        ParamSpec(f'{g}.ff3.mode', 'analytic', 'AMFC-3 dx_d source: none | analytic | levant '
+                  '| filtered (errata 9)', roles=(AGENT,), choices=ff_modes),
+        ParamSpec(f'{g}.ff4_angle.mode', 'levant', 'AMFC-4 angle-channel dx_d source',
+                  roles=(AGENT,), choices=ff_modes[:1] + ff_modes[2:]),
+        ParamSpec(f'{g}.ff4_rate.mode', 'none', 'AMFC-4 rate-channel dx_d source',
+                  roles=(AGENT,), choices=ff_modes[:1] + ff_modes[2:]),
+    ]
+    for ff in ('ff3', 'ff4_angle', 'ff4_rate'):
+        specs += [
+            ParamSpec(f'{g}.{ff}.k1', 10.0, f'{ff} Levant gain k1 [unit^0.5/s]', 1e-12, None,
+                      roles=(AGENT,)),
+            ParamSpec(f'{g}.{ff}.k2', 1.0, f'{ff} Levant gain k2 [unit/s^2]', 1e-12, None,
+                      roles=(AGENT,)),
+            ParamSpec(f'{g}.{ff}.eps', 0.01, f'{ff} Levant boundary layer [unit]', 1e-12, None,
+                      roles=(AGENT,)),
+            ParamSpec(f'{g}.{ff}.tau', 0.02, f'{ff} filtered-derivative time constant [s]',
+                      1e-12, None, roles=(AGENT,)),
+        ]
+    specs += [
+        ParamSpec(f'{g}.kf.sigma_acc_model', 0.0, 'link KF extra process noise std '
+                  '[m/s^2]', 0.0, None, roles=(AGENT,)),
+        ParamSpec(f'{g}.kf.sigma_rate_init', 0.05, 'link KF initial std of dq [1/s]', 1e-12,
+                  None, roles=(AGENT,)),
+    ]
     specs += _amfc(f'{g}.amfc1', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1.0, (CTRL,))
     specs += _amfc(f'{g}.amfc2', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1e-3, (CTRL,))
     specs += _amfc(f'{g}.amfc3', 3, [1] * 3, [1] * 3, [0.01] * 3, [0.01] * 3, 1.0, 1.0,
@@ -141,7 +171,7 @@ SCHEMA_LIST = [
     ParamSpec('seed', 0, 'seed of the one noise generator of the simulator', 0, None,
               roles=(SIM,)),
     ParamSpec('controller', 'tracking', 'controller configuration: paper | tracking',
-              roles=(CTRL, AGENT)),
+              roles=(CTRL, AGENT), choices=CONTROLLERS),
     # Physics (the simulator's truth; the controller is told the payload's values)
     ParamSpec('gravity', 9.81, 'gravity g_e [m/s^2] (NED: +z is down)', 0.0, None,
               read_only=True),

@@ -1,0 +1,49 @@
+"""Parameters (payload_common.params, role ``agent``) -> the agent core's configuration.
+
+Pure: the node and the in-process runner both call :func:`build`, so a drone agent is
+configured the same way in every mode.
+"""
+from drone_agent import agent_control as core
+from drone_agent import link_kf
+import numpy as np
+from payload_common import amfc
+from payload_common import params as schema
+from payload_common.lockstep import dt_ns_from_rate
+
+
+def joint_offset(flat: dict, index: int) -> np.ndarray:
+    """rho_i of drone ``index`` (1..4) in payload_frd [m] (Assumption-1)."""
+    d1, d2 = flat['payload.joint_offset_x'], flat['payload.joint_offset_y']
+    table = {1: (d1, 0.0, 0.0), 2: (-d1, 0.0, 0.0), 3: (0.0, d2, 0.0), 4: (0.0, -d2, 0.0)}
+    if index not in table:
+        raise ValueError(f'drone_index must be in 1..4, got {index!r}')
+    return np.array(table[index])
+
+
+def amfc_config(gains: dict, name: str, n: int) -> amfc.AmfcConfig:
+    return amfc.AmfcConfig(n=n, q=gains[f'{name}.q'], r=gains[f'{name}.r'],
+                           gamma1=gains[f'{name}.gamma1'], gamma2=gains[f'{name}.gamma2'],
+                           beta1=gains[f'{name}.beta1'], beta2=gains[f'{name}.beta2'])
+
+
+def _ff(gains: dict, name: str) -> core.FeedForwardConfig:
+    return core.FeedForwardConfig(mode=gains[f'{name}.mode'], k1=gains[f'{name}.k1'],
+                                  k2=gains[f'{name}.k2'], eps=gains[f'{name}.eps'],
+                                  tau=gains[f'{name}.tau'])
+
+
+def build(flat: dict, index: int) -> tuple:
+    """Return ``(AgentConfig, dt [s])`` for drone ``index`` from resolved parameters."""
+    flat = schema.resolve(flat, schema.AGENT, strict=False)
+    gains = schema.gains_view(flat)
+    kf = link_kf.LinkKfConfig(link_length=flat['link.length'],
+                              rho_payload=joint_offset(flat, index),
+                              sigma_pos=max(flat['noise.rel_position_std'], 1e-6),
+                              sigma_acc=max(flat['noise.rel_acceleration_std'], 1e-6),
+                              sigma_acc_model=gains['kf.sigma_acc_model'],
+                              sigma_rate_init=gains['kf.sigma_rate_init'])
+    cfg = core.AgentConfig(kf=kf, k_q=gains['k_q'], amfc3=amfc_config(gains, 'amfc3', 3),
+                           amfc4=amfc_config(gains, 'amfc4', 6), ff3=_ff(gains, 'ff3'),
+                           ff4_angle=_ff(gains, 'ff4_angle'), ff4_rate=_ff(gains, 'ff4_rate'),
+                           u_par_mode=gains['u_par_mode'])
+    return cfg, dt_ns_from_rate(flat['rate_hz']) * 1e-9

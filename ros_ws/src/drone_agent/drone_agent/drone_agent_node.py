@@ -1,0 +1,145 @@
+"""ROS wrapper of one drone agent (``drone_agent.agent_control.step``); no maths here.
+
+Start one per drone, in its namespace, with its index::
+
+    drone_agent_node --ros-args -r __ns:=/drone_3 -p drone_index:=3 \\
+        --params-file payload_transport.yaml -p use_sim_time:=true
+
+Subscribes (RELIABLE, KEEP_LAST 100; onboard information only):
+    /payload/state            payload_msgs/PayloadState  what the payload transmits
+    relative_measurement      payload_msgs/RelativeMeasurement  own relative position/accel.
+    imu                       sensor_msgs/Imu            own attitude and body rates
+    link_setpoint             payload_msgs/LinkSetpoint  own link set-point
+Publishes:
+    cmd                       payload_msgs/DroneCommand  thrust [N], torque [N m] (body FRD)
+    ~/rejected                payload_msgs/RejectCount   count of rejected input messages
+Parameters: drone_index (1..4) and the ``agent`` role of payload_common.params.
+
+Lockstep: step k is computed once the four inputs stamped k are there; a repeat of the last
+step's inputs re-publishes the cached command (the simulator's re-request).
+"""
+from drone_agent import agent_control as core
+from drone_agent import config as agent_config
+from payload_common import conversions as cv
+from payload_common import lockstep
+from payload_common import so3
+from payload_common.ros_params import declare_for_role, ParameterError
+from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState, RejectCount
+from payload_msgs.msg import RelativeMeasurement
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu
+
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                          reliability=ReliabilityPolicy.RELIABLE)
+SLOTS = ('payload', 'relative', 'imu', 'setpoint')
+
+
+class DroneAgentNode(Node):
+    """One drone's onboard agent (see module doc)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('drone_agent', **kwargs)
+        index_desc = ParameterDescriptor(
+            description='index of this drone, 1..4 (joint rho_i of Assumption-1)',
+            read_only=True, integer_range=[IntegerRange(from_value=1, to_value=4, step=1)])
+        try:
+            self._index = self.declare_parameter('drone_index', 1, index_desc).value
+        except Exception as exc:  # rclpy raises several types for a bad override
+            raise ParameterError(f'parameter drone_index: {exc} (allowed range [1, 4])') \
+                from None
+        flat = declare_for_role(self, 'agent')
+        self._cfg, self._dt = agent_config.build(flat, self._index)
+        self._state = core.initial_state(self._cfg)
+        self._sync = lockstep.StepCollector(SLOTS)
+        self._last_cmd = None
+        self._rejected = 0
+        self._frame = f'drone_{self._index}/base_link_frd'
+
+        self._pub_cmd = self.create_publisher(DroneCommand, 'cmd', LOCKSTEP_QOS)
+        self._pub_rejected = self.create_publisher(RejectCount, '~/rejected', 10)
+        self.create_subscription(PayloadState, '/payload/state',
+                                 lambda m: self._on_input('payload', m), LOCKSTEP_QOS)
+        self.create_subscription(RelativeMeasurement, 'relative_measurement',
+                                 lambda m: self._on_input('relative', m), LOCKSTEP_QOS)
+        self.create_subscription(Imu, 'imu', lambda m: self._on_input('imu', m), LOCKSTEP_QOS)
+        self.create_subscription(LinkSetpoint, 'link_setpoint',
+                                 lambda m: self._on_input('setpoint', m), LOCKSTEP_QOS)
+
+    def _on_input(self, slot: str, msg) -> None:
+        status, inputs = self._sync.add(slot, cv.stamp_ns(msg.header.stamp), msg)
+        if status == lockstep.DUPLICATE and self._last_cmd is not None:
+            self._pub_cmd.publish(self._last_cmd)
+        if inputs is None:
+            return
+        try:
+            core_inputs = to_inputs(inputs, self._index)
+            self._state, out = core.step(self._cfg, self._state, core_inputs, self._dt)
+        except ValueError as exc:
+            self._reject(slot, str(exc))
+            return
+        cmd = DroneCommand()
+        cmd.header.stamp = inputs['payload'].header.stamp
+        cmd.header.frame_id = self._frame
+        cmd.step = inputs['payload'].step
+        cmd.drone_index = self._index
+        cmd.thrust = float(out.thrust)
+        cmd.torque_body = cv.array_to_vector3(out.torque_body)
+        cmd.force_des_world = cv.array_to_vector3(out.u_world)
+        cmd.attitude_des_euler = cv.array_to_vector3(out.Phi_d)
+        cmd.q_hat_world = cv.array_to_vector3(out.q_hat)
+        cmd.dq_hat_world = cv.array_to_vector3(out.dq_hat)
+        self._last_cmd = cmd
+        self._pub_cmd.publish(cmd)
+
+    def _reject(self, topic: str, reason: str) -> None:
+        self._rejected += 1
+        self.get_logger().warning(f'rejected input ({topic}): {reason}',
+                                  throttle_duration_sec=2.0)
+        msg = RejectCount(node=self.get_fully_qualified_name(),
+                          rejected_messages=self._rejected, last_topic=topic,
+                          last_reason=reason[:200])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._pub_rejected.publish(msg)
+
+
+def to_inputs(msgs: dict, index: int) -> core.AgentInputs:
+    """The four messages of one step -> the core's inputs (raises BadMessage/ValueError)."""
+    pay, rel, imu, sp = msgs['payload'], msgs['relative'], msgs['imu'], msgs['setpoint']
+    if rel.drone_index != index or sp.drone_index != index:
+        raise cv.BadMessage(f'message for drone {rel.drone_index}/{sp.drone_index} on the '
+                            f'topics of drone {index}')
+    return core.AgentInputs(
+        rel_pos_world=cv.vector3_to_array(rel.relative_position_world, 'relative_position'),
+        rel_acc_world=cv.vector3_to_array(rel.relative_acceleration_world,
+                                          'relative_acceleration'),
+        R_world_payload=so3.quat_to_rot(cv.quaternion_to_array(pay.pose.orientation,
+                                                               'payload orientation')),
+        omega_payload_frd=cv.vector3_to_array(pay.angular_velocity_body, 'angular_velocity'),
+        domega_payload_frd=cv.vector3_to_array(pay.angular_acceleration_body,
+                                               'angular_acceleration'),
+        R_world_drone=so3.quat_to_rot(cv.quaternion_to_array(imu.orientation, 'imu orientation')),
+        omega_drone_frd=cv.vector3_to_array(imu.angular_velocity, 'imu angular_velocity'),
+        q_des_world=cv.vector3_to_array(sp.q_des_world, 'q_des'),
+        dq_des_world=cv.vector3_to_array(sp.dq_des_world, 'dq_des'),
+        force_des=sp.force_des)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = DroneAgentNode()
+    except (ParameterError, ValueError) as exc:
+        rclpy.logging.get_logger('drone_agent').fatal(f'invalid configuration: {exc}')
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,183 @@
+"""Start the whole graph as separate processes, fly it in lockstep sim time, record a bag.
+
+Processes (each a console script resolved as ``ros2 run`` does, all on one loopback DDS
+domain): ``recorder_node``, ``payload_controller_node``, four ``drone_agent_node`` in the
+namespaces ``/drone_1`` .. ``/drone_4``, and ``payload_sim_node`` last (it starts stepping
+when every lockstep topic has its publishers and subscribers). This process watches the
+graph with a small rclpy node: a progress bar from ``/sim/status``, the processes' health,
+and the end of the run. Every process is ended by PID at the end, on failure and on Ctrl-C.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+import sys
+import time
+
+import yaml
+
+from payload_bringup.processes import ProcessGroup, ros_args, ros_env
+
+EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+N_DRONES = 4
+
+
+def contract_topics() -> list:
+    """``name:type`` of every topic of the graph (the recorder subscribes to all at start)."""
+    topics = [
+        '/clock:rosgraph_msgs/msg/Clock',
+        '/tf_static:tf2_msgs/msg/TFMessage',
+        '/sim/status:payload_msgs/msg/SimStatus',
+        '/sim/payload/odom:nav_msgs/msg/Odometry',
+        '/payload/state:payload_msgs/msg/PayloadState',
+        '/payload/reference:geometry_msgs/msg/PoseStamped',
+        '/payload_controller/rejected:payload_msgs/msg/RejectCount',
+        '/payload_sim/rejected:payload_msgs/msg/RejectCount',
+    ]
+    for i in range(1, N_DRONES + 1):
+        topics += [
+            f'/sim/drone_{i}/odom:nav_msgs/msg/Odometry',
+            f'/drone_{i}/relative_measurement:payload_msgs/msg/RelativeMeasurement',
+            f'/drone_{i}/imu:sensor_msgs/msg/Imu',
+            f'/drone_{i}/link_setpoint:payload_msgs/msg/LinkSetpoint',
+            f'/drone_{i}/cmd:payload_msgs/msg/DroneCommand',
+            f'/drone_{i}/drone_agent/rejected:payload_msgs/msg/RejectCount',
+        ]
+    return topics
+
+
+def write_params_file(flat: dict, path: pathlib.Path) -> pathlib.Path:
+    """One ROS 2 parameter file (``/**``) with every resolved value, nested by dots."""
+    tree: dict = {}
+    for name, value in flat.items():
+        node = tree
+        *groups, leaf = name.split('.')
+        for g in groups:
+            node = node.setdefault(g, {})
+        node[leaf] = list(value) if isinstance(value, (list, tuple)) else value
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False))
+    return path
+
+
+def pick_domain_id() -> int:
+    env = os.environ.get('ROS_DOMAIN_ID')
+    if env:
+        return int(env)
+    return os.getpid() % 90 + 10
+
+
+class _Progress:
+    def __init__(self, total_s: float, enabled: bool) -> None:
+        self.total_s = max(total_s, 1e-9)
+        self.enabled = enabled and sys.stderr.isatty() or enabled == 'always'
+        self.start = time.monotonic()
+        self.last_print = 0.0
+
+    def update(self, t_s: float, force: bool = False) -> None:
+        now = time.monotonic()
+        if not self.enabled or (now - self.last_print < 0.25 and not force):
+            return
+        self.last_print = now
+        frac = min(1.0, t_s / self.total_s)
+        wall = now - self.start
+        rtf = t_s / wall if wall > 0 else 0.0
+        bar = '#' * int(30 * frac)
+        sys.stderr.write(f'\r[{bar:<30}] {t_s:6.1f}/{self.total_s:.0f} s sim  '
+                         f'{rtf:4.1f}x real time ')
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write('\n')
+
+
+def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Path | None,
+                extra_args: dict | None = None, recorder: bool = True) -> None:
+    """Start recorder (optional), controller, four agents and the simulator."""
+    extra_args = extra_args or {}
+    sim_time = {'use_sim_time': True}
+    if recorder and bag is not None:
+        group.start_node('recorder', 'payload_bringup', 'recorder_node', ros_args(
+            overrides={**sim_time, 'bag_path': str(bag), 'topics': contract_topics()}))
+    group.start_node('payload_controller', 'payload_controller', 'payload_controller_node',
+                     ros_args([params_file], sim_time))
+    for i in range(1, N_DRONES + 1):
+        group.start_node(f'drone_{i}', 'drone_agent', 'drone_agent_node', ros_args(
+            [params_file], {**sim_time, 'drone_index': i}, namespace=f'/drone_{i}'))
+    group.start_node('payload_sim', 'payload_sim', 'payload_sim_node', ros_args(
+        [params_file], {'sim.wait_extra_subscribers': 1 if recorder and bag else 0,
+                        **extra_args.get('sim', {})}))
+
+
+def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
+        log_dir: pathlib.Path | None = None) -> int:
+    """Run the graph until the simulator finishes; return an exit code (module doc)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from payload_msgs.msg import SimStatus
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    run_dir = pathlib.Path(str(bag) + '_run')
+    run_dir.mkdir(parents=True, exist_ok=True)
+    params_file = write_params_file(flat, run_dir / 'params.yaml')
+    domain = pick_domain_id()
+    env = ros_env(domain, log_dir or run_dir / 'ros_log')
+    group = ProcessGroup(env=env, log_dir=run_dir / 'logs')
+    print(f'fly: graph on ROS_DOMAIN_ID={domain} (loopback), bag {bag}, logs {run_dir}',
+          file=sys.stderr)
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node('fly_monitor', context=context)
+    status = {'msg': None}
+    node.create_subscription(SimStatus, '/sim/status', lambda m: status.update(msg=m),
+                             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    bar = _Progress(float(flat['duration_s']), progress)
+    code, reason = EXIT_OK, ''
+    try:
+        start_graph(group, params_file, bag)
+        recorder = group.procs[0]
+        while True:
+            executor.spin_once(timeout_sec=0.1)
+            msg = status['msg']
+            if msg is not None:
+                bar.update(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+                if msg.finished:
+                    if msg.reason != 'duration reached':
+                        code, reason = EXIT_FLIGHT_FAILED, f'simulator: {msg.reason}'
+                    break
+            dead = [p for p in group.procs if p.popen.poll() is not None]
+            if dead:
+                p = dead[0]
+                code = EXIT_FLIGHT_FAILED
+                reason = f'{p.name} exited with code {p.popen.returncode} (log {p.log_path})'
+                # Let the simulator report the missing commands before stopping.
+                deadline = time.monotonic() + 10.0
+                while time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=0.1)
+                    msg = status['msg']
+                    if msg is not None and msg.finished:
+                        reason += f'; simulator: {msg.reason}'
+                        break
+                break
+        bar.close()
+        # The recorder ends by itself shortly after the finish (all messages drained).
+        if recorder.popen.poll() is None:
+            try:
+                recorder.popen.wait(15.0)
+            except Exception:  # noqa: BLE001 - any failure here falls back to stop_all
+                pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        bar.close()
+        code, reason = EXIT_INTERRUPTED, 'interrupted (Ctrl-C)'
+    finally:
+        exit_codes = group.stop_all()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    bad = {k: v for k, v in exit_codes.items() if v not in (0, None)}
+    if code == EXIT_OK and bad:
+        code, reason = EXIT_FLIGHT_FAILED, f'processes exited with errors: {bad}'
+    if reason:
+        print(f'fly: {reason}', file=sys.stderr)
+    return code

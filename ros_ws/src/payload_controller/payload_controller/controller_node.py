@@ -1,0 +1,120 @@
+"""ROS wrapper of the payload-level controller (``payload_control.step``); no maths here.
+
+Subscribes (RELIABLE, KEEP_LAST 100):
+    /payload/state          payload_msgs/PayloadState   the payload's sensor module
+Publishes:
+    /drone_<i>/link_setpoint payload_msgs/LinkSetpoint  q_i^d, dq_i^d (world_ned), f_i^d [N]
+    /payload/reference       geometry_msgs/PoseStamped  desired payload pose (world_ned)
+    ~/rejected               payload_msgs/RejectCount   count of rejected input messages
+Parameters: the ``controller`` role of payload_common.params (payload mass and inertia,
+joint offsets, link length, formation, reference, gains.<controller>.*).
+
+Lockstep: one output set per input stamp; a repeat of the last input re-publishes the
+cached outputs (the simulator's re-request after a lost message).
+"""
+from geometry_msgs.msg import PoseStamped
+from payload_common import conversions as cv
+from payload_common import lockstep
+from payload_common import so3
+from payload_common.ros_params import declare_for_role, ParameterError
+from payload_controller import config as ctrl_config
+from payload_controller import payload_control as core
+from payload_msgs.msg import LinkSetpoint, PayloadState, RejectCount
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                          reliability=ReliabilityPolicy.RELIABLE)
+N_DRONES = 4
+
+
+class PayloadControllerNode(Node):
+    """Payload controller (see module doc)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('payload_controller', **kwargs)
+        flat = declare_for_role(self, 'controller')
+        self._cfg, self._dt = ctrl_config.build(flat)
+        self._state = core.initial_state(self._cfg)
+        self._sync = lockstep.StepCollector(('payload',))
+        self._last = None
+        self._rejected = 0
+        self._pubs = [self.create_publisher(LinkSetpoint, f'/drone_{i}/link_setpoint',
+                                            LOCKSTEP_QOS) for i in range(1, N_DRONES + 1)]
+        self._pub_ref = self.create_publisher(PoseStamped, '/payload/reference', LOCKSTEP_QOS)
+        self._pub_rejected = self.create_publisher(RejectCount, '~/rejected', 10)
+        self.create_subscription(PayloadState, '/payload/state', self._on_state, LOCKSTEP_QOS)
+
+    def _on_state(self, msg: PayloadState) -> None:
+        ns = cv.stamp_ns(msg.header.stamp)
+        status, inputs = self._sync.add('payload', ns, msg)
+        if status == lockstep.DUPLICATE and self._last is not None:
+            self._publish(*self._last)
+        if inputs is None:
+            return
+        try:
+            meas = to_measurement(msg)
+            self._state, out = core.step(self._cfg, self._state, meas, cv.ns_to_seconds(ns),
+                                         self._dt)
+        except ValueError as exc:
+            self._reject('/payload/state', str(exc))
+            return
+        setpoints = []
+        for i, link in enumerate(out.links, start=1):
+            sp = LinkSetpoint(step=msg.step, drone_index=i, force_des=float(link.force_des))
+            sp.header.stamp = msg.header.stamp
+            sp.header.frame_id = 'world_ned'
+            sp.q_des_world = cv.array_to_vector3(link.q_des_world)
+            sp.dq_des_world = cv.array_to_vector3(link.dq_des_world)
+            setpoints.append(sp)
+        ref = PoseStamped()
+        ref.header.stamp = msg.header.stamp
+        ref.header.frame_id = 'world_ned'
+        ref.pose.position = cv.array_to_point(out.ref.pos_world)
+        ref.pose.orientation = cv.array_to_quaternion(
+            so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des)))
+        self._last = (setpoints, ref)
+        self._publish(setpoints, ref)
+
+    def _publish(self, setpoints, ref) -> None:
+        for pub, sp in zip(self._pubs, setpoints):
+            pub.publish(sp)
+        self._pub_ref.publish(ref)
+
+    def _reject(self, topic: str, reason: str) -> None:
+        self._rejected += 1
+        self.get_logger().warning(f'rejected input ({topic}): {reason}',
+                                  throttle_duration_sec=2.0)
+        msg = RejectCount(node=self.get_fully_qualified_name(),
+                          rejected_messages=self._rejected, last_topic=topic,
+                          last_reason=reason[:200])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._pub_rejected.publish(msg)
+
+
+def to_measurement(msg: PayloadState) -> core.PayloadMeasurement:
+    """PayloadState -> the core's input (raises BadMessage on non-finite fields)."""
+    return core.PayloadMeasurement(
+        pos_world=cv.point_to_array(msg.pose.position, 'payload position'),
+        vel_world=cv.vector3_to_array(msg.velocity_world, 'payload velocity'),
+        quat_world_payload=cv.quaternion_to_array(msg.pose.orientation, 'payload orientation'),
+        omega_body=cv.vector3_to_array(msg.angular_velocity_body, 'payload angular velocity'))
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = PayloadControllerNode()
+    except (ParameterError, ValueError) as exc:
+        rclpy.logging.get_logger('payload_controller').fatal(f'invalid configuration: {exc}')
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
