@@ -1,0 +1,405 @@
+"""Payload-level controller core (paper Fig. 2, Prop.-4): P loops, AMFC-1/2, extended PINV.
+
+Pure (numpy only, no ROS). One call of :func:`step` per control period:
+
+1. Reference (payload_common.reference) at time ``t``: ``p_d, v_d, a_d`` (world_ned) and the
+   constant attitude ``Phi_d``.
+2. P loops (Prop.-4): ``v^d = k_p (p_d - p_o) + c_v v_d`` [m/s] (world_ned) and
+   ``omega^d = k_a wrap(Phi_d - Phi_o)`` [rad/s] (payload_frd; the paper's small-angle
+   P law on the Z-Y-X Euler error).
+3. AMFC-1 (Lemma-1, n = 3): ``x = v_o``, ``x_d = v^d`` -> ``u_1`` [m/s^2];
+   AMFC-2 (n = 3): ``x = omega_o``, ``x_d = omega^d`` -> ``u_2`` [rad/s^2].
+4. ``X^d = [u_1 + c_a a_d; u_2]`` (errata 14: optional reference-acceleration feed-forward).
+5. Extended PINV (Lemma-3) -> per link ``q_i^d`` (world_ned), ``f_i^d`` [N] and,
+   optionally, ``dq_i^d``.
+
+``c_v`` (``vel_ff_gain``) and ``c_a`` (``acc_ff_gain``) are 0 in the paper's design
+(errata 12: a first-order lag behind the reference) and 1 in the ``tracking`` configuration.
+
+``dx_d/dt`` for the AMFCs (errata 9). Default ``dxd_source='analytic'``: ``x_d`` is an
+explicit function of the analytic reference and of measured states whose derivatives are
+measured too, so the chain rule is exact with no lag and no extra state:
+``d v^d/dt = k_p (v_d - v_o) + c_v a_d`` (``dp_o/dt = v_o``) and
+``d omega^d/dt = k_a (dPhi_d - W(Phi_o) omega_o)`` with ``dPhi_d = 0``. It carries the
+measurement noise of ``v_o`` / ``omega_o`` scaled by ``k_p`` / ``k_a`` (= 1), no more than
+``x`` itself. ``dxd_source='levant'`` instead differentiates ``x_d`` numerically with the
+authors' super-twisting (Levant) differentiator (``k1 = 10``, ``k2 = 1``, boundary layer
+0.01), explicit Euler at ``dt``; it lags, and its ``k2 = 1`` bounds the rate of the estimate.
+
+Only the payload's own sensor data enters (:class:`PayloadMeasurement`), plus time; the
+payload's mass, inertia, joint offsets, link length and formation distances are in
+:class:`~payload_controller.pinv.PinvConfig`. No drone mass, inertia or position is used.
+
+``dq_i^d`` (optional, ``link_rate_ff=True``): a backward difference of ``q_i^d`` over ``dt``
+low-passed with time constant ``link_rate_tau``, projected on the tangent plane of
+``q_i^d``; zeros otherwise (and on the first step).
+"""
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+from payload_common import amfc
+from payload_common import reference
+from payload_common import so3
+from payload_common.reference import ReferenceConfig, ReferenceSample
+from payload_controller import pinv
+from payload_controller.pinv import PinvConfig, PinvResult
+
+
+def _check_positive(name: str, value, allow_zero: bool = False) -> float:
+    try:
+        val = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a finite float, got {value!r}') from None
+    if not math.isfinite(val) or val < 0.0 or (val == 0.0 and not allow_zero):
+        raise ValueError(f'{name} must be finite and {">=" if allow_zero else ">"} 0, '
+                         f'got {value!r}')
+    return val
+
+
+def _vec(name: str, value, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ValueError(f'{name} must have shape ({n},), got {arr.shape}')
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class LevantConfig:
+    """Super-twisting (Levant) first-order differentiator gains (errata 9).
+
+    Attributes
+    ----------
+    k1 : float
+        Gain of the square-root term [sqrt(unit)/s].
+    k2 : float
+        Gain of the integral (sign) term [unit/s^2]; bounds the estimate's rate.
+    smoothing : float
+        Boundary layer ``eps`` of the smoothed sign ``e / (|e| + eps)`` [unit].
+    """
+
+    k1: float = 10.0
+    k2: float = 1.0
+    smoothing: float = 0.01
+
+    def __post_init__(self):
+        for name in ('k1', 'k2'):
+            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
+        object.__setattr__(self, 'smoothing',
+                           _check_positive('smoothing', self.smoothing, allow_zero=True))
+
+
+@dataclass(frozen=True, eq=False)
+class LevantState:
+    """Differentiator state: ``z0`` (n,) signal estimate, ``z1`` (n,) derivative estimate."""
+
+    z0: np.ndarray
+    z1: np.ndarray
+
+
+def levant_init(signal: np.ndarray) -> LevantState:
+    """Start the differentiator on the first sample, derivative estimate zero."""
+    sig = np.array(signal, dtype=float)
+    return LevantState(z0=sig, z1=np.zeros_like(sig))
+
+
+def levant_step(cfg: LevantConfig, state: LevantState, signal: np.ndarray,
+                dt: float) -> tuple:
+    """One explicit-Euler step of ``dz0 = -k1 |e|^1/2 sgn(e) + z1``, ``dz1 = -k2 sgn(e)``.
+
+    Parameters
+    ----------
+    cfg : LevantConfig
+    state : LevantState
+    signal : (n,) array
+        Sample of the signal ``f`` at this step.
+    dt : float
+        Step [s].
+
+    Returns
+    -------
+    next_state : LevantState
+    derivative : (n,) array
+        Estimate of ``df/dt``: ``dz0`` of this step (Levant's output ``v``).
+    """
+    err = state.z0 - np.asarray(signal, dtype=float)
+    sgn = err / (np.abs(err) + cfg.smoothing) if cfg.smoothing > 0.0 else np.sign(err)
+    v = -cfg.k1 * np.sqrt(np.abs(err)) * sgn + state.z1
+    nxt = LevantState(z0=state.z0 + dt * v, z1=state.z1 - dt * cfg.k2 * sgn)
+    return nxt, v
+
+
+def _table1_amfc(beta1: float, beta2: float, gamma: float = 1e3) -> amfc.AmfcConfig:
+    return amfc.AmfcConfig.uniform(3, q=1.0, r=1.0, gamma1=gamma, gamma2=gamma,
+                                   beta1=beta1, beta2=beta2)
+
+
+@dataclass(frozen=True, eq=False)
+class PayloadControlConfig:
+    """Payload controller configuration (defaults: the ``paper`` configuration).
+
+    Attributes
+    ----------
+    pinv : PinvConfig
+        Payload parameters and formation distances (Sec. IV).
+    reference : ReferenceConfig
+        Payload reference trajectory (world_ned) and attitude.
+    k_p : float
+        Position P gain [1/s] (Table I: 1).
+    k_a : float
+        Attitude P gain [1/s] (Table I: 1).
+    amfc1 : AmfcConfig
+        AMFC-1 (velocity, n = 3). Table I with errata 7: beta1 = 1, beta2 = 1.
+    amfc2 : AmfcConfig
+        AMFC-2 (angular rate, n = 3). Table I with errata 7: beta1 = 1, beta2 = 1e-3.
+    vel_ff_gain : float
+        ``c_v``, reference-velocity feed-forward in ``x_d`` of AMFC-1 (paper: 0).
+    acc_ff_gain : float
+        ``c_a``, reference-acceleration feed-forward added to ``X^d(1:3)`` (paper: 0).
+    dxd_source : str
+        ``'analytic'`` (chain rule, exact) or ``'levant'`` (errata 9); module doc.
+    levant : LevantConfig
+        Differentiator gains for ``dxd_source='levant'``.
+    link_rate_ff : bool
+        Output a finite-difference ``dq_i^d`` (else zeros).
+    link_rate_tau : float
+        Low-pass time constant of ``dq_i^d`` [s].
+    """
+
+    pinv: PinvConfig = field(default_factory=PinvConfig)
+    reference: ReferenceConfig = field(default_factory=ReferenceConfig)
+    k_p: float = 1.0
+    k_a: float = 1.0
+    amfc1: amfc.AmfcConfig = field(default_factory=lambda: _table1_amfc(1.0, 1.0))
+    amfc2: amfc.AmfcConfig = field(default_factory=lambda: _table1_amfc(1.0, 1e-3))
+    vel_ff_gain: float = 0.0
+    acc_ff_gain: float = 0.0
+    dxd_source: str = 'analytic'
+    levant: LevantConfig = field(default_factory=LevantConfig)
+    link_rate_ff: bool = False
+    link_rate_tau: float = 0.05
+
+    def __post_init__(self):
+        for name, cls in (('pinv', PinvConfig), ('reference', ReferenceConfig),
+                          ('amfc1', amfc.AmfcConfig), ('amfc2', amfc.AmfcConfig),
+                          ('levant', LevantConfig)):
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(f'{name} must be a {cls.__name__}')
+        for name in ('amfc1', 'amfc2'):
+            if getattr(self, name).n != 3:
+                raise ValueError(f'{name} must have n = 3, got {getattr(self, name).n}')
+        for name in ('k_p', 'k_a', 'link_rate_tau'):
+            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
+        for name in ('vel_ff_gain', 'acc_ff_gain'):
+            object.__setattr__(self, name,
+                               _check_positive(name, getattr(self, name), allow_zero=True))
+        if self.dxd_source not in ('analytic', 'levant'):
+            raise ValueError(f"dxd_source must be 'analytic' or 'levant', "
+                             f'got {self.dxd_source!r}')
+        if not isinstance(self.link_rate_ff, bool):
+            raise ValueError(f'link_rate_ff must be a bool, got {self.link_rate_ff!r}')
+
+
+def paper_config(**overrides) -> PayloadControlConfig:
+    """Table I as printed, with only errata 7 (beta2 of AMFC-1/2 swapped) to make it fly.
+
+    Sec. IV reference with no hold and no feed-forward (errata 12: the payload lags).
+    ``overrides`` replace any :class:`PayloadControlConfig` field.
+    """
+    kwargs = dict(reference=ReferenceConfig.paper(), k_p=1.0, k_a=1.0,
+                  amfc1=_table1_amfc(1.0, 1.0), amfc2=_table1_amfc(1.0, 1e-3),
+                  vel_ff_gain=0.0, acc_ff_gain=0.0)
+    kwargs.update(overrides)
+    return PayloadControlConfig(**kwargs)
+
+
+def tracking_config(**overrides) -> PayloadControlConfig:
+    """Table I gains plus reference velocity and acceleration feed-forward (errata 12, 14).
+
+    The Sec. IV reference is held at its start point for 2 s and blended in (C2) over 6 s.
+    """
+    kwargs = dict(reference=ReferenceConfig.paper_smooth(2.0, 6.0),
+                  vel_ff_gain=1.0, acc_ff_gain=1.0)
+    kwargs.update(overrides)
+    return paper_config(**kwargs)
+
+
+@dataclass(frozen=True, eq=False)
+class PayloadMeasurement:
+    """What the payload's own sensor module reports (the only measured input).
+
+    Attributes
+    ----------
+    pos_world : (3,) array
+        Payload CoM position p_o in world_ned [m].
+    vel_world : (3,) array
+        Payload CoM velocity in world_ned [m/s].
+    quat_world_payload : (4,) array
+        Attitude ``q_world_payload`` [x, y, z, w] (R_o = R_world_payload).
+    omega_body : (3,) array
+        Payload angular velocity omega_o in payload_frd [rad/s].
+    """
+
+    pos_world: np.ndarray
+    vel_world: np.ndarray
+    quat_world_payload: np.ndarray
+    omega_body: np.ndarray
+
+    def __post_init__(self):
+        object.__setattr__(self, 'pos_world', _vec('pos_world', self.pos_world, 3))
+        object.__setattr__(self, 'vel_world', _vec('vel_world', self.vel_world, 3))
+        object.__setattr__(self, 'quat_world_payload',
+                           _vec('quat_world_payload', self.quat_world_payload, 4))
+        object.__setattr__(self, 'omega_body', _vec('omega_body', self.omega_body, 3))
+
+
+@dataclass(frozen=True, eq=False)
+class LinkSetpoint:
+    """Per-link set-point sent to drone agent i (index 0..3 = drones 1..4).
+
+    Attributes
+    ----------
+    q_des_world : (3,) array
+        Desired unit link vector q_i^d in world_ned (drone to payload joint), eq. (13).
+    dq_des_world : (3,) array
+        Its time derivative [1/s] (zeros unless ``link_rate_ff``).
+    force_des : float
+        Desired link force magnitude f_i^d [N], eq. (13).
+    """
+
+    q_des_world: np.ndarray
+    dq_des_world: np.ndarray
+    force_des: float
+
+
+@dataclass(frozen=True, eq=False)
+class PayloadControlState:
+    """Controller state (immutable; a new one per step).
+
+    Attributes
+    ----------
+    amfc1, amfc2 : AmfcState
+        AMFC-1 (velocity) and AMFC-2 (angular rate) states.
+    levant : LevantState or None
+        Differentiator state of ``x_d = [v^d; omega^d]`` (6 channels) for
+        ``dxd_source='levant'``; None before the first step or when unused.
+    q_des_prev : (4, 3) array or None
+        Previous ``q_i^d`` (world_ned) for ``link_rate_ff``.
+    dq_des : (4, 3) array
+        Filtered ``dq_i^d`` [1/s].
+    """
+
+    amfc1: amfc.AmfcState
+    amfc2: amfc.AmfcState
+    levant: LevantState = None
+    q_des_prev: np.ndarray = None
+    dq_des: np.ndarray = None
+
+
+@dataclass(frozen=True, eq=False)
+class PayloadControlOutputs:
+    """Outputs of one step.
+
+    Attributes
+    ----------
+    links : tuple of 4 LinkSetpoint
+    accel_des : (6,) array
+        ``X^d = [ddp_o^d (world_ned) [m/s^2]; domega_o^d (payload_frd) [rad/s^2]]``.
+    vel_des_world : (3,) array
+        AMFC-1 reference ``v^d`` [m/s].
+    omega_des_body : (3,) array
+        AMFC-2 reference ``omega^d`` [rad/s].
+    ref : ReferenceSample
+        The reference at ``t``.
+    pinv : PinvResult
+        Full PINV result (``mu_world`` (4, 3) [N], ``k`` (2,) [N], ...).
+    euler : (3,) array
+        Measured payload [phi, theta, psi] [rad].
+    """
+
+    links: tuple
+    accel_des: np.ndarray
+    vel_des_world: np.ndarray
+    omega_des_body: np.ndarray
+    ref: ReferenceSample
+    pinv: PinvResult
+    euler: np.ndarray
+
+
+def initial_state(cfg: PayloadControlConfig) -> PayloadControlState:
+    """Errata-10 AMFC initial values; no differentiator or link-rate history yet."""
+    return PayloadControlState(amfc1=amfc.initial_state(cfg.amfc1),
+                               amfc2=amfc.initial_state(cfg.amfc2),
+                               levant=None, q_des_prev=None, dq_des=np.zeros((4, 3)))
+
+
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadMeasurement,
+         t: float, dt: float) -> tuple:
+    """Run the payload controller once (module doc).
+
+    Parameters
+    ----------
+    cfg : PayloadControlConfig
+    state : PayloadControlState
+        State at the start of the step.
+    inputs : PayloadMeasurement
+        Payload sensor data sampled at ``t``.
+    t : float
+        Time since the start of the run [s] (reference time).
+    dt : float
+        Control period until the next call [s] (5 ms at 200 Hz).
+
+    Returns
+    -------
+    next_state : PayloadControlState
+    outputs : PayloadControlOutputs
+    """
+    if not (dt > 0.0 and math.isfinite(dt)):
+        raise ValueError(f'dt must be positive and finite, got {dt!r}')
+    ref = reference.sample(cfg.reference, t)
+    r_o = so3.quat_to_rot(inputs.quat_world_payload)
+    euler = so3.rot_to_euler_zyx(r_o)
+    vel = inputs.vel_world
+    omega = inputs.omega_body
+
+    # Prop.-4 P loops.
+    k_p, k_a, c_v = cfg.k_p, cfg.k_a, cfg.vel_ff_gain
+    vel_des = k_p * (ref.pos_world - inputs.pos_world) + c_v * ref.vel_world
+    e_att = [_wrap(a - b) for a, b in zip(ref.euler_des.tolist(), euler.tolist())]
+    omega_des = np.array([k_a * e_att[0], k_a * e_att[1], k_a * e_att[2]])
+
+    # dx_d/dt (errata 9).
+    levant_state = state.levant
+    if cfg.dxd_source == 'analytic':
+        dvel_des = k_p * (ref.vel_world - vel) + c_v * ref.acc_world
+        domega_des = -k_a * (so3.euler_rates_matrix(euler) @ omega)
+    else:
+        x_d = np.concatenate([vel_des, omega_des])
+        if levant_state is None:
+            levant_state = levant_init(x_d)
+        levant_state, dx_d = levant_step(cfg.levant, levant_state, x_d, dt)
+        dvel_des, domega_des = dx_d[:3], dx_d[3:]
+
+    amfc1_state, u1 = amfc.step(cfg.amfc1, state.amfc1, vel, vel_des, dvel_des, dt)
+    amfc2_state, u2 = amfc.step(cfg.amfc2, state.amfc2, omega, omega_des, domega_des, dt)
+    accel_des = np.concatenate([u1 + cfg.acc_ff_gain * ref.acc_world, u2])
+
+    res = pinv.solve(cfg.pinv, r_o, omega, accel_des)
+    q_des = res.q_des_world
+
+    dq = state.dq_des
+    if cfg.link_rate_ff and state.q_des_prev is not None:
+        raw = (q_des - state.q_des_prev) / dt
+        dq = dq + (dt / (cfg.link_rate_tau + dt)) * (raw - dq)
+        dq = dq - np.einsum('ij,ij->i', dq, q_des)[:, None] * q_des  # tangent to |q| = 1
+    links = tuple(LinkSetpoint(q_des_world=q_des[i], dq_des_world=dq[i],
+                               force_des=float(res.force[i])) for i in range(pinv.N_LINKS))
+    nxt = PayloadControlState(amfc1=amfc1_state, amfc2=amfc2_state, levant=levant_state,
+                              q_des_prev=q_des if cfg.link_rate_ff else None, dq_des=dq)
+    out = PayloadControlOutputs(links=links, accel_des=accel_des, vel_des_world=vel_des,
+                                omega_des_body=omega_des, ref=ref, pinv=res, euler=euler)
+    return nxt, out
