@@ -84,7 +84,7 @@ _SL_Q = slice(6, 18)
 _SL_W = slice(18, 30)
 _SL_ROT = slice(30, 75)     # (5, 3, 3): payload first, then drones 0..3
 _SL_OMEGA = slice(75, 90)   # (5, 3): payload body rate, then drone body rates
-_ORTHO_TOL = 1e-13
+_ORTHO_FALLBACK = 1e-6
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
 _SL_DOMEGA_O = slice(75, 78)
@@ -463,30 +463,32 @@ def _deriv(params: SystemParams, y: np.ndarray, neg_thrust_col: np.ndarray,
     if not full:
         return dy
     dq = dy[_SL_Q].reshape(N_DRONES, 3)
-    ddq = _cross(dw, q) - w2[:, None] * q
-    extra = {
-        'x': x, 'u': u, 's': s, 'e': t + u * c['inv_m_col'], 'dq': dq, 'ddq': ddq, 'dw': dw,
-        'dom_o': dy[_SL_DOMEGA_O], 'dom_d': dy[_SL_DOMEGA_D].reshape(N_DRONES, 3),
-        'om_w': r_o @ omega[0], 'tension': c['m_col'][:, 0] * (g6 @ x) - c_i,
-    }
-    return dy, extra
+    ddq = np.matmul(skq, dw[:, :, None])[:, :, 0]               # q x dw = -(dw x q)
+    ddq += w2[:, None] * q
+    ddq *= -1.0                                                 # dw x q - |w|^2 q
+    l_len = params.link_length
+    acc_d = t + u * c['inv_m_col']                              # joint acceleration - G
+    acc_d += c['G']
+    acc_d -= l_len * ddq                                        # eq. (27)
+    pos_d = s - l_len * q
+    pos_d += y[_SL_POS]                                         # eq. (25)
+    vel_d = (c['rho_skew'] @ omega[0]).reshape(N_DRONES, 3) @ r_o.T    # -(R_o w x rho)
+    vel_d += l_len * dq
+    np.subtract(y[_SL_VEL], vel_d, out=vel_d)
+    tension = c['m_col'][:, 0] * (g6 @ x) - c_i
+    return dy, (dq, ddq, pos_d, vel_d, acc_d, u, tension)
 
 
 def _accelerations_packed(params: SystemParams, y: np.ndarray, neg_thrust_col: np.ndarray,
                           torque_col: np.ndarray) -> Accelerations:
-    dy, ex = _deriv(params, y, neg_thrust_col, torque_col, full=True)
-    q = y[_SL_Q].reshape(N_DRONES, 3)
-    s = ex['s']
-    pos_d = y[_SL_POS] + s - params.link_length * q
-    vel_d = y[_SL_VEL] + _cross(ex['om_w'], s) - params.link_length * ex['dq']
-    acc_o = dy[_SL_VEL]
-    acc_d = (ex['e'] + params._c['G']) - params.link_length * ex['ddq']
+    dy, (dq, ddq, pos_d, vel_d, acc_d, u, tension) = _deriv(
+        params, y, neg_thrust_col, torque_col, full=True)
     dy.flags.writeable = False
-    out = (acc_o, ex['dom_o'], ex['dw'], ex['dom_d'], ex['dq'], ex['ddq'], pos_d, vel_d,
-           acc_d, ex['u'], ex['tension'])
-    for arr in out:
+    for arr in (ddq, pos_d, vel_d, acc_d, u, tension):
         arr.flags.writeable = False
-    return Accelerations(*out)
+    return Accelerations(dy[_SL_VEL], dy[_SL_DOMEGA_O], dy[_SL_W].reshape(N_DRONES, 3),
+                         dy[_SL_DOMEGA_D].reshape(N_DRONES, 3), dq, ddq, pos_d, vel_d, acc_d,
+                         u, tension)
 
 
 def accelerations(params: SystemParams, state: SystemState, thrust,
@@ -520,19 +522,25 @@ def accelerations(params: SystemParams, state: SystemState, thrust,
 def _project(y: np.ndarray) -> None:
     """In place: normalise q_i, remove w_i's component along q_i, orthonormalise rotations.
 
-    The rotations go through :func:`payload_common.so3.orthonormalize` (SVD polar
-    projection) whenever any ``|R^T R - I|`` entry exceeds ``_ORTHO_TOL`` (1e-13); RK4 keeps
-    them closer than that for many steps at flight rates, so the SVD runs only when needed.
+    Rotations get one Newton-Schulz polar step ``R <- R (3 I - R^T R) / 2``, which maps an
+    orthonormality error ``eps`` to ``O(eps^2)`` and agrees with the SVD polar projection of
+    :func:`payload_common.so3.orthonormalize` to that order (RK4 leaves ``eps`` ~ 1e-11 per
+    step at flight rates, so the result is orthonormal to round-off). Should a rotation ever
+    drift by more than ``_ORTHO_FALLBACK`` the exact SVD projection is used instead.
     """
     q = y[_SL_Q].reshape(N_DRONES, 3)
     q /= np.sqrt(np.einsum('ij,ij->i', q, q))[:, None]
     w = y[_SL_W].reshape(N_DRONES, 3)
     w -= np.einsum('ij,ij->i', w, q)[:, None] * q
     rot = y[_SL_ROT].reshape(5, 3, 3)
-    gram = np.swapaxes(rot, 1, 2) @ rot
-    gram -= _EYE3
-    if np.abs(gram).max() > _ORTHO_TOL:
+    dev = np.swapaxes(rot, 1, 2) @ rot
+    dev -= _EYE3                                                # R^T R - I
+    if np.abs(dev).max() > _ORTHO_FALLBACK:
         rot[...] = so3.orthonormalize(rot)
+    else:
+        dev *= -0.5
+        dev += _EYE3                                            # (3 I - R^T R) / 2
+        rot[...] = rot @ dev
 
 
 def step(params: SystemParams, state: SystemState, thrust, torque_body, dt: float,
