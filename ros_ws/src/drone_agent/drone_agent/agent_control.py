@@ -82,13 +82,18 @@ def _positive(name: str, value) -> float:
 
 
 def _array(name: str, value, shape: tuple) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a float array of shape {shape}') from None
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        arr = value
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f'{name} must be a float array of shape {shape}') from None
     if arr.shape != shape:
         raise ValueError(f'{name} must have shape {shape}, got {arr.shape}')
-    if not math.isfinite(float(arr.sum())):
+    # fast path: a sum over Python floats is finite iff every element is (unless it
+    # overflows, which the exact check below then clears)
+    if not math.isfinite(sum(arr.ravel().tolist())) and not np.all(np.isfinite(arr)):
         raise ValueError(f'{name} must be finite, got {arr}')
     return arr
 
@@ -377,17 +382,29 @@ def differentiate(cfg: FeedForwardConfig, state: DiffState, signal: np.ndarray,
         return state, np.zeros(3)
     if not state.initialized:
         return DiffState(z0=signal, z1=np.zeros(3), initialized=True), np.zeros(3)
+    # per-channel Python floats: several times cheaper than NumPy on 3-vectors
+    fs = signal.tolist()
+    z0s = state.z0.tolist()
     if cfg.mode == 'filtered':
         decay = math.exp(-dt / cfg.tau)
-        deriv = (signal - state.z0) * ((1.0 - decay) / dt)
-        return DiffState(z0=signal + decay * (state.z0 - signal), z1=state.z1,
-                         initialized=True), deriv
+        gain = (1.0 - decay) / dt
+        deriv = [(f - z) * gain for f, z in zip(fs, z0s)]
+        z0n = [f + decay * (z - f) for f, z in zip(fs, z0s)]
+        return DiffState(z0=np.array(z0n), z1=state.z1, initialized=True), np.array(deriv)
     if cfg.mode == 'levant':
-        s = state.z0 - signal
-        sat = np.clip(s / cfg.eps, -1.0, 1.0)
-        deriv = state.z1 - cfg.k1 * np.sqrt(np.abs(s)) * sat
-        return DiffState(z0=state.z0 + dt * deriv, z1=state.z1 - (dt * cfg.k2) * sat,
-                         initialized=True), deriv
+        k1, inv_eps, k2dt = cfg.k1, 1.0 / cfg.eps, dt * cfg.k2
+        deriv = [0.0, 0.0, 0.0]
+        z0n = [0.0, 0.0, 0.0]
+        z1n = [0.0, 0.0, 0.0]
+        for j, (f, z0, z1) in enumerate(zip(fs, z0s, state.z1.tolist())):
+            s = z0 - f
+            sat = max(-1.0, min(1.0, s * inv_eps))
+            v = z1 - k1 * math.sqrt(abs(s)) * sat
+            deriv[j] = v
+            z0n[j] = z0 + dt * v
+            z1n[j] = z1 - k2dt * sat
+        return (DiffState(z0=np.array(z0n), z1=np.array(z1n), initialized=True),
+                np.array(deriv))
     raise ValueError(f'differentiate: unsupported mode {cfg.mode!r}')
 
 
@@ -411,8 +428,12 @@ def link_rate_reference(q: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray,
     (3,) array
         ``dq_ref`` [1/s], orthogonal to ``q``.
     """
-    w = dq_des + k_q * (q_des - q)
-    return w - float(q @ w) * q
+    q0, q1, q2 = q.tolist()
+    v0, v1, v2 = dq_des.tolist()
+    e0, e1, e2 = q_des.tolist()
+    w0, w1, w2 = v0 + k_q * (e0 - q0), v1 + k_q * (e1 - q1), v2 + k_q * (e2 - q2)
+    qw = q0 * w0 + q1 * w1 + q2 * w2
+    return np.array([w0 - qw * q0, w1 - qw * q1, w2 - qw * q2])
 
 
 def link_rate_reference_derivative(q: np.ndarray, dq: np.ndarray, q_des: np.ndarray,
@@ -436,9 +457,17 @@ def link_rate_reference_derivative(q: np.ndarray, dq: np.ndarray, q_des: np.ndar
     (3,) array
         [1/s^2].
     """
-    w = dq_des + k_q * (q_des - q)
-    dw = k_q * (dq_des - dq)
-    return -(float(q @ w) * dq + float(dq @ w) * q) + dw - float(q @ dw) * q
+    q0, q1, q2 = q.tolist()
+    d0, d1, d2 = dq.tolist()
+    v0, v1, v2 = dq_des.tolist()
+    e0, e1, e2 = q_des.tolist()
+    w0, w1, w2 = v0 + k_q * (e0 - q0), v1 + k_q * (e1 - q1), v2 + k_q * (e2 - q2)
+    a0, a1, a2 = k_q * (v0 - d0), k_q * (v1 - d1), k_q * (v2 - d2)
+    qw = q0 * w0 + q1 * w1 + q2 * w2
+    dw = d0 * w0 + d1 * w1 + d2 * w2
+    qa = q0 * a0 + q1 * a1 + q2 * a2
+    return np.array([a0 - qa * q0 - qw * d0 - dw * q0, a1 - qa * q1 - qw * d1 - dw * q1,
+                     a2 - qa * q2 - qw * d2 - dw * q2])
 
 
 def perpendicular_force(q: np.ndarray, n_amfc3: np.ndarray) -> np.ndarray:

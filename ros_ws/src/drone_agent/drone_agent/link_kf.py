@@ -248,11 +248,17 @@ def input_eq28(cfg: LinkKfConfig, rel_acc_world: np.ndarray, R_world_payload: np
     return (R_world_payload @ (centripetal - rho_x_dw) - rel_acc_world) / cfg.link_length
 
 
-def _estimate(q: np.ndarray, dq: np.ndarray) -> LinkEstimate:
-    norm = math.sqrt(float(q @ q))
-    q_unit = q / norm if norm > 0.0 else np.array([0.0, 0.0, 1.0])
-    dq_tangent = dq - float(q_unit @ dq) * q_unit
-    return LinkEstimate(q=q, dq=dq, q_unit=q_unit, dq_tangent=dq_tangent)
+def _estimate(q: list, dq: list) -> LinkEstimate:
+    q0, q1, q2 = q
+    d0, d1, d2 = dq
+    norm = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+    if norm > 0.0:
+        q0, q1, q2 = q0 / norm, q1 / norm, q2 / norm
+    else:
+        q0, q1, q2 = 0.0, 0.0, 1.0
+    qd = q0 * d0 + q1 * d1 + q2 * d2
+    return LinkEstimate(q=np.array(q), dq=np.array(dq), q_unit=np.array([q0, q1, q2]),
+                        dq_tangent=np.array([d0 - qd * q0, d1 - qd * q1, d2 - qd * q2]))
 
 
 def step(cfg: LinkKfConfig, state: LinkKfState, rel_pos_world: np.ndarray,
@@ -287,31 +293,37 @@ def step(cfg: LinkKfConfig, state: LinkKfState, rel_pos_world: np.ndarray,
     if not state.initialized:
         nxt = LinkKfState(q=y, dq=np.zeros(3), p_qq=r, p_qd=0.0,
                           p_dd=cfg.sigma_rate_init ** 2, u_prev=u, initialized=True)
-        return nxt, _estimate(nxt.q, nxt.dq)
+        return nxt, _estimate(y.tolist(), [0.0, 0.0, 0.0])
     dt = _check_dt(dt)
     # predict: x = F x + B_d u_prev ; P = F P F^T + s_u B_d B_d^T
     b0 = 0.5 * dt * dt
-    u_prev = state.u_prev
-    q = state.q + dt * state.dq + b0 * u_prev
-    dq = state.dq + dt * u_prev
     p11, p12, p22 = state.p_qq, state.p_qd, state.p_dd
     s_u = cfg.input_var
     p11 = p11 + 2.0 * dt * p12 + dt * dt * p22 + s_u * b0 * b0
     p12 = p12 + dt * p22 + s_u * b0 * dt
     p22 = p22 + s_u * dt * dt
-    # update with H = [1, 0], Joseph form (as filterpy.kalman.update)
+    # update with H = [1, 0], Joseph form (as filterpy.kalman.update); the gain is the same
+    # on the three axes, the state update runs per axis in Python floats
     s = p11 + r
     k0 = p11 / s
     k1 = p12 / s
-    innov = y - q
-    q = q + k0 * innov
-    dq = dq + k1 * innov
+    q_new = [0.0, 0.0, 0.0]
+    dq_new = [0.0, 0.0, 0.0]
+    cols = zip(state.q.tolist(), state.dq.tolist(), state.u_prev.tolist(), y.tolist())
+    for j, (qj, dqj, uj, yj) in enumerate(cols):
+        qj = qj + dt * dqj + b0 * uj
+        dqj = dqj + dt * uj
+        innov = yj - qj
+        q_new[j] = qj + k0 * innov
+        dq_new[j] = dqj + k1 * innov
     a = 1.0 - k0
     n11 = a * a * p11 + k0 * k0 * r
     n12 = a * (p12 - k1 * p11) + k0 * k1 * r
     n22 = p22 - 2.0 * k1 * p12 + k1 * k1 * p11 + k1 * k1 * r
+    q = np.array(q_new)
+    dq = np.array(dq_new)
     nxt = LinkKfState(q=q, dq=dq, p_qq=n11, p_qd=n12, p_dd=n22, u_prev=u, initialized=True)
-    return nxt, _estimate(q, dq)
+    return nxt, _estimate(q_new, dq_new)
 
 
 def matrices_eq30(cfg: LinkKfConfig, dt: float) -> tuple:

@@ -123,6 +123,33 @@ def test_analytic_feed_forward_is_derivative_of_rate_reference():
 
 # --- AMFC-3 output sign, errata 5 ------------------------------------------------------------
 
+def test_corrected_eq1_link_line_matches_newton_law():
+    """Errata 1 (link line, -G) against a point-mass drone on a massless rigid link.
+
+    Newton: m ddp_i = m G + u + f q with p_i = p_J - l q, so the tangential part of
+    ddq = (ddp_J - ddp_i) / l is (I - q q^T)(ddp_J - G - u / m) / l, the radial part
+    -|dq|^2 q. Eq. (1): dw = (1/l) q x (ddp_J - G) - 1/(m l) q x u_perp, w = q x dq,
+    ddq = dw x q + w x (w x q). It fixes ddq = -u_perp / (m l) + ..., hence errata 5.
+    """
+    rng = np.random.default_rng(7)
+    m = 1.3
+    for _ in range(10):
+        q = rng.normal(size=3)
+        q /= np.linalg.norm(q)
+        dq = rng.normal(size=3)
+        dq -= (q @ dq) * q
+        acc_joint = rng.normal(size=3)
+        u = rng.normal(size=3) * 10.0
+        proj = np.eye(3) - np.outer(q, q)
+        ddq_newton = proj @ (acc_joint - G_NED - u / m) / L - (dq @ dq) * q
+        w = np.cross(q, dq)
+        for sign_g, expect in ((-1.0, True), (+1.0, False)):
+            dw = (np.cross(q, acc_joint + sign_g * G_NED) / L
+                  - np.cross(q, proj @ u) / (m * L))
+            ddq_eq1 = np.cross(dw, q) + np.cross(w, np.cross(w, q))
+            assert np.allclose(ddq_eq1, ddq_newton, rtol=0.0, atol=1e-12) == expect
+
+
 def _pendulum_run(sign, t_end=5.0, dt=0.005):
     """Drone on a link over a fixed joint, linearised about q = e3 (corrected eq. 1).
 
