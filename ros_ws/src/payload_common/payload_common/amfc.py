@@ -42,6 +42,7 @@ multiplier ``1 - 5 = -4`` and diverges; the exact form has ``exp(-5)`` and is
 unconditionally stable. The scheme reduces to the continuous law as ``dt -> 0``.
 """
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -75,7 +76,7 @@ def _check_dt(dt: float) -> float:
     return dt
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class AmfcConfig:
     """Gains of one diagonal AMFC (Lemma-1, Table I).
 
@@ -108,6 +109,11 @@ class AmfcConfig:
         for name in ('beta1', 'beta2'):
             object.__setattr__(self, name, _positive_scalar(name, getattr(self, name)))
 
+    @functools.cached_property
+    def _channels(self) -> tuple:
+        """Per-channel Python floats (q, r, gamma1, gamma2) for the fast path."""
+        return (self.q.tolist(), self.r.tolist(), self.gamma1.tolist(), self.gamma2.tolist())
+
     @classmethod
     def uniform(cls, n: int, q: float = 1.0, r: float = 1.0, gamma1: float = 1.0,
                 gamma2: float = 1.0, beta1: float = 1.0, beta2: float = 1.0) -> 'AmfcConfig':
@@ -117,7 +123,7 @@ class AmfcConfig:
                    beta1=beta1, beta2=beta2)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class AmfcState:
     """State of a diagonal AMFC.
 
@@ -139,13 +145,14 @@ class AmfcState:
     zeta: np.ndarray
 
     def __post_init__(self):
-        shape = np.shape(self.p)
+        for name in ('p', 'a_hat', 'g_hat', 'zeta'):
+            if not isinstance(getattr(self, name), np.ndarray):
+                object.__setattr__(self, name, np.array(getattr(self, name), dtype=float))
+        shape = self.p.shape
         if len(shape) != 1:
             raise ValueError(f'p must be 1-D, got shape {shape}')
-        for name in ('a_hat', 'g_hat', 'zeta'):
-            if np.shape(getattr(self, name)) != shape:
-                raise ValueError(f'{name} must have shape {shape}, '
-                                 f'got {np.shape(getattr(self, name))}')
+        if not self.a_hat.shape == self.g_hat.shape == self.zeta.shape == shape:
+            raise ValueError(f'a_hat, g_hat and zeta must have shape {shape}')
 
 
 def initial_state(cfg: AmfcConfig) -> AmfcState:
@@ -221,10 +228,7 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     avs = state.a_hat.tolist()
     gs = state.g_hat.tolist()
     zs = state.zeta.tolist()
-    qs = cfg.q.tolist()
-    rs = cfg.r.tolist()
-    g1s = cfg.gamma1.tolist()
-    g2s = cfg.gamma2.tolist()
+    qs, rs, g1s, g2s = cfg._channels
     b1 = cfg.beta1
     b2 = cfg.beta2
     u = [0.0] * n
@@ -255,7 +259,7 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     return nxt, np.array(u)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class AmfcMatrixConfig:
     """Full-matrix AMFC gains (reference implementation of Lemma-1, ``B = I``).
 
@@ -309,7 +313,7 @@ class AmfcMatrixConfig:
                    gamma2=np.diag(cfg.gamma2), beta1=cfg.beta1, beta2=cfg.beta2)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class AmfcMatrixState:
     """Full-matrix AMFC state: ``p`` (n, n) SPD; ``a_hat`` (= nu), ``g_hat``, ``zeta`` (n,)."""
 

@@ -132,6 +132,11 @@ class PinvConfig:
                 (self.r_y_des - 2.0 * self.d2) / (2.0 * self.link_length))
 
     @functools.cached_property
+    def inertia_rows(self) -> tuple:
+        """J_o as nested Python floats (fast scalar path of :func:`solve`)."""
+        return tuple(tuple(row) for row in self.inertia.tolist())
+
+    @functools.cached_property
     def rho_body(self) -> np.ndarray:
         """(4, 3) joint offsets rho_i in payload_frd [m] (Assumption-1)."""
         rho = np.array([[self.d1, 0.0, 0.0], [-self.d1, 0.0, 0.0],
@@ -287,8 +292,8 @@ def _separation_k(h: float, s_a: float, s_b: float) -> float:
 def _directions(cfg: PinvConfig, mu_world: np.ndarray, r_world_payload: np.ndarray) -> tuple:
     """Eq. (13): magnitudes (4,) and unit vectors (4, 3) from forces (4, 3), world_ned."""
     force = np.sqrt(np.einsum('ij,ij->i', mu_world, mu_world))
-    if np.all(force > _MIN_FORCE):
-        return force, -mu_world / force[:, None]
+    if force.min() > _MIN_FORCE:
+        return force, mu_world / -force[:, None]
     nominal = cfg.q_nominal_body @ np.asarray(r_world_payload, dtype=float).T
     safe = np.where(force > _MIN_FORCE, force, 1.0)
     q = np.where((force > _MIN_FORCE)[:, None], -mu_world / safe[:, None], nominal)
@@ -318,29 +323,38 @@ def solve(cfg: PinvConfig, r_world_payload: np.ndarray, omega_body: np.ndarray,
     PinvResult
     """
     r = np.asarray(r_world_payload, dtype=float)
-    w = np.asarray(omega_body, dtype=float)
-    xd = np.asarray(accel_des, dtype=float)
-    jw = cfg.inertia @ w
-    # Z = X^d - D: linear part in world_ned, and J Z(4:6) = J domega^d + omega x J omega.
-    z_lin = xd[:3] - (0.0, 0.0, cfg.gravity)
-    force_body = cfg.mass * (z_lin @ r)
-    torque_body = cfg.inertia @ xd[3:] + so3.skew(w) @ jw
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r.tolist()
+    w0, w1, w2 = np.asarray(omega_body, dtype=float).tolist()
+    a0, a1, a2, b0, b1, b2 = np.asarray(accel_des, dtype=float).tolist()
+    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = cfg.inertia_rows
+    m = cfg.mass
+    # Z = X^d - D; Z^o = m_o R_o^T Z(1:3) [N] (payload_frd), scalar arithmetic for speed.
+    z2 = a2 - cfg.gravity
+    fx = m * (r00 * a0 + r10 * a1 + r20 * z2)
+    fy = m * (r01 * a0 + r11 * a1 + r21 * z2)
+    fz = m * (r02 * a0 + r12 * a1 + r22 * z2)
+    # J Z(4:6) = J domega^d + omega x (J omega) [N m].
+    jw0 = j00 * w0 + j01 * w1 + j02 * w2
+    jw1 = j10 * w0 + j11 * w1 + j12 * w2
+    jw2 = j20 * w0 + j21 * w1 + j22 * w2
+    tx = j00 * b0 + j01 * b1 + j02 * b2 + (w1 * jw2 - w2 * jw1)
+    ty = j10 * b0 + j11 * b1 + j12 * b2 + (w2 * jw0 - w0 * jw2)
+    tz = j20 * b0 + j21 * b1 + j22 * b2 + (w0 * jw1 - w1 * jw0)
     a_pinv = cfg.a_body_pinv
-    # k1, k2 enter only mu_1^o(1), mu_2^o(1), mu_3^o(2), mu_4^o(2) (columns 8, 9).
-    mu_free = a_pinv[:, :6] @ np.concatenate([force_body, torque_body])
     if k is None:
         if cfg.formation_mode == 'paper':
-            k = formation_k(cfg, force_body)
+            k = formation_k(cfg, (fx, fy, fz))
         else:
-            m = mu_free.tolist()
+            # k1, k2 enter only mu_1^o(1), mu_2^o(1), mu_3^o(2), mu_4^o(2) (columns 8, 9).
+            mf = (a_pinv[:, :6] @ np.array([fx, fy, fz, tx, ty, tz])).tolist()
             h1, h2 = cfg.h
-            k = (_separation_k(h1, m[1] ** 2 + m[2] ** 2, m[4] ** 2 + m[5] ** 2),
-                 _separation_k(h2, m[6] ** 2 + m[8] ** 2, m[9] ** 2 + m[11] ** 2))
-    mu_body = (mu_free + a_pinv[:, 8] * k[0] + a_pinv[:, 9] * k[1]).reshape(N_LINKS, 3)
-    mu_world = mu_body @ r.T
+            k = (_separation_k(h1, mf[1] ** 2 + mf[2] ** 2, mf[4] ** 2 + mf[5] ** 2),
+                 _separation_k(h2, mf[6] ** 2 + mf[8] ** 2, mf[9] ** 2 + mf[11] ** 2))
+    k1, k2 = float(k[0]), float(k[1])
+    rhs = np.array([fx, fy, fz, tx, ty, tz, 0.0, 0.0, k1, k2])
+    mu_world = (a_pinv @ rhs).reshape(N_LINKS, 3) @ r.T
     force, q = _directions(cfg, mu_world, r)
-    return PinvResult(mu_world=mu_world, force=force, q_des_world=q,
-                      k=np.array([float(k[0]), float(k[1])]))
+    return PinvResult(mu_world=mu_world, force=force, q_des_world=q, k=np.array([k1, k2]))
 
 
 def solve_reference(cfg: PinvConfig, r_world_payload: np.ndarray, omega_body: np.ndarray,
