@@ -35,22 +35,35 @@ with ``M_q = m_o I + sum m_i q_i q_i^T``. Implementation note: with ``n_i = (R_o
 6x6 system ``(diag(m_o I, J_o) + sum m_i g_i g_i^T) [ddp_o - G; dw_o] = sum g_i c_i -
 [0; w_o x J_o w_o]`` with ``c_i = q_i . u_i - m_i l |w_i|^2 - m_i q_i . R_o w_o^x w_o^x rho_i``;
 the link tension (force pulling the payload joint toward drone ``i``) is then
-``f_i = m_i g_i . [ddp_o - G; dw_o] - c_i``. ``tests/test_dynamics.py`` checks all of this
+``f_i = m_i g_i . [ddp_o - G; dw_o] - c_i``. ``test/test_dynamics.py`` checks all of this
 against an independent Newton-Euler formulation of the free bodies.
 
 Integration
 -----------
 :func:`step` is the classical RK4 on the embedded state (rotation matrices as 9 numbers,
 ``q_i`` as 3), inputs held constant (zero-order hold) over ``dt``, ``substeps`` RK4 steps
-per call, followed by a re-projection (``|q_i| = 1``, ``w_i`` normal to ``q_i``, rotations
-orthonormalised with :func:`payload_common.so3.orthonormalize`). Measured accuracy
-(``benchmark_dynamics.py``, flight-like state: payload at 0.75 m/s, 0.3 rad/s body rates,
-link rates 0.5 rad/s, drone rates 2 rad/s, near-hover thrusts, reference = RK4 at
-dt/64): after 10 s at ``dt = 5 ms`` with ``substeps = 1`` the payload position error is
-about 1e-9 m, the link-direction error about 1e-10 and the payload attitude error about
-1e-11 rad (see the module's benchmark for the exact figures on a given machine);
-``substeps = 1`` is therefore the default. Energy drift with zero inputs is below 1e-9
-relative over 10 s at ``dt = 5 ms``.
+per call, followed by a re-projection: ``|q_i| = 1``, ``w_i`` normal to ``q_i``, and one
+Newton-Schulz polar step on every rotation (SVD fallback via
+:func:`payload_common.so3.orthonormalize`), see :func:`_project`.
+
+Measured (``benchmark_dynamics.py`` and the tests; paper parameters, a flight-like state:
+payload 0.75 m/s, 0.37 rad/s, link rates ~0.5 rad/s, drone rates 2-5 rad/s, near-hover
+thrusts held open loop, reference = RK4 at dt/64):
+
+=========  ===========================  ===========================  ==================
+substeps   pos error after 2 s [m]      q error after 2 s [-]        energy drift, 10 s
+=========  ===========================  ===========================  ==================
+1          1.8e-6                       5.1e-6                       8.8e-9
+2          1.1e-7                       2.8e-7                       5.4e-10
+4          7.2e-9                       1.6e-8                       --
+=========  ===========================  ===========================  ==================
+
+(energy drift: zero inputs, relative to the internal kinetic energy; the open-loop system
+is unstable, inverted-pendulum links, so the 2 s errors include that growth.) The method
+is fourth order (``test_rk4_converges_fourth_order``). ``substeps = 1`` is the default at
+``dt = 5 ms``: its error is four orders of magnitude below the sensor noise. Cost: about
+5 evaluations of eq. (1) per step (4 RK stages + the accelerations at the new state),
+0.25-0.3 ms per ``step(dt=0.005)`` on the project's 2-core machine under load.
 
 API
 ---

@@ -391,3 +391,22 @@ def test_formation_geometry():
     assert abs((p_b[0] - p_b[1])[0] - 3.0) < 1e-12
     assert abs((p_b[2] - p_b[3])[1] - 2.5) < 1e-12
     assert np.all(p_b[:, 2] < 0.0)   # drones above the payload (NED)
+
+
+@pytest.mark.parametrize('noise', [1e-9, 1e-4])
+def test_projection_matches_so3_orthonormalize(noise):
+    """Newton-Schulz step (small drift) and SVD fallback (large drift) both give the polar
+    factor of so3.orthonormalize; q and w are re-projected."""
+    rng = np.random.default_rng(8)
+    state = random_state(rng)
+    y = state._packed.copy()
+    y += noise * rng.normal(size=y.shape)
+    rot_before = y[30:75].reshape(5, 3, 3).copy()
+    dyn._project(y)
+    rot = y[30:75].reshape(5, 3, 3)
+    np.testing.assert_allclose(rot, so3.orthonormalize(rot_before), rtol=0.0, atol=1e-14)
+    assert np.abs(np.swapaxes(rot, 1, 2) @ rot - np.eye(3)).max() < 1e-14
+    q = y[6:18].reshape(4, 3)
+    w = y[18:30].reshape(4, 3)
+    assert np.abs(np.linalg.norm(q, axis=1) - 1.0).max() < 1e-15
+    assert np.abs((q * w).sum(axis=1)).max() < 1e-14
