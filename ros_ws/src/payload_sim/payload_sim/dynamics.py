@@ -98,6 +98,7 @@ _SL_W = slice(18, 30)
 _SL_ROT = slice(30, 75)     # (5, 3, 3): payload first, then drones 0..3
 _SL_OMEGA = slice(75, 90)   # (5, 3): payload body rate, then drone body rates
 _ORTHO_FALLBACK = 1e-6
+_ADD_REDUCE = np.add.reduce   # row sums without the overhead of ndarray.sum/einsum
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
 _SL_DOMEGA_O = slice(75, 78)
@@ -455,8 +456,8 @@ def _deriv(params: SystemParams, y: np.ndarray, neg_thrust_col: np.ndarray,
     mb = (d_rot[0] @ (sk5[0] @ c['m_rhoT'])).T                  # m_i R_o w^x w^x rho_i
     u = neg_thrust_col * rot[1:, :, 2]                          # u_i = -T_i R_i e3
     v = u - mb
-    w2 = np.einsum('ij,ij->i', w, w)                            # |w_i|^2
-    c_i = np.einsum('ij,ij->i', q, v)
+    w2 = _ADD_REDUCE(w * w, axis=1)                            # |w_i|^2
+    c_i = _ADD_REDUCE(q * v, axis=1)
     c_i -= c['m_l'] * w2
     g6 = np.concatenate((q, qx[:, :, 0] @ r_o), axis=1)         # [q_i; n_i] (4, 6)
     mass6 = (g6.T * c['m_row']) @ g6
@@ -542,9 +543,9 @@ def _project(y: np.ndarray) -> None:
     drift by more than ``_ORTHO_FALLBACK`` the exact SVD projection is used instead.
     """
     q = y[_SL_Q].reshape(N_DRONES, 3)
-    q /= np.sqrt(np.einsum('ij,ij->i', q, q))[:, None]
+    q /= np.sqrt(_ADD_REDUCE(q * q, axis=1))[:, None]
     w = y[_SL_W].reshape(N_DRONES, 3)
-    w -= np.einsum('ij,ij->i', w, q)[:, None] * q
+    w -= _ADD_REDUCE(w * q, axis=1)[:, None] * q
     rot = y[_SL_ROT].reshape(5, 3, 3)
     dev = np.swapaxes(rot, 1, 2) @ rot
     dev -= _EYE3                                                # R^T R - I
