@@ -34,9 +34,9 @@
       # per-drone factor on drones.inertia_diag [-] (sim only); range [1e-06, inf]; read-only; read by sim
       inertia_scale: [1.0, 1.0, 1.0, 1.0]
     formation:
-      # desired x-distance r_x^d of drones 1-2 in payload_frd [m]; range [1e-06, inf]; read by controller
+      # desired x-distance r_x^d of drones 1-2 in payload_frd [m] (the simulator starts in this formation); range [1e-06, inf]; read by sim,controller
       r_x: 3.0
-      # desired y-distance r_y^d of drones 3-4 in payload_frd [m]; range [1e-06, inf]; read by controller
+      # desired y-distance r_y^d of drones 3-4 in payload_frd [m]; range [1e-06, inf]; read by sim,controller
       r_y: 3.0
     reference:
       x:
@@ -99,10 +99,25 @@
         k_a: 1.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
-        # add the reference velocity to the AMFC-1 set-point (errata 12); read by controller
-        velocity_feedforward: false
-        # add the reference acceleration to X^d (errata 14); read by controller
-        acceleration_feedforward: false
+        # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
+        vel_ff_gain: 0.0
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; range [0, inf]; read by controller
+        acc_ff_gain: 0.0
+        # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
+        dxd_source: 'analytic'
+        levant:
+          # controller Levant gain k1; range [1e-12, inf]; read by controller
+          k1: 10.0
+          # controller Levant gain k2; range [1e-12, inf]; read by controller
+          k2: 1.0
+          # controller Levant boundary layer; range [1e-12, inf]; read by controller
+          smoothing: 0.01
+        # publish a filtered finite-difference dq_i^d (else zeros); read by controller
+        link_rate_ff: false
+        # low-pass time constant of dq_i^d [s]; range [1e-09, inf]; read by controller
+        link_rate_tau: 0.05
+        # k1, k2 of eq. (20): paper (equal split of eq. 19) or exact (Newton solve, errata 6); read by controller
+        formation_mode: 'paper'
         # hold the reference start point for this long [s] (errata 12); range [0, inf]; read by controller
         reference_hold_s: 0.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
@@ -209,10 +224,25 @@
         k_a: 1.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
-        # add the reference velocity to the AMFC-1 set-point (errata 12); read by controller
-        velocity_feedforward: true
-        # add the reference acceleration to X^d (errata 14); read by controller
-        acceleration_feedforward: true
+        # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
+        vel_ff_gain: 1.0
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; range [0, inf]; read by controller
+        acc_ff_gain: 1.0
+        # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
+        dxd_source: 'analytic'
+        levant:
+          # controller Levant gain k1; range [1e-12, inf]; read by controller
+          k1: 10.0
+          # controller Levant gain k2; range [1e-12, inf]; read by controller
+          k2: 1.0
+          # controller Levant boundary layer; range [1e-12, inf]; read by controller
+          smoothing: 0.01
+        # publish a filtered finite-difference dq_i^d (else zeros); read by controller
+        link_rate_ff: false
+        # low-pass time constant of dq_i^d [s]; range [1e-09, inf]; read by controller
+        link_rate_tau: 0.05
+        # k1, k2 of eq. (20): paper (equal split of eq. 19) or exact (Newton solve, errata 6); read by controller
+        formation_mode: 'paper'
         # hold the reference start point for this long [s] (errata 12); range [0, inf]; read by controller
         reference_hold_s: 2.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller

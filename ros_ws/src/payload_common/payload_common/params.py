@@ -114,11 +114,28 @@ def _gains(name: str, tracking: bool) -> list:
         ParamSpec(f'{g}.k_a', 1.0, 'attitude P gain k_a [1/s]', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.k_q', 10.0, 'link direction P gain k_q [1/s]', 0.0, None,
                   roles=(AGENT,)),
-        ParamSpec(f'{g}.velocity_feedforward', tracking,
-                  'add the reference velocity to the AMFC-1 set-point (errata 12)',
+        ParamSpec(f'{g}.vel_ff_gain', 1.0 if tracking else 0.0,
+                  'c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) '
+                  '[-]', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.acc_ff_gain', 1.0 if tracking else 0.0,
+                  'c_a: reference acceleration feed-forward added to X^d (errata 14) [-]',
+                  0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.dxd_source', 'analytic', 'AMFC-1/2 dx_d: analytic (chain rule) or '
+                  'levant (super-twisting differentiator, errata 9)', roles=(CTRL,),
+                  choices=('analytic', 'levant')),
+        ParamSpec(f'{g}.levant.k1', 10.0, 'controller Levant gain k1', 1e-12, None,
                   roles=(CTRL,)),
-        ParamSpec(f'{g}.acceleration_feedforward', tracking,
-                  'add the reference acceleration to X^d (errata 14)', roles=(CTRL,)),
+        ParamSpec(f'{g}.levant.k2', 1.0, 'controller Levant gain k2', 1e-12, None,
+                  roles=(CTRL,)),
+        ParamSpec(f'{g}.levant.smoothing', 0.01, 'controller Levant boundary layer', 1e-12,
+                  None, roles=(CTRL,)),
+        ParamSpec(f'{g}.link_rate_ff', False, 'publish a filtered finite-difference dq_i^d '
+                  '(else zeros)', roles=(CTRL,)),
+        ParamSpec(f'{g}.link_rate_tau', 0.05, 'low-pass time constant of dq_i^d [s]', 1e-9,
+                  None, roles=(CTRL,)),
+        ParamSpec(f'{g}.formation_mode', 'paper', 'k1, k2 of eq. (20): paper (equal split of '
+                  'eq. 19) or exact (Newton solve, errata 6)', roles=(CTRL,),
+                  choices=('paper', 'exact')),
         ParamSpec(f'{g}.reference_hold_s', 2.0 if tracking else 0.0,
                   'hold the reference start point for this long [s] (errata 12)', 0.0, None,
                   roles=(CTRL,)),
@@ -195,10 +212,10 @@ SCHEMA_LIST = [
               'per-drone factor on drones.inertia_diag [-] (sim only)', 1e-6, None,
               read_only=True, roles=(SIM,)),
     # Formation (Lemma-3, Remark 2)
-    ParamSpec('formation.r_x', 3.0, 'desired x-distance r_x^d of drones 1-2 in payload_frd [m]',
-              1e-6, None, roles=(CTRL,)),
+    ParamSpec('formation.r_x', 3.0, 'desired x-distance r_x^d of drones 1-2 in payload_frd [m] '
+              '(the simulator starts in this formation)', 1e-6, None, roles=(SIM, CTRL)),
     ParamSpec('formation.r_y', 3.0, 'desired y-distance r_y^d of drones 3-4 in payload_frd [m]',
-              1e-6, None, roles=(CTRL,)),
+              1e-6, None, roles=(SIM, CTRL)),
     # Reference trajectory of the payload, world_ned: per axis a sum of sinusoids
     # offset + sum_j amplitude_j sin(omega_j t + phase_j), after a hold and a smooth start.
     ParamSpec('reference.x.amplitude', [1.2], 'x: sinusoid amplitudes [m]', roles=(CTRL,)),

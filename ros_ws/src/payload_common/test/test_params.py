@@ -49,6 +49,6 @@ def test_gains_view_selects_the_controller():
     flat = params.defaults()
     flat['controller'] = 'paper'
     view = params.gains_view(flat)
-    assert view['velocity_feedforward'] is False and view['amfc2.beta2'] == 1e-3
+    assert view['vel_ff_gain'] == 0.0 and view['amfc2.beta2'] == 1e-3
     flat['controller'] = 'tracking'
-    assert params.gains_view(flat)['velocity_feedforward'] is True
+    assert params.gains_view(flat)['vel_ff_gain'] == 1.0

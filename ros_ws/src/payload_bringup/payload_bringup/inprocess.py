@@ -1,0 +1,218 @@
+"""``./fly --mode inprocess``: the graph's cores composed in one process (no DDS).
+
+The dataflow is exactly the graph's lockstep (see payload_sim.simulator): at step k the
+simulator's measurements go to the payload controller and the four agents, whose commands
+for step k are held over [t_k, t_k+1]. Inputs are converted as the nodes convert messages
+(orientations travel as quaternions and are turned into matrices by the receiver; time is
+integer nanoseconds), so the graph reproduces this run to round-off (a test checks 1e-9).
+
+:func:`run` returns a :class:`FlightLog` of arrays; :func:`fly` also writes the bag (the
+graph's ground-truth contract plus setpoints and commands) and returns an exit code.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+from drone_agent import agent_control
+from drone_agent import config as agent_config
+import numpy as np
+from payload_common import so3
+from payload_common.conversions import ns_to_seconds
+from payload_controller import config as ctrl_config
+from payload_controller import payload_control
+from payload_sim import simulator
+
+N_DRONES = 4
+
+
+@dataclass
+class FlightLog:
+    """Arrays of one flight, one row per control step k = 0..N (world_ned unless stated).
+
+    ``t_ns`` (N+1,) int; payload truth ``pos``, ``vel`` (N+1, 3), ``quat`` (N+1, 4)
+    [x, y, z, w], ``omega_body``; drone truth ``drone_pos``, ``drone_vel`` (N+1, 4, 3),
+    ``drone_quat`` (N+1, 4, 4), ``drone_omega_body``; true links ``q``, ``dq``; reference
+    ``ref_pos`` (N+1, 3), ``ref_quat``; setpoints ``q_des``, ``dq_des`` (N+1, 4, 3),
+    ``force_des`` (N+1, 4); commands ``thrust`` (N+1, 4), ``torque_body`` (N+1, 4, 3) and
+    diagnostics ``u_world``, ``attitude_des``, ``q_hat``, ``dq_hat`` (N+1, 4, 3).
+    ``failure`` is '' or why the flight stopped early (rows after it are not filled).
+    """
+
+    n: int
+    arrays: dict = field(default_factory=dict)
+    steps: int = 0
+    failure: str = ''
+    wall_s: float = 0.0
+
+    SHAPES = {
+        'pos': (3,), 'vel': (3,), 'quat': (4,), 'omega_body': (3,),
+        'drone_pos': (4, 3), 'drone_vel': (4, 3), 'drone_quat': (4, 4),
+        'drone_omega_body': (4, 3), 'q': (4, 3), 'dq': (4, 3),
+        'ref_pos': (3,), 'ref_quat': (4,), 'q_des': (4, 3), 'dq_des': (4, 3),
+        'force_des': (4,), 'thrust': (4,), 'torque_body': (4, 3), 'u_world': (4, 3),
+        'attitude_des': (4, 3), 'q_hat': (4, 3), 'dq_hat': (4, 3),
+    }
+
+    def __post_init__(self) -> None:
+        self.arrays['t_ns'] = np.zeros(self.n, dtype=np.int64)
+        for name, shape in self.SHAPES.items():
+            self.arrays[name] = np.full((self.n, *shape), np.nan)
+
+    def __getattr__(self, name):
+        arrays = self.__dict__.get('arrays', {})
+        if name in arrays:
+            return arrays[name][:self.steps]
+        raise AttributeError(name)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.arrays['t_ns'][:self.steps] * 1e-9
+
+
+@dataclass(eq=False)
+class Cores:
+    """The configured cores and their states (one controller, four agents)."""
+
+    sim_cfg: simulator.SimConfig
+    ctrl_cfg: payload_control.PayloadControlConfig
+    agent_cfgs: list
+    dt: float
+    sim: simulator.SimRun
+    ctrl_state: payload_control.PayloadControlState
+    agent_states: list
+
+
+def build(flat: dict) -> Cores:
+    """Configure every core from resolved parameters, as the nodes do."""
+    sim_cfg = simulator.build(flat)
+    ctrl_cfg, dt = ctrl_config.build(flat)
+    agents = [agent_config.build(flat, i)[0] for i in range(1, N_DRONES + 1)]
+    return Cores(sim_cfg, ctrl_cfg, agents, dt, simulator.start(sim_cfg),
+                 payload_control.initial_state(ctrl_cfg),
+                 [agent_control.initial_state(c) for c in agents])
+
+
+def controller_inputs(meas) -> payload_control.PayloadMeasurement:
+    """What the controller node builds from /payload/state."""
+    p = meas.payload
+    return payload_control.PayloadMeasurement(pos_world=p.pos_world, vel_world=p.vel_world,
+                                              quat_world_payload=p.quat_world_payload,
+                                              omega_body=p.omega_body)
+
+
+def agent_inputs(meas, link, i: int) -> agent_control.AgentInputs:
+    """What drone agent ``i`` (0-based) builds from its four input messages."""
+    p = meas.payload
+    return agent_control.AgentInputs(
+        rel_pos_world=meas.relative.pos_rel_world[i],
+        rel_acc_world=meas.relative.acc_rel_world[i],
+        R_world_payload=so3.quat_to_rot(p.quat_world_payload),
+        omega_payload_frd=p.omega_body, domega_payload_frd=p.domega_body,
+        R_world_drone=so3.quat_to_rot(meas.drones.quat_world_drone[i]),
+        omega_drone_frd=meas.drones.omega_body[i],
+        q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
+        force_des=float(link.force_des))
+
+
+def _log_step(log: FlightLog, k: int, cores: Cores, meas, ctrl_out, agent_outs) -> None:
+    a = log.arrays
+    run = cores.sim
+    st = run.state
+    kin = simulator.truth(cores.sim_cfg, run)
+    a['t_ns'][k] = run.t_ns(cores.sim_cfg)
+    a['pos'][k] = st.pos_world
+    a['vel'][k] = st.vel_world
+    a['quat'][k] = so3.rot_to_quat(st.R_world_payload)
+    a['omega_body'][k] = st.omega_payload
+    a['drone_pos'][k] = kin.pos_world
+    a['drone_vel'][k] = kin.vel_world
+    a['drone_quat'][k] = [so3.rot_to_quat(r) for r in st.R_world_drone]
+    a['drone_omega_body'][k] = st.omega_drone
+    a['q'][k] = st.q_link_world
+    a['dq'][k] = np.cross(st.w_link_world, st.q_link_world)
+    a['ref_pos'][k] = ctrl_out.ref.pos_world
+    a['ref_quat'][k] = so3.rot_to_quat(so3.euler_zyx_to_rot(ctrl_out.ref.euler_des))
+    for i, (link, out) in enumerate(zip(ctrl_out.links, agent_outs)):
+        a['q_des'][k, i] = link.q_des_world
+        a['dq_des'][k, i] = link.dq_des_world
+        a['force_des'][k, i] = link.force_des
+        a['thrust'][k, i] = out.thrust
+        a['torque_body'][k, i] = out.torque_body
+        a['u_world'][k, i] = out.u_world
+        a['attitude_des'][k, i] = out.Phi_d
+        a['q_hat'][k, i] = out.q_hat
+        a['dq_hat'][k, i] = out.dq_hat
+
+
+def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> FlightLog:
+    """Fly the scenario of ``flat`` (resolved parameters) in this process."""
+    cores = build(flat)
+    sim_cfg = cores.sim_cfg
+    n_steps = sim_cfg.n_steps if max_steps is None else min(max_steps, sim_cfg.n_steps)
+    log = FlightLog(n=n_steps + 1)
+    start = time.perf_counter()
+    last_print = start
+    for k in range(n_steps + 1):
+        meas = simulator.measure(sim_cfg, cores.sim)
+        t = ns_to_seconds(cores.sim.t_ns(sim_cfg))
+        try:
+            cores.ctrl_state, ctrl_out = payload_control.step(
+                cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
+            outs = []
+            for i in range(N_DRONES):
+                cores.agent_states[i], out = agent_control.step(
+                    cores.agent_cfgs[i], cores.agent_states[i],
+                    agent_inputs(meas, ctrl_out.links[i], i), cores.dt)
+                outs.append(out)
+        except ValueError as exc:
+            log.failure = f'step {k} (t = {t:.3f} s): {exc}'
+            break
+        _log_step(log, k, cores, meas, ctrl_out, outs)
+        log.steps = k + 1
+        if k == n_steps:
+            break
+        thrust = np.array([o.thrust for o in outs])
+        torque = np.array([o.torque_body for o in outs])
+        try:
+            cores.sim = simulator.advance(sim_cfg, cores.sim, thrust, torque)
+        except ValueError as exc:
+            log.failure = f'step {k} (t = {t:.3f} s): simulator: {exc}'
+            break
+        if not _sane(cores.sim):
+            log.failure = f'step {k + 1}: diverged (payload or link state out of bounds)'
+            break
+        now = time.perf_counter()
+        if progress and now - last_print > 0.25:
+            last_print = now
+            frac = (k + 1) / n_steps
+            sys.stderr.write(f'\r[{"#" * int(30 * frac):<30}] {t:6.1f}/'
+                             f'{n_steps * cores.dt:.0f} s sim  '
+                             f'{t / (now - start):4.1f}x real time ')
+            sys.stderr.flush()
+    if progress:
+        sys.stderr.write('\n')
+    log.wall_s = time.perf_counter() - start
+    return log
+
+
+def _sane(sim_run: simulator.SimRun) -> bool:
+    st = sim_run.state
+    speed = math.sqrt(float(st.vel_world @ st.vel_world))
+    return speed < 100.0 and float(np.abs(st.omega_drone).max()) < 1e3
+
+
+def fly(flat: dict, bag, progress: bool = True) -> int:
+    """Run, write the bag, return 0 (flew the whole duration) or 1 (stopped early)."""
+    from payload_bringup import bagwrite
+    log = run(flat, progress=progress)
+    bagwrite.write_flight(bag, log, flat)
+    sim_s = log.steps * flat['rate_hz'] ** -1 if log.steps else 0.0
+    print(f'fly: in-process flight: {log.steps} steps, {sim_s:.1f} s sim in {log.wall_s:.1f} s '
+          f'wall ({sim_s / max(log.wall_s, 1e-9):.1f}x real time)', file=sys.stderr)
+    if log.failure:
+        print(f'fly: flight failed: {log.failure}', file=sys.stderr)
+        return 1
+    return 0

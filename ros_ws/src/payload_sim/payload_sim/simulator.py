@@ -1,0 +1,139 @@
+"""The simulator as the graph sees it: one lockstep step of dynamics + sensors (pure).
+
+Both the ``payload_sim`` node and the in-process runner use exactly this, so the two modes
+are the same computation. Time is integer nanoseconds: step ``k`` is at ``t_k = k dt_ns``.
+
+Per step (zero-order hold of the commands over ``[t_k, t_k+1]``):
+
+1. :func:`measure` samples every sensor at ``x_k`` with the accelerations ``a_k`` that the
+   previous command produced at ``x_k`` (what an IMU reads at ``t_k``); at ``k = 0`` the
+   system is at rest in the exact hover equilibrium, so ``a_0`` are the hover accelerations
+   (zero).
+2. The drone agents answer with ``(T_i, tau_i)`` for step ``k``.
+3. :func:`advance` integrates to ``x_k+1`` (RK4, ``substeps``) and returns ``a_k+1``.
+
+The noise generator (``np.random.Generator``, seeded by ``seed``) is the one piece of
+mutable state; it is carried in :class:`SimRun` and drawn a fixed number of times per step.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from payload_common import params as schema
+from payload_common.lockstep import dt_ns_from_rate
+
+from payload_sim import dynamics, sensors
+
+
+@dataclass(frozen=True, eq=False)
+class SimConfig:
+    """Everything the simulator needs (built from parameters by :func:`build`).
+
+    Attributes
+    ----------
+    system : dynamics.SystemParams
+        The truth, drone masses and inertias included.
+    sensors : sensors.SensorConfig
+    dt_ns : int
+        Control period [ns].
+    substeps : int
+        RK4 sub-steps per control period.
+    duration_ns : int
+        Flight duration [ns].
+    seed : int
+    initial_pos_world : (3,) array
+        Initial payload position, world_ned [m] (at rest, level, in the formation).
+    r_x, r_y : float
+        Formation distances of the initial state [m].
+    """
+
+    system: dynamics.SystemParams
+    sensors: sensors.SensorConfig
+    dt_ns: int
+    substeps: int
+    duration_ns: int
+    seed: int
+    initial_pos_world: np.ndarray
+    r_x: float
+    r_y: float
+
+    @property
+    def dt(self) -> float:
+        return self.dt_ns * 1e-9
+
+    @property
+    def n_steps(self) -> int:
+        """Number of integration steps of the flight."""
+        return int(self.duration_ns // self.dt_ns)
+
+
+@dataclass(eq=False)
+class SimRun:
+    """Mutable run state: step index, physical state, accelerations, noise generator."""
+
+    k: int
+    state: dynamics.SystemState
+    acc: dynamics.Accelerations
+    rng: np.random.Generator
+
+    def t_ns(self, cfg: SimConfig) -> int:
+        return self.k * cfg.dt_ns
+
+
+def build(flat: dict) -> SimConfig:
+    """Resolved parameters (role ``sim``) -> :class:`SimConfig`."""
+    flat = schema.resolve(flat, schema.SIM, strict=False)
+    d1, d2 = flat['payload.joint_offset_x'], flat['payload.joint_offset_y']
+    rho = np.array([[d1, 0.0, 0.0], [-d1, 0.0, 0.0], [0.0, d2, 0.0], [0.0, -d2, 0.0]])
+    j_drone = np.array([np.diag(np.asarray(flat['drones.inertia_diag']) * s)
+                        for s in flat['drones.inertia_scale']])
+    system = dynamics.SystemParams(
+        payload_mass=flat['payload.mass'],
+        payload_inertia=np.diag(flat['payload.inertia_diag']),
+        joint_offsets_payload=rho, link_length=flat['link.length'],
+        drone_mass=np.asarray(flat['drones.mass']), drone_inertia=j_drone,
+        gravity=flat['gravity'])
+    sens = sensors.SensorConfig(
+        sigma_rel_pos=flat['noise.rel_position_std'],
+        sigma_rel_acc=flat['noise.rel_acceleration_std'],
+        sigma_payload_pos=flat['noise.payload_position_std'],
+        sigma_payload_vel=flat['noise.payload_velocity_std'],
+        sigma_payload_omega=flat['noise.payload_angular_velocity_std'],
+        sigma_payload_domega=flat['noise.payload_angular_acceleration_std'])
+    dt_ns = dt_ns_from_rate(flat['rate_hz'])
+    return SimConfig(system=system, sensors=sens, dt_ns=dt_ns, substeps=flat['sim.substeps'],
+                     duration_ns=int(round(flat['duration_s'] * 1e9)), seed=flat['seed'],
+                     initial_pos_world=np.asarray(flat['initial.position'], dtype=float),
+                     r_x=flat['formation.r_x'], r_y=flat['formation.r_y'])
+
+
+def start(cfg: SimConfig) -> SimRun:
+    """Step 0: at rest, level, links in the desired formation, drones in exact hover."""
+    q0 = dynamics.formation_link_directions(cfg.system, cfg.r_x, cfg.r_y)
+    state = dynamics.initial_state(cfg.system, cfg.initial_pos_world, q0)
+    hover = dynamics.hover_inputs(cfg.system, state)
+    state = dynamics.initial_state(cfg.system, cfg.initial_pos_world, q0,
+                                   R_world_drone=hover.R_world_drone)
+    acc = dynamics.accelerations(cfg.system, state, hover.thrust, hover.torque_body)
+    return SimRun(k=0, state=state, acc=acc, rng=np.random.default_rng(cfg.seed))
+
+
+def measure(cfg: SimConfig, run: SimRun) -> sensors.Measurements:
+    """All sensor readings at step ``run.k`` (draws the step's noise)."""
+    return sensors.measure(cfg.sensors, cfg.system, run.state, run.acc, run.rng)
+
+
+def truth(cfg: SimConfig, run: SimRun) -> dynamics.DroneKinematics:
+    """Ground-truth drone kinematics at step ``run.k`` (world_ned)."""
+    return dynamics.drone_kinematics(cfg.system, run.state, run.acc)
+
+
+def advance(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
+    """Integrate one control period with the commands of step ``run.k`` held.
+
+    Raises ValueError for non-finite commands (never integrated) or a non-finite state.
+    """
+    state, acc = dynamics.step(cfg.system, run.state, thrust, torque_body, cfg.dt,
+                               cfg.substeps)
+    return SimRun(k=run.k + 1, state=state, acc=acc, rng=run.rng)
