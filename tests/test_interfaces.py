@@ -1,5 +1,7 @@
 """payload_msgs: every custom message round-trips through rclpy serialization and through
 rosbags (types registered from the installed .msg files) with identical content."""
+import pathlib
+
 import numpy as np
 import pytest
 
@@ -58,3 +60,12 @@ def test_every_field_is_documented():
             if line.strip() and not line.startswith('#') and not line.startswith('std_msgs/Header'):
                 assert any(prev.startswith('#') for prev in lines[max(0, i - 3):i]), \
                     f'{name}.msg: field {line!r} has no comment'
+
+
+def test_vendored_tf2_msgs_matches_upstream(store):
+    """The workspace's tf2_msgs/TFMessage has upstream's RIHS01 hash (rosbags knows it)."""
+    import json
+    from ament_index_python.packages import get_package_share_directory
+    info = json.loads((pathlib.Path(get_package_share_directory('tf2_msgs'))
+                       / 'msg' / 'TFMessage.json').read_text())
+    assert store.hash_rihs01('tf2_msgs/msg/TFMessage') == info['type_hashes'][0]['hash_string']

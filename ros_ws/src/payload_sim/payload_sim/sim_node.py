@@ -1,0 +1,340 @@
+"""ROS wrapper of the simulator (``payload_sim.simulator``); owns sim time. No maths here.
+
+Lockstep: the node publishes the measurements of step k (stamped t_k = k dt, /clock first),
+then waits until the four ``DroneCommand`` of step k have arrived, integrates to k+1 and
+publishes again. So a run is deterministic whatever the load, and as fast as the graph
+allows. A command that does not arrive within ``sim.command_timeout_s`` (wall time) is
+reported (log, /sim/status with the missing drones, ``command_timeouts`` counter) and
+re-requested by re-publishing step k's messages; it is never replaced. After
+``sim.max_timeouts`` consecutive timeouts the simulator gives up: /sim/status
+``finished=true`` with the reason, and the node exits with code 1.
+
+Start-up: stepping begins when every lockstep topic has its publishers and subscribers
+(plus ``wait_extra_subscribers`` observers, e.g. a recorder, on every published topic).
+
+Publishes (RELIABLE; KEEP_LAST 100 unless stated):
+    /clock                         rosgraph_msgs/Clock
+    /payload/state                 payload_msgs/PayloadState (the payload's sensor module)
+    /drone_<i>/relative_measurement payload_msgs/RelativeMeasurement (noisy, world_ned)
+    /drone_<i>/imu                 sensor_msgs/Imu (drone attitude, body rates; FRD)
+    /sim/payload/odom              nav_msgs/Odometry, ground truth (world_ned -> payload_frd)
+    /sim/drone_<i>/odom            nav_msgs/Odometry, ground truth (-> drone_<i>/base_link_frd)
+    /sim/status                    payload_msgs/SimStatus (every status_every steps, events)
+    /sim/params                    std_msgs/String, TRANSIENT_LOCAL: the resolved parameters
+    /tf_static                     tf2_msgs/TFMessage, TRANSIENT_LOCAL: world (ENU) -> world_ned
+    ~/rejected                     payload_msgs/RejectCount
+Subscribes: /drone_<i>/cmd payload_msgs/DroneCommand.
+Twist convention of the odometries (REP-105): linear and angular velocity in the child frame.
+"""
+import math
+import time
+
+from geometry_msgs.msg import TransformStamped
+from nav_msgs.msg import Odometry
+from payload_common import conversions as cv
+from payload_common import frames
+from payload_common import lockstep
+from payload_common import so3
+from payload_common.ros_params import declare_for_role, ParameterError
+from payload_msgs.msg import DroneCommand, PayloadState, RejectCount, RelativeMeasurement
+from payload_msgs.msg import SimStatus
+from payload_sim import simulator
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import Imu
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
+import yaml
+
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                          reliability=ReliabilityPolicy.RELIABLE)
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+N_DRONES = 4
+SETTLE_S = 1.0          # [s] wall time between "graph complete" and step 0
+STATUS_EVERY = 20       # [steps] /sim/status period while flying
+
+
+class PayloadSimNode(Node):
+    """The simulator node (see module doc)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('payload_sim', **kwargs)
+        flat = declare_for_role(self, 'sim')
+        extra_desc = ParameterDescriptor(
+            description='observers (recorders) to wait for on every published topic',
+            integer_range=[IntegerRange(from_value=0, to_value=100, step=1)])
+        try:
+            self._extra = self.declare_parameter('sim.wait_extra_subscribers', 0,
+                                                 extra_desc).value
+        except Exception as exc:  # rclpy raises several types for a bad override
+            raise ParameterError(f'parameter sim.wait_extra_subscribers: {exc} '
+                                 '(allowed range [0, 100])') from None
+        self._flat = flat
+        self._cfg = simulator.build(flat)
+        self._run = simulator.start(self._cfg)
+        self._timeout_s = flat['sim.command_timeout_s']
+        self._max_timeouts = flat['sim.max_timeouts']
+        self._sync = lockstep.StepCollector(range(1, N_DRONES + 1))
+        self._started = False
+        self._ready_since = None
+        self._finished = False
+        self._exit_code = 0
+        self._step_msgs = []
+        self._published_at = 0.0
+        self._timeouts = 0
+        self._consecutive = 0
+        self._rejected = 0
+
+        pub = self.create_publisher
+        self._pub_clock = pub(ClockMsg, '/clock', LOCKSTEP_QOS)
+        self._pub_state = pub(PayloadState, '/payload/state', LOCKSTEP_QOS)
+        self._pub_rel = [pub(RelativeMeasurement, f'/drone_{i}/relative_measurement',
+                             LOCKSTEP_QOS) for i in range(1, N_DRONES + 1)]
+        self._pub_imu = [pub(Imu, f'/drone_{i}/imu', LOCKSTEP_QOS)
+                         for i in range(1, N_DRONES + 1)]
+        self._pub_odom = pub(Odometry, '/sim/payload/odom', LOCKSTEP_QOS)
+        self._pub_drone_odom = [pub(Odometry, f'/sim/drone_{i}/odom', LOCKSTEP_QOS)
+                                for i in range(1, N_DRONES + 1)]
+        self._pub_status = pub(SimStatus, '/sim/status', LOCKSTEP_QOS)
+        self._pub_params = pub(String, '/sim/params', LATCHED_QOS)
+        self._pub_tf = pub(TFMessage, '/tf_static', LATCHED_QOS)
+        self._pub_rejected = pub(RejectCount, '~/rejected', 10)
+        for i in range(1, N_DRONES + 1):
+            self.create_subscription(DroneCommand, f'/drone_{i}/cmd',
+                                     lambda m, i=i: self._on_cmd(i, m), LOCKSTEP_QOS)
+        self.create_timer(0.05, self._on_watchdog,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    # -- start-up -------------------------------------------------------------------------
+    def _graph_ready(self) -> bool:
+        e = self._extra
+        ok = self.count_subscribers('/payload/state') >= 1 + N_DRONES + e
+        for i in range(1, N_DRONES + 1):
+            ok = ok and self.count_subscribers(f'/drone_{i}/relative_measurement') >= 1 + e
+            ok = ok and self.count_subscribers(f'/drone_{i}/imu') >= 1 + e
+            ok = ok and self.count_publishers(f'/drone_{i}/link_setpoint') >= 1
+            ok = ok and self.count_subscribers(f'/drone_{i}/link_setpoint') >= 1 + e
+            ok = ok and self.count_publishers(f'/drone_{i}/cmd') >= 1
+            ok = ok and self.count_subscribers(f'/sim/drone_{i}/odom') >= e
+        return ok and self.count_subscribers('/sim/payload/odom') >= e
+
+    def _start(self) -> None:
+        self._started = True
+        tf = TransformStamped()
+        tf.header.frame_id = frames.WORLD_ENU
+        tf.child_frame_id = frames.WORLD_NED
+        tf.transform.rotation = cv.array_to_quaternion(frames.quat_enu_ned())
+        self._pub_tf.publish(TFMessage(transforms=[tf]))
+        self._pub_params.publish(String(data=params_yaml(self._flat)))
+        self.get_logger().info(
+            f'graph complete: flying {self._cfg.n_steps} steps of {self._cfg.dt * 1e3:g} ms')
+        self._publish_step()
+
+    # -- lockstep ---------------------------------------------------------------------------
+    def _publish_step(self) -> None:
+        """Measure step k (draws its noise once) and publish; cache for re-requests."""
+        self._step_msgs = step_messages(self._cfg, self._run)
+        self._send_step()
+        if self._run.k % STATUS_EVERY == 0:
+            self._publish_status('')
+        if self._run.k >= self._cfg.n_steps:
+            self._finish('duration reached', 0)
+
+    def _send_step(self) -> None:
+        clock, state, rels, imus, odom, drone_odoms = self._step_msgs
+        self._pub_clock.publish(clock)
+        for pub_o, o in zip(self._pub_drone_odom, drone_odoms):
+            pub_o.publish(o)
+        self._pub_odom.publish(odom)
+        for pub_r, r, pub_i, m in zip(self._pub_rel, rels, self._pub_imu, imus):
+            pub_r.publish(r)
+            pub_i.publish(m)
+        self._pub_state.publish(state)
+        self._published_at = time.monotonic()
+
+    def _on_cmd(self, index: int, msg: DroneCommand) -> None:
+        if self._finished:
+            return
+        try:
+            if msg.drone_index != index:
+                raise cv.BadMessage(f'drone_index {msg.drone_index} on /drone_{index}/cmd')
+            thrust = float(msg.thrust)
+            if not math.isfinite(thrust):
+                raise cv.BadMessage(f'thrust is not finite: {thrust}')
+            torque = cv.vector3_to_array(msg.torque_body, 'torque_body')
+        except cv.BadMessage as exc:
+            self._reject(f'/drone_{index}/cmd', str(exc))
+            return
+        status, cmds = self._sync.add(index, cv.stamp_ns(msg.header.stamp), (thrust, torque))
+        if cmds is None:
+            return
+        if cv.stamp_ns(msg.header.stamp) != self._run.t_ns(self._cfg):
+            return  # commands for a step we are not at (cannot happen in lockstep)
+        self._consecutive = 0
+        thrusts = [cmds[i][0] for i in range(1, N_DRONES + 1)]
+        torques = [cmds[i][1] for i in range(1, N_DRONES + 1)]
+        try:
+            self._run = simulator.advance(self._cfg, self._run, thrusts, torques)
+        except ValueError as exc:
+            self._finish(f'simulation failed at step {self._run.k}: {exc}', 1)
+            return
+        self._publish_step()
+
+    def _on_watchdog(self) -> None:
+        if self._finished:
+            return
+        if not self._started:
+            if not self._graph_ready():
+                self._ready_since = None
+                self.get_logger().info('waiting for the graph (controller, four agents, '
+                                       'recorder)', throttle_duration_sec=5.0)
+            elif self._ready_since is None:
+                self._ready_since = time.monotonic()
+            elif time.monotonic() - self._ready_since >= SETTLE_S:
+                self._start()
+            return
+        if time.monotonic() - self._published_at < self._timeout_s:
+            return
+        missing = self._missing()
+        self._timeouts += 1
+        self._consecutive += 1
+        reason = (f'no command from drone(s) {missing} for step {self._run.k} within '
+                  f'{self._timeout_s:g} s (timeout {self._consecutive}/{self._max_timeouts})')
+        self.get_logger().error(reason)
+        self._publish_status(reason, missing)
+        if self._consecutive >= self._max_timeouts:
+            self._finish(f'gave up: {reason}', 1, missing)
+            return
+        self._send_step()  # re-request: the nodes answer a repeated step from their cache
+
+    def _missing(self) -> list:
+        pending = self._sync.missing().get(self._run.t_ns(self._cfg))
+        return list(pending) if pending is not None else list(range(1, N_DRONES + 1))
+
+    # -- status -----------------------------------------------------------------------------
+    def _publish_status(self, reason: str, missing=(), finished: bool = False) -> None:
+        msg = SimStatus(step=self._run.k, command_timeouts=self._timeouts,
+                        missing_drones=[int(i) for i in missing],
+                        rejected_messages=self._rejected, finished=finished, reason=reason)
+        msg.header.stamp = cv.ns_to_stamp(self._run.t_ns(self._cfg))
+        msg.header.frame_id = 'world_ned'
+        self._pub_status.publish(msg)
+
+    def _finish(self, reason: str, code: int, missing=()) -> None:
+        self._finished = True
+        self._exit_code = code
+        self._publish_status(reason, missing, finished=True)
+        log = self.get_logger().info if code == 0 else self.get_logger().error
+        log(f'finished: {reason}')
+
+    def _reject(self, topic: str, reason: str) -> None:
+        self._rejected += 1
+        self.get_logger().warning(f'rejected ({topic}): {reason}', throttle_duration_sec=2.0)
+        msg = RejectCount(node=self.get_fully_qualified_name(),
+                          rejected_messages=self._rejected, last_topic=topic,
+                          last_reason=reason[:200])
+        msg.header.stamp = cv.ns_to_stamp(self._run.t_ns(self._cfg))
+        self._pub_rejected.publish(msg)
+
+    @property
+    def exit_code(self) -> int:
+        return self._exit_code
+
+
+def params_yaml(flat: dict) -> str:
+    """The resolved parameters as a ROS 2 parameter file text (for /sim/params)."""
+    tree: dict = {}
+    for name, value in flat.items():
+        node = tree
+        *groups, leaf = name.split('.')
+        for g in groups:
+            node = node.setdefault(g, {})
+        node[leaf] = list(value) if isinstance(value, (list, tuple)) else value
+    return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)
+
+
+def _odom(stamp, child: str, pos, quat, vel_world, omega_body, r_world_body) -> Odometry:
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frames.WORLD_NED
+    msg.child_frame_id = child
+    msg.pose.pose.position = cv.array_to_point(pos)
+    msg.pose.pose.orientation = cv.array_to_quaternion(quat)
+    msg.twist.twist.linear = cv.array_to_vector3(r_world_body.T @ vel_world)
+    msg.twist.twist.angular = cv.array_to_vector3(omega_body)
+    return msg
+
+
+def step_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
+    """Every message of step ``run.k``: clock, payload state, relative, imu, odometries."""
+    meas = simulator.measure(cfg, run)
+    kin = simulator.truth(cfg, run)
+    ns = run.t_ns(cfg)
+    stamp = cv.ns_to_stamp(ns)
+    st = run.state
+    p = meas.payload
+    state = PayloadState(step=run.k)
+    state.header.stamp = stamp
+    state.header.frame_id = frames.WORLD_NED
+    state.pose.position = cv.array_to_point(p.pos_world)
+    state.pose.orientation = cv.array_to_quaternion(p.quat_world_payload)
+    state.velocity_world = cv.array_to_vector3(p.vel_world)
+    state.acceleration_world = cv.array_to_vector3(p.acc_world)
+    state.angular_velocity_body = cv.array_to_vector3(p.omega_body)
+    state.angular_acceleration_body = cv.array_to_vector3(p.domega_body)
+    rels, imus, drone_odoms = [], [], []
+    for i in range(N_DRONES):
+        rel = RelativeMeasurement(step=run.k, drone_index=i + 1)
+        rel.header.stamp = stamp
+        rel.header.frame_id = frames.WORLD_NED
+        rel.relative_position_world = cv.array_to_vector3(meas.relative.pos_rel_world[i])
+        rel.relative_acceleration_world = cv.array_to_vector3(meas.relative.acc_rel_world[i])
+        rels.append(rel)
+        imu = Imu()
+        imu.header.stamp = stamp
+        imu.header.frame_id = frames.drone_frame(i + 1)
+        imu.orientation = cv.array_to_quaternion(meas.drones.quat_world_drone[i])
+        imu.angular_velocity = cv.array_to_vector3(meas.drones.omega_body[i])
+        imu.linear_acceleration_covariance[0] = -1.0  # not provided (REP-145)
+        imus.append(imu)
+        drone_odoms.append(_odom(stamp, frames.drone_frame(i + 1), kin.pos_world[i],
+                                 so3.rot_to_quat(st.R_world_drone[i]), kin.vel_world[i],
+                                 st.omega_drone[i], st.R_world_drone[i]))
+    odom = _odom(stamp, frames.PAYLOAD_FRD, st.pos_world, so3.rot_to_quat(st.R_world_payload),
+                 st.vel_world, st.omega_payload, st.R_world_payload)
+    return ClockMsg(clock=stamp), state, rels, imus, odom, drone_odoms
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = PayloadSimNode()
+    except (ParameterError, ValueError) as exc:
+        rclpy.logging.get_logger('payload_sim').fatal(f'invalid configuration: {exc}')
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    code = 0
+    try:
+        while rclpy.ok() and not (node.exit_code and node._finished):
+            rclpy.spin_once(node, timeout_sec=0.1)
+        code = node.exit_code
+        if code:
+            time.sleep(0.5)  # let /sim/status reach the subscribers before exiting
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(code)
+
+
+if __name__ == '__main__':
+    main()
+
