@@ -10,6 +10,12 @@ Conventions (stated once, used everywhere in this project):
 - Euler angles are Z-Y-X (yaw psi, pitch theta, roll phi), ``R = Rz(psi) Ry(theta) Rx(phi)``,
   returned as ``[phi, theta, psi]`` (the paper's ``Phi``), in rad.
 - Functions that take 3-vectors accept ``(..., 3)`` arrays where stated.
+
+Speed: the controllers call these once per rotation per 5 ms step, where NumPy's per-call
+overhead on (3,), (4,) and (3, 3) arrays dominates. The general functions therefore hand a
+single rotation to a plain-float path (``*_single``: ``tolist()`` + :mod:`math`, several
+times cheaper); batched input takes the vectorised code. ``test/test_so3.py`` checks that
+both paths agree to 1e-12.
 """
 import math
 
@@ -28,6 +34,9 @@ def skew(a: np.ndarray) -> np.ndarray:
     (..., 3, 3) array
     """
     a = np.asarray(a, dtype=float)
+    if a.shape == (3,):
+        a0, a1, a2 = a.tolist()
+        return np.array((0.0, -a2, a1, a2, 0.0, -a0, -a1, a0, 0.0)).reshape(3, 3)
     out = np.zeros(a.shape[:-1] + (3, 3))
     out[..., 0, 1] = -a[..., 2]
     out[..., 0, 2] = a[..., 1]
@@ -65,8 +74,15 @@ def orthonormalize(r: np.ndarray) -> np.ndarray:
 
 
 def quat_to_rot(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix ``R_a_b`` of the unit quaternion ``q_a_b = [x, y, z, w]``, (..., 4)."""
+    """Rotation matrix ``R_a_b`` of the unit quaternion ``q_a_b = [x, y, z, w]``, (..., 4).
+
+    ``q`` is normalised first; a (4,) input takes :func:`quat_to_rot_single`.
+    """
     q = np.asarray(q, dtype=float)
+    if q.shape == (4,):
+        out = quat_to_rot_single(q)
+        if out is not None:
+            return out
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     out = np.empty(q.shape[:-1] + (3, 3))
@@ -82,59 +98,93 @@ def quat_to_rot(q: np.ndarray) -> np.ndarray:
     return out
 
 
+def quat_to_rot_single(q: np.ndarray) -> np.ndarray | None:
+    """Plain-float :func:`quat_to_rot` of one quaternion ``[x, y, z, w]``, (4,) -> (3, 3).
+
+    Returns None for a zero quaternion (the general function then yields NaN, as before).
+    """
+    x, y, z, w = q.tolist() if type(q) is np.ndarray else (float(v) for v in q)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if norm == 0.0:
+        return None
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    return np.array((
+        1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+        2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+        2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
+    )).reshape(3, 3)   # a flat tuple is several times cheaper for np.array than rows
+
+
 def rot_to_quat(r: np.ndarray) -> np.ndarray:
     """Unit quaternion ``[x, y, z, w]`` (w >= 0) of the rotation matrix ``r``, (3, 3)."""
-    r = np.asarray(r, dtype=float)
-    tr = r[0, 0] + r[1, 1] + r[2, 2]
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(r, dtype=float).tolist()
+    tr = r00 + r11 + r22
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0
-        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s]
-    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
-        s = math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2]) * 2.0
-        q = [0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s, (r[2, 1] - r[1, 2]) / s]
-    elif r[1, 1] > r[2, 2]:
-        s = math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2]) * 2.0
-        q = [(r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s, (r[0, 2] - r[2, 0]) / s]
+        q = ((r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, 0.25 * s)
+    elif r00 > r11 and r00 > r22:
+        s = math.sqrt(1.0 + r00 - r11 - r22) * 2.0
+        q = (0.25 * s, (r01 + r10) / s, (r02 + r20) / s, (r21 - r12) / s)
+    elif r11 > r22:
+        s = math.sqrt(1.0 + r11 - r00 - r22) * 2.0
+        q = ((r01 + r10) / s, 0.25 * s, (r12 + r21) / s, (r02 - r20) / s)
     else:
-        s = math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2.0
-        q = [(r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s, (r[1, 0] - r[0, 1]) / s]
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return q if q[3] >= 0.0 else -q
+        s = math.sqrt(1.0 + r22 - r00 - r11) * 2.0
+        q = ((r02 + r20) / s, (r12 + r21) / s, 0.25 * s, (r10 - r01) / s)
+    x, y, z, w = q
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0.0:
+        norm = -norm
+    return np.array([x / norm, y / norm, z / norm, w / norm])
 
 
 def euler_zyx_to_rot(euler: np.ndarray) -> np.ndarray:
     """``R_world_body`` from ``[phi, theta, psi]`` [rad] (Z-Y-X, ``Rz(psi) Ry(theta) Rx(phi)``)."""
-    phi, theta, psi = (float(v) for v in euler)
+    phi, theta, psi = (euler.tolist() if type(euler) is np.ndarray
+                       else (float(v) for v in euler))
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
-    return np.array([
-        [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
-        [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
-        [-st, sf * ct, cf * ct],
-    ])
+    return np.array((
+        ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp,
+        ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp,
+        -st, sf * ct, cf * ct,
+    )).reshape(3, 3)
 
 
 def rot_to_euler_zyx(r: np.ndarray) -> np.ndarray:
     """``[phi, theta, psi]`` [rad] of ``R_world_body`` (inverse of :func:`euler_zyx_to_rot`).
 
-    Works on (..., 3, 3); theta is clipped to [-pi/2, pi/2].
+    Works on (..., 3, 3); theta is clipped to [-pi/2, pi/2]. A (3, 3) input takes
+    :func:`rot_to_euler_zyx_single`.
     """
     r = np.asarray(r, dtype=float)
+    if r.shape == (3, 3):
+        return rot_to_euler_zyx_single(r)
     phi = np.arctan2(r[..., 2, 1], r[..., 2, 2])
     theta = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
     psi = np.arctan2(r[..., 1, 0], r[..., 0, 0])
     return np.stack([phi, theta, psi], axis=-1)
 
 
+def rot_to_euler_zyx_single(r: np.ndarray) -> np.ndarray:
+    """Plain-float :func:`rot_to_euler_zyx` of one (3, 3) float array; returns (3,)."""
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = r.tolist()
+    # clip as np.clip does (min/max would turn a NaN into 1.0)
+    theta = -math.asin(max(-1.0, min(1.0, r20))) if r20 == r20 else math.nan
+    return np.array([math.atan2(r21, r22), theta, math.atan2(r10, r00)])
+
+
 def euler_rates_matrix(euler: np.ndarray) -> np.ndarray:
     """``W`` with ``d[phi, theta, psi]/dt = W @ omega_body`` for Z-Y-X Euler angles."""
-    phi, theta = float(euler[0]), float(euler[1])
+    if type(euler) is np.ndarray:
+        phi, theta = euler.tolist()[:2]
+    else:
+        phi, theta = float(euler[0]), float(euler[1])
     cf, sf = math.cos(phi), math.sin(phi)
     ct, tt = math.cos(theta), math.tan(theta)
-    return np.array([
-        [1.0, sf * tt, cf * tt],
-        [0.0, cf, -sf],
-        [0.0, sf / ct, cf / ct],
-    ])
+    return np.array((
+        1.0, sf * tt, cf * tt,
+        0.0, cf, -sf,
+        0.0, sf / ct, cf / ct,
+    )).reshape(3, 3)

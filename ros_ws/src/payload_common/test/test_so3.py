@@ -1,0 +1,86 @@
+"""so3: the single-rotation plain-float paths agree with the vectorised ones (1e-12)."""
+import numpy as np
+from payload_common import so3
+import pytest
+from scipy.spatial.transform import Rotation
+
+N = 200
+
+
+@pytest.fixture
+def quats() -> np.ndarray:
+    """Random non-unit quaternions [x, y, z, w], both signs of w, (N, 4)."""
+    rng = np.random.default_rng(0)
+    return rng.normal(size=(N, 4)) * rng.uniform(0.2, 3.0, size=(N, 1))
+
+
+def test_quat_to_rot_single_matches_batched(quats):
+    batched = so3.quat_to_rot(quats)
+    for q, r in zip(quats, batched):
+        np.testing.assert_allclose(so3.quat_to_rot(q), r, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(so3.quat_to_rot_single(q), r, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(so3.quat_to_rot(q.tolist()), r, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(batched, Rotation.from_quat(quats).as_matrix(), atol=1e-12)
+
+
+def test_quat_to_rot_zero_gives_nan_not_exception():
+    with np.errstate(invalid='ignore', divide='ignore'):
+        assert np.all(np.isnan(so3.quat_to_rot(np.zeros(4))))
+    assert so3.quat_to_rot_single(np.zeros(4)) is None
+
+
+def test_rot_to_euler_single_matches_batched(quats):
+    rots = so3.quat_to_rot(quats)
+    batched = so3.rot_to_euler_zyx(rots[None])[0]       # (1, N, 3, 3): vectorised path
+    for r, e in zip(rots, batched):
+        np.testing.assert_allclose(so3.rot_to_euler_zyx(r), e, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(so3.rot_to_euler_zyx_single(r), e, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(so3.euler_zyx_to_rot(e), r, rtol=0.0, atol=1e-12)
+
+
+def test_rot_to_euler_clips_and_propagates_nan():
+    r = np.eye(3)
+    r[2, 0] = 1.0 + 1e-12                  # round-off just outside [-1, 1]
+    np.testing.assert_allclose(so3.rot_to_euler_zyx(r), so3.rot_to_euler_zyx(r[None])[0],
+                               rtol=0.0, atol=1e-12)
+    r[2, 0] = np.nan
+    assert np.isnan(so3.rot_to_euler_zyx(r)[1])
+    assert np.isnan(so3.rot_to_euler_zyx(r[None])[0, 1])
+
+
+def test_rot_to_quat_round_trip_all_branches(quats):
+    q_unit = quats / np.linalg.norm(quats, axis=1, keepdims=True)
+    q_unit *= np.where(q_unit[:, 3:] < 0.0, -1.0, 1.0)   # w >= 0
+    # include rotations by pi about each axis (trace < 0: the other three branches)
+    extra = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0],
+                      [0.6, 0.8, 0.0, 0.0], [0.0, 0.6, 0.8, 0.0], [0.8, 0.0, 0.6, 0.0]])
+    for q in np.concatenate([q_unit, extra]):
+        r = so3.quat_to_rot(q)
+        out = so3.rot_to_quat(r)
+        assert out[3] >= 0.0
+        if q[3] == 0.0:                     # q and -q are the same rotation
+            out = out * np.sign(out @ q)
+        np.testing.assert_allclose(out, q, rtol=0.0, atol=1e-12)
+
+
+def test_skew_single_matches_batched():
+    a = np.random.default_rng(1).normal(size=(N, 3))
+    batched = so3.skew(a)
+    b = np.random.default_rng(2).normal(size=3)
+    for v, s in zip(a, batched):
+        np.testing.assert_array_equal(so3.skew(v), s)
+        np.testing.assert_allclose(so3.skew(v) @ b, np.cross(v, b), rtol=0.0, atol=1e-12)
+
+
+def test_euler_rates_matrix_is_the_kinematics():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        euler = rng.uniform([-1.0, -1.2, -3.0], [1.0, 1.2, 3.0])
+        omega = rng.normal(size=3)
+        h = 1e-6
+        r0 = so3.euler_zyx_to_rot(euler)
+        r1 = r0 @ so3.exp_so3(h * omega)
+        de = (so3.rot_to_euler_zyx(r1) - so3.rot_to_euler_zyx(r0)) / h
+        np.testing.assert_allclose(so3.euler_rates_matrix(euler) @ omega, de, atol=1e-4)
+        np.testing.assert_array_equal(so3.euler_rates_matrix(euler),
+                                      so3.euler_rates_matrix(list(euler)))

@@ -1,0 +1,186 @@
+"""Benchmark of the in-process closed loop (not a test; prints a table).
+
+Run from the repository root::
+
+    .venv/bin/python tools/bench_inprocess.py [--repeats 5] [--baseline REV]
+
+It flies the 20 s paper scenario (``controller=paper``, the bringup YAML) with
+:func:`payload_bringup.inprocess.run` and prints
+
+* steps/s and the real-time factor of ``inprocess.run`` (the steps that run: the flight may
+  stop early while the controller tuning is not finished; ``steps`` says how many ran);
+* a per-component breakdown [us per call] of the same loop: ``simulator.measure``,
+  ``controller_inputs`` + ``payload_control.step``, ``agent_inputs`` (x4), ``agent_control.step``
+  (x4), ``simulator.advance``, ``_log_step``, and the rest of the loop (bookkeeping). The
+  components are timed by wrapping the module functions that ``run`` calls; the wrappers
+  add ~0.1 us per call, the flight figures above are measured without them.
+
+Every figure is the median over ``--repeats`` flights (each repetition's figure is the mean
+over its steps). With ``--baseline REV`` the same measurements are also taken, in a
+subprocess on the same machine and in the same run, on ``ros_ws/src`` as of git revision
+``REV`` (exported with ``git archive``), and printed side by side with the working tree.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PACKAGES = ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent',
+            'payload_bringup')
+YAML = 'payload_bringup/config/payload_transport.yaml'
+COMPONENTS = ('measure', 'controller_inputs', 'controller_step', 'agent_inputs', 'agent_step',
+              'advance', 'log_step', 'other')
+CALLS_PER_STEP = {'agent_inputs': 4, 'agent_step': 4}
+
+
+def _setup_path(src: pathlib.Path) -> None:
+    for pkg in PACKAGES:
+        sys.path.insert(0, str(src / pkg))
+
+
+def _timed(fn, bucket: list):
+    perf = time.perf_counter
+
+    def wrapper(*args, **kwargs):
+        t0 = perf()
+        out = fn(*args, **kwargs)
+        bucket.append(perf() - t0)
+        return out
+    return wrapper
+
+
+def measure(src: pathlib.Path, repeats: int, duration_s: float) -> dict:
+    """Run the benchmark on the sources under ``src``; returns a JSON-able dict."""
+    _setup_path(src)
+    from drone_agent import agent_control
+    from payload_bringup import inprocess
+    from payload_common import params
+    from payload_controller import payload_control
+    from payload_sim import simulator
+
+    flat = params.load_files([src / YAML], {'controller': 'paper', 'duration_s': duration_s})
+    dt = 1.0 / flat['rate_hz']
+    inprocess.run(flat, max_steps=50)   # warm-up (imports, caches)
+
+    flights = []
+    for _ in range(repeats):
+        log = inprocess.run(flat)
+        flights.append((log.steps, log.wall_s, log.failure))
+
+    # Breakdown: wrap the functions that run() looks up at call time.
+    patches = [(simulator, 'measure', 'measure'),
+               (inprocess, 'controller_inputs', 'controller_inputs'),
+               (payload_control, 'step', 'controller_step'),
+               (inprocess, 'agent_inputs', 'agent_inputs'),
+               (agent_control, 'step', 'agent_step'),
+               (simulator, 'advance', 'advance'),
+               (inprocess, '_log_step', 'log_step')]
+    per_rep = {name: [] for name in COMPONENTS}
+    for _ in range(repeats):
+        buckets = {name: [] for name in COMPONENTS}
+        saved = [(mod, attr, getattr(mod, attr)) for mod, attr, _ in patches]
+        for mod, attr, name in patches:
+            setattr(mod, attr, _timed(getattr(mod, attr), buckets[name]))
+        try:
+            log = inprocess.run(flat)
+        finally:
+            for mod, attr, fn in saved:
+                setattr(mod, attr, fn)
+        steps = log.steps
+        timed = sum(sum(v) for v in buckets.values())
+        for name in COMPONENTS[:-1]:
+            v = buckets[name]
+            per_rep[name].append(sum(v) / len(v) * 1e6 if v else float('nan'))
+        per_rep['other'].append((log.wall_s - timed) / max(steps, 1) * 1e6)
+    steps = statistics.median(f[0] for f in flights)
+    wall = statistics.median(f[1] / max(f[0], 1) for f in flights)   # s per step
+    return {
+        'src': str(src),
+        'steps': steps,
+        'failure': flights[-1][2],
+        'steps_per_s': 1.0 / wall,
+        'rtf': dt / wall,
+        'us_per_step': wall * 1e6,
+        'breakdown_us': {k: statistics.median(v) for k, v in per_rep.items()},
+    }
+
+
+def _export(rev: str, dest: pathlib.Path) -> pathlib.Path:
+    archive = dest / 'src.tar'
+    subprocess.run(['git', '-C', str(ROOT), 'archive', '-o', str(archive), rev, 'ros_ws/src'],
+                   check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(dest, filter='data')
+    return dest / 'ros_ws' / 'src'
+
+
+def _run_child(src: pathlib.Path, args) -> dict:
+    cmd = [sys.executable, __file__, '--child', str(src), '--repeats', str(args.repeats),
+           '--duration', str(args.duration)]
+    env = dict(os.environ, PYTHONPATH='')
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env)
+    return json.loads(out.stdout)
+
+
+def _report(results: list) -> None:
+    names = [r['label'] for r in results]
+    width = max(14, *(len(n) + 2 for n in names))
+    head = f'{"":<28}' + ''.join(f'{n:>{width}}' for n in names)
+    print(head)
+    print('-' * len(head))
+
+    def row(label, values, fmt):
+        print(f'{label:<28}' + ''.join(f'{format(v, fmt):>{width}}' for v in values))
+
+    row('steps run', [r['steps'] for r in results], '.0f')
+    row('steps/s', [r['steps_per_s'] for r in results], '.0f')
+    row('real-time factor [x]', [r['rtf'] for r in results], '.2f')
+    row('us per control step', [r['us_per_step'] for r in results], '.1f')
+    print('breakdown [us per call]')
+    for name in COMPONENTS:
+        calls = CALLS_PER_STEP.get(name, 1)
+        label = f'  {name}' + (f' (x{calls})' if calls > 1 else '')
+        row(label, [r['breakdown_us'][name] for r in results], '.1f')
+    row('  sum per step (wrapped)',
+        [sum(r['breakdown_us'][n] * CALLS_PER_STEP.get(n, 1) for n in COMPONENTS)
+         for r in results], '.1f')
+    for r in results:
+        if r['failure']:
+            print(f'{r["label"]}: flight stopped: {r["failure"]}')
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--repeats', type=int, default=5)
+    parser.add_argument('--duration', type=float, default=20.0, help='flight length [s]')
+    parser.add_argument('--baseline', metavar='REV', help='also benchmark ros_ws/src at REV')
+    parser.add_argument('--child', help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        json.dump(measure(pathlib.Path(args.child), args.repeats, args.duration), sys.stdout)
+        return
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        if args.baseline:
+            res = _run_child(_export(args.baseline, pathlib.Path(tmp)), args)
+            res['label'] = args.baseline[:12]
+            results.append(res)
+        res = _run_child(ROOT / 'ros_ws' / 'src', args)
+        res['label'] = 'working tree'
+        results.append(res)
+    print(f'inprocess.run, paper scenario, {args.duration:g} s, median of {args.repeats}; '
+          f'{os.cpu_count()} CPUs, python {sys.version.split()[0]}')
+    _report(results)
+
+
+if __name__ == '__main__':
+    main()
