@@ -19,10 +19,27 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
    force along the link is ``q^T u`` and the tension is ``f_i = -q^T u + m_i q^T (ddp_i - G)``
    (drone Newton law with the link force ``+f_i q_i`` on the drone), so a tension ``f_i^d``
    needs ``u_par = -f_i^d q`` (the drone weight is not known onboard: the payload controller's
-   integral action takes it up, errata 13). ``u_par_mode='projected'`` (default) uses the
-   component of the desired link force along the actual link, ``u_par = q q^T mu_i^d =
-   -f_i^d (q . q_des) q`` (as refs [8], [9]; ``q . q_des`` clipped at 0 so the drone never
-   pushes); ``'along_link'`` uses ``-f_i^d q``.
+   integral action takes it up, errata 13). ``u_par_mode='projected'`` (the core's default,
+   the literal eq. 2 reading) uses the component of the desired link force along the actual
+   link, ``u_par = q q^T mu_i^d = -f_i^d (q . q_des) q`` (as refs [8], [9]; ``q . q_des``
+   clipped at 0 so the drone never pushes); ``'along_link'`` uses ``-f_i^d q``;
+   ``'desired'`` (the default of both parameter gain sets, docs/decisions.md "u_par")
+   pulls along the *desired* link, ``u_par = -f_i^d q_des``.
+
+   Why ``'desired'``: the drone sits *above* its joint, so in the perpendicular dynamics
+   ``m l P ddq = m P (ddp_joint - G) - u_perp`` its own weight is an inverted-pendulum
+   stiffness ``+g cos(alpha) / l`` (``~ 4.75 1/s^2``, destabilising). A pull along the
+   *actual* link (``'projected'``, ``'along_link'``) rotates with the link and has no
+   perpendicular component, so the only restoring action left is AMFC-3, whose model-free
+   ``B = I`` overestimates the true input gain ``1/(m_i l)`` (0.5 at 1 kg, 0.33 at 1.5 kg):
+   the linearised link loop (AMFC-3 with ``p = sqrt(2)``, ``k_q = 10``, analytic ff3) has
+   a pair at ~1.35 rad/s with damping 0.31 at 1 kg, 0.18 at 1.3 kg, 0.10 at 1.5 kg, which
+   couples with the payload velocity loop (same frequency) into the slowly growing swing
+   seen in closed loop. Pulling along ``q_des`` keeps the tension's restoring stiffness:
+   for ``q = q_des + d`` the pull has the perpendicular part ``+f_d d`` relative to ``q``,
+   i.e. ``P ddq ~ -(f_d / (m l)) (q - q_des)`` (``~ 6.4 1/s^2`` at 5 kg, growing with the
+   load), which turns the inverted pendulum into a hanging one about ``q_des``. At
+   ``q = q_des`` all modes give the same force, so the set-point is unchanged.
 5. Eq. (4) ``u = u_par + u_perp``; ``T = |u|``. Eq. (5) with errata 2, the exact inverse of
    ``u = -T R(phi, theta, 0) e3 = -T [c_phi s_theta, -s_phi, c_phi c_theta]``:
    ``phi_d = arcsin(u(2) / T)``, ``theta_d = atan2(-u(1), -u(3))`` (= ``arctan(u(1)/u(3))``
@@ -67,7 +84,7 @@ from payload_common import amfc
 from payload_common.so3 import rot_to_euler_zyx
 
 FF_MODES = ('none', 'analytic', 'levant', 'filtered')
-U_PAR_MODES = ('projected', 'along_link')
+U_PAR_MODES = ('projected', 'along_link', 'desired')
 THRUST_EPS = 1e-9  # [N] below this |u| the direction of eq. (5) is undefined: Phi_d = 0
 
 
@@ -165,7 +182,7 @@ class AgentConfig:
     ff3, ff4_angle, ff4_rate : FeedForwardConfig
         ``dx_d`` of AMFC-3, of the AMFC-4 angle channels and of its rate channels.
     u_par_mode : str
-        ``'projected'`` or ``'along_link'`` (module doc, step 4).
+        ``'projected'``, ``'along_link'`` or ``'desired'`` (module doc, step 4).
     amfc4_angle, amfc4_rate : amfc.AmfcConfig
         Derived (not init arguments): the two diagonal halves of ``amfc4``.
     """
@@ -486,12 +503,15 @@ def parallel_force(q: np.ndarray, q_des: np.ndarray, force_des: float,
     force_des : float
         ``f_i^d`` [N].
     mode : str
-        ``'projected'``: ``-f_d max(q.q_des, 0) q``; ``'along_link'``: ``-f_d q``.
+        ``'projected'``: ``-f_d max(q.q_des, 0) q``; ``'along_link'``: ``-f_d q``;
+        ``'desired'``: ``-f_d q_des`` (not parallel to ``q`` off the set-point: module doc).
     """
     if mode == 'projected':
         return (-force_des * max(float(q @ q_des), 0.0)) * q
     if mode == 'along_link':
         return -force_des * q
+    if mode == 'desired':
+        return -force_des * q_des
     raise ValueError(f'mode must be one of {U_PAR_MODES}, got {mode!r}')
 
 

@@ -359,3 +359,21 @@ def test_bad_config_raises(kw, match):
 def test_bad_feed_forward_config_raises(kw, match):
     with pytest.raises(ValueError, match=match):
         ac.FeedForwardConfig(**kw)
+
+
+def test_parallel_force_desired_mode_pulls_along_q_des():
+    """u_par_mode='desired': -f_d q_des, equal to the other modes on the set-point, and
+    off the set-point its part perpendicular to q restores q towards q_des (decisions.md)."""
+    q_des = np.array([-0.25, 0.0, math.sqrt(1 - 0.25 ** 2)])
+    np.testing.assert_allclose(ac.parallel_force(q_des, q_des, 12.0, 'desired'), -12.0 * q_des)
+    for mode in ('projected', 'along_link'):
+        np.testing.assert_allclose(ac.parallel_force(q_des, q_des, 12.0, mode),
+                                   ac.parallel_force(q_des, q_des, 12.0, 'desired'))
+    d = np.array([0.0, 0.02, 0.0])
+    q = (q_des + d) / np.linalg.norm(q_des + d)
+    u = ac.parallel_force(q, q_des, 12.0, 'desired')
+    u_perp = u - (u @ q) * q
+    # ddq = -u_perp / (m l) must point from q back towards q_des (negative along d)
+    assert (-u_perp) @ d < 0.0
+    np.testing.assert_allclose(-u_perp / 12.0, -(q - q_des) + ((q - q_des) @ q) * q,
+                               atol=1e-3)

@@ -122,8 +122,8 @@
         reference_hold_s: 0.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 0.0
-        # parallel force: projected (-f_d (q.q_d) q) or along_link (-f_d q); read by agent
-        u_par_mode: 'projected'
+        # parallel force: projected (-f_d (q.q_d) q), along_link (-f_d q) or desired (-f_d q_d: keeps the tension stiffness, docs/decisions.md); read by agent
+        u_par_mode: 'desired'
         ff3:
           # AMFC-3 dx_d source: none | analytic | levant | filtered (errata 9); read by agent
           mode: 'analytic'
@@ -247,8 +247,8 @@
         reference_hold_s: 2.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 6.0
-        # parallel force: projected (-f_d (q.q_d) q) or along_link (-f_d q); read by agent
-        u_par_mode: 'projected'
+        # parallel force: projected (-f_d (q.q_d) q), along_link (-f_d q) or desired (-f_d q_d: keeps the tension stiffness, docs/decisions.md); read by agent
+        u_par_mode: 'desired'
         ff3:
           # AMFC-3 dx_d source: none | analytic | levant | filtered (errata 9); read by agent
           mode: 'analytic'

@@ -145,8 +145,10 @@ def _gains(name: str, tracking: bool) -> list:
     ]
     ff_modes = ('none', 'analytic', 'levant', 'filtered')
     specs += [
-        ParamSpec(f'{g}.u_par_mode', 'projected', 'parallel force: projected (-f_d (q.q_d) q) '
-                  'or along_link (-f_d q)', roles=(AGENT,), choices=('projected', 'along_link')),
+        ParamSpec(f'{g}.u_par_mode', 'desired', 'parallel force: projected (-f_d (q.q_d) q), '
+                  'along_link (-f_d q) or desired (-f_d q_d: keeps the tension stiffness, '
+                  'docs/decisions.md)', roles=(AGENT,),
+                  choices=('projected', 'along_link', 'desired')),
         ParamSpec(f'{g}.ff3.mode', 'analytic', 'AMFC-3 dx_d source: none | analytic | levant '
                   '| filtered (errata 9)', roles=(AGENT,), choices=ff_modes),
         ParamSpec(f'{g}.ff4_angle.mode', 'levant', 'AMFC-4 angle-channel dx_d source',
