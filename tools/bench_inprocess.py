@@ -16,9 +16,15 @@ It flies the 20 s paper scenario (``controller=paper``, the bringup YAML) with
   add ~0.1 us per call, the flight figures above are measured without them.
 
 Every figure is the median over ``--repeats`` flights (each repetition's figure is the mean
-over its steps). With ``--baseline REV`` the same measurements are also taken, in a
-subprocess on the same machine and in the same run, on ``ros_ws/src`` as of git revision
-``REV`` (exported with ``git archive``), and printed side by side with the working tree.
+over its steps). With ``--baseline REV`` the same measurements are also taken on
+``ros_ws/src`` as of git revision ``REV`` (exported with ``git archive``) in the same run,
+the two trees alternating repetition by repetition (fresh subprocess each), and printed
+side by side with the working tree.
+
+Wall clock vs CPU time: the real-time factor is a wall-clock figure, but on a shared
+machine other processes inflate it. So the flight is reported both ways (``wall`` from
+``perf_counter``, ``cpu`` from ``process_time``: the cost of the loop itself), and the
+breakdown uses CPU time.
 """
 from __future__ import annotations
 
@@ -48,7 +54,7 @@ def _setup_path(src: pathlib.Path) -> None:
 
 
 def _timed(fn, bucket: list):
-    perf = time.perf_counter
+    perf = time.process_time
 
     def wrapper(*args, **kwargs):
         t0 = perf()
@@ -73,8 +79,9 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float) -> dict:
 
     flights = []
     for _ in range(repeats):
+        cpu0 = time.process_time()
         log = inprocess.run(flat)
-        flights.append((log.steps, log.wall_s, log.failure))
+        flights.append((log.steps, log.wall_s, time.process_time() - cpu0, log.failure))
 
     # Breakdown: wrap the functions that run() looks up at call time.
     patches = [(simulator, 'measure', 'measure'),
@@ -91,7 +98,9 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float) -> dict:
         for mod, attr, name in patches:
             setattr(mod, attr, _timed(getattr(mod, attr), buckets[name]))
         try:
+            cpu0 = time.process_time()
             log = inprocess.run(flat)
+            cpu = time.process_time() - cpu0
         finally:
             for mod, attr, fn in saved:
                 setattr(mod, attr, fn)
@@ -100,18 +109,30 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float) -> dict:
         for name in COMPONENTS[:-1]:
             v = buckets[name]
             per_rep[name].append(sum(v) / len(v) * 1e6 if v else float('nan'))
-        per_rep['other'].append((log.wall_s - timed) / max(steps, 1) * 1e6)
-    steps = statistics.median(f[0] for f in flights)
-    wall = statistics.median(f[1] / max(f[0], 1) for f in flights)   # s per step
+        per_rep['other'].append((cpu - timed) / max(steps, 1) * 1e6)
     return {
-        'src': str(src),
-        'steps': steps,
-        'failure': flights[-1][2],
-        'steps_per_s': 1.0 / wall,
-        'rtf': dt / wall,
-        'us_per_step': wall * 1e6,
-        'breakdown_us': {k: statistics.median(v) for k, v in per_rep.items()},
+        'steps': [f[0] for f in flights],
+        'wall_per_step': [f[1] / max(f[0], 1) for f in flights],
+        'cpu_per_step': [f[2] / max(f[0], 1) for f in flights],
+        'failure': flights[-1][3],
+        'dt': dt,
+        'breakdown_us': per_rep,
     }
+
+
+def _merge(parts: list) -> dict:
+    """Medians over the repetitions of several child runs."""
+    out = {'failure': parts[-1]['failure']}
+    for key in ('steps', 'wall_per_step', 'cpu_per_step'):
+        out[key] = statistics.median(v for p in parts for v in p[key])
+    dt = parts[0]['dt']
+    out['steps_per_s'] = 1.0 / out['wall_per_step']
+    out['rtf'] = dt / out['wall_per_step']
+    out['steps_per_s_cpu'] = 1.0 / out['cpu_per_step']
+    out['rtf_cpu'] = dt / out['cpu_per_step']
+    out['breakdown_us'] = {k: statistics.median(v for p in parts for v in p['breakdown_us'][k])
+                           for k in COMPONENTS}
+    return out
 
 
 def _export(rev: str, dest: pathlib.Path) -> pathlib.Path:
@@ -124,28 +145,33 @@ def _export(rev: str, dest: pathlib.Path) -> pathlib.Path:
 
 
 def _run_child(src: pathlib.Path, args) -> dict:
-    cmd = [sys.executable, __file__, '--child', str(src), '--repeats', str(args.repeats),
+    cmd = [sys.executable, __file__, '--child', str(src), '--repeats', '1',
            '--duration', str(args.duration)]
     env = dict(os.environ, PYTHONPATH='')
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env)
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if out.returncode != 0:
+        sys.exit(f'benchmark of {src} failed:\n{out.stderr}')
     return json.loads(out.stdout)
 
 
 def _report(results: list) -> None:
     names = [r['label'] for r in results]
     width = max(14, *(len(n) + 2 for n in names))
-    head = f'{"":<28}' + ''.join(f'{n:>{width}}' for n in names)
+    head = f'{"":<30}' + ''.join(f'{n:>{width}}' for n in names)
     print(head)
     print('-' * len(head))
 
     def row(label, values, fmt):
-        print(f'{label:<28}' + ''.join(f'{format(v, fmt):>{width}}' for v in values))
+        print(f'{label:<30}' + ''.join(f'{format(v, fmt):>{width}}' for v in values))
 
     row('steps run', [r['steps'] for r in results], '.0f')
-    row('steps/s', [r['steps_per_s'] for r in results], '.0f')
-    row('real-time factor [x]', [r['rtf'] for r in results], '.2f')
-    row('us per control step', [r['us_per_step'] for r in results], '.1f')
-    print('breakdown [us per call]')
+    row('steps/s (wall)', [r['steps_per_s'] for r in results], '.0f')
+    row('real-time factor (wall) [x]', [r['rtf'] for r in results], '.2f')
+    row('steps/s (cpu)', [r['steps_per_s_cpu'] for r in results], '.0f')
+    row('real-time factor (cpu) [x]', [r['rtf_cpu'] for r in results], '.2f')
+    row('us per step (wall)', [r['wall_per_step'] * 1e6 for r in results], '.1f')
+    row('us per step (cpu)', [r['cpu_per_step'] * 1e6 for r in results], '.1f')
+    print('breakdown [us CPU per call]')
     for name in COMPONENTS:
         calls = CALLS_PER_STEP.get(name, 1)
         label = f'  {name}' + (f' (x{calls})' if calls > 1 else '')
@@ -168,17 +194,22 @@ def main() -> None:
     if args.child:
         json.dump(measure(pathlib.Path(args.child), args.repeats, args.duration), sys.stdout)
         return
-    results = []
     with tempfile.TemporaryDirectory() as tmp:
+        trees = [('working tree', ROOT / 'ros_ws' / 'src')]
         if args.baseline:
-            res = _run_child(_export(args.baseline, pathlib.Path(tmp)), args)
-            res['label'] = args.baseline[:12]
-            results.append(res)
-        res = _run_child(ROOT / 'ros_ws' / 'src', args)
-        res['label'] = 'working tree'
+            trees.insert(0, (args.baseline[:12], _export(args.baseline, pathlib.Path(tmp))))
+        parts = {label: [] for label, _ in trees}
+        for _ in range(args.repeats):
+            for label, src in trees:
+                parts[label].append(_run_child(src, args))
+    results = []
+    for label, _ in trees:
+        res = _merge(parts[label])
+        res['label'] = label
         results.append(res)
     print(f'inprocess.run, paper scenario, {args.duration:g} s, median of {args.repeats}; '
-          f'{os.cpu_count()} CPUs, python {sys.version.split()[0]}')
+          f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, '
+          f'python {sys.version.split()[0]}')
     _report(results)
 
 

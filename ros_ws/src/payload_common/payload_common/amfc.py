@@ -114,6 +114,33 @@ class AmfcConfig:
         """Per-channel Python floats (q, r, gamma1, gamma2) for the fast path."""
         return (self.q.tolist(), self.r.tolist(), self.gamma1.tolist(), self.gamma2.tolist())
 
+    @functools.cached_property
+    def _step_constants(self) -> dict:
+        """``dt`` -> per-channel constants of :func:`step` (filled on first use of a ``dt``)."""
+        return {}
+
+    def _constants(self, dt: float) -> tuple:
+        """Per-channel tuples ``(q, r, 2 q, -2 q, 2 r q, 0.25 r, e1, 1 - e1, e2, 1 - e2)``.
+
+        Each is the same floating-point expression that :func:`step` would evaluate, so
+        caching changes no result.
+        """
+        table = self._step_constants
+        consts = table.get(dt)
+        if consts is None:
+            qs, rs, g1s, g2s = self._channels
+            b1, b2 = self.beta1, self.beta2
+            consts = []
+            for q, r, g1, g2 in zip(qs, rs, g1s, g2s):
+                e1 = math.exp(-b1 * g1 * dt)
+                e2 = math.exp(-b2 * g2 * dt)
+                consts.append((q, r, 2.0 * q, -2.0 * q, 2.0 * r * q, 0.25 * r,
+                               e1, 1.0 - e1, e2, 1.0 - e2))
+            consts = tuple(consts)
+            if len(table) < 64:      # bounded: a node with jittery dt must not grow it
+                table[dt] = consts
+        return consts
+
     @classmethod
     def uniform(cls, n: int, q: float = 1.0, r: float = 1.0, gamma1: float = 1.0,
                 gamma2: float = 1.0, beta1: float = 1.0, beta2: float = 1.0) -> 'AmfcConfig':
@@ -224,38 +251,37 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     n = cfg.n
     if not (len(xs) == len(xds) == len(dxds) == n):
         raise ValueError(f'x, x_d, dx_d must have shape ({n},)')
-    ps = state.p.tolist()
-    avs = state.a_hat.tolist()
-    gs = state.g_hat.tolist()
-    zs = state.zeta.tolist()
-    qs, rs, g1s, g2s = cfg._channels
     b1 = cfg.beta1
     b2 = cfg.beta2
-    u = [0.0] * n
-    p_new = [0.0] * n
-    a_new = [0.0] * n
-    g_new = [0.0] * n
-    z_new = [0.0] * n
-    for i in range(n):
-        p = ps[i]
-        a = avs[i]
-        g = gs[i]
-        z = zs[i]
-        q = qs[i]
-        r = rs[i]
-        xi = xs[i]
-        e = xds[i] - xi
+    u = []
+    p_new = []
+    a_new = []
+    g_new = []
+    z_new = []
+    # Per channel: the arithmetic of riccati_scalar_exact and of the module doc, inlined,
+    # with the dt-only factors from the config's cache (same expressions, same results).
+    for (q, r, two_q, m2q, two_rq, r4, e1, c1, e2, c2), p, a, g, z, xi, xdi, dxdi in zip(
+            cfg._step_constants.get(dt) or cfg._constants(dt), state.p.tolist(), state.a_hat.tolist(),
+            state.g_hat.tolist(), state.zeta.tolist(), xs, xds, dxds):
+        e = xdi - xi
         sig = e + z
-        u[i] = (dxds[i] - a * xi - g - z + (1.0 + 2.0 * q / p + a) * sig
-                - 0.25 * r * p * sig)
-        p_new[i] = riccati_scalar_exact(p, a, q, r, dt)
-        e1 = math.exp(-b1 * g1s[i] * dt)
-        g_new[i] = e1 * g + (1.0 - e1) * (-p * sig / b1)
-        e2 = math.exp(-b2 * g2s[i] * dt)
-        a_new[i] = e2 * a + (1.0 - e2) * (-p * sig * (xi - sig) / b2)
-        z_new[i] = z + dt * e
-    nxt = AmfcState(p=np.array(p_new), a_hat=np.array(a_new), g_hat=np.array(g_new),
-                    zeta=np.array(z_new))
+        u.append(dxdi - a * xi - g - z + (1.0 + two_q / p + a) * sig - r4 * p * sig)
+        s = math.sqrt(a * a + two_rq)
+        if a >= 0.0:
+            p_plus = (a + s) / r
+            p_minus = m2q / (a + s)
+        else:
+            p_plus = two_q / (s - a)
+            p_minus = (a - s) / r
+        y = (p - p_plus) / (p - p_minus) * math.exp(-2.0 * s * dt)
+        p_new.append((p_plus - y * p_minus) / (1.0 - y))
+        ps = -p * sig
+        g_new.append(e1 * g + c1 * (ps / b1))
+        a_new.append(e2 * a + c2 * (ps * (xi - sig) / b2))
+        z_new.append(z + dt * e)
+    nxt = object.__new__(AmfcState)          # trusted: shapes hold by construction
+    nxt.__dict__.update(p=np.array(p_new), a_hat=np.array(a_new), g_hat=np.array(g_new),
+                        zeta=np.array(z_new))
     return nxt, np.array(u)
 
 

@@ -77,6 +77,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from payload_common import so3
+from scipy.linalg import lapack
 
 N_DRONES = 4
 _E3 = np.array([0.0, 0.0, 1.0])
@@ -104,6 +105,8 @@ _EYE3.flags.writeable = False
 _SL_DOMEGA_O = slice(75, 78)
 _SL_DOMEGA_D = slice(78, 90)
 _N_PACKED = 90
+_DPOSV = lapack.dposv     # Cholesky solve of the SPD 6x6 system (factor + solve)
+_DPOTRS = lapack.dpotrs   # solve with a kept factor
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -421,15 +424,18 @@ def _check_inputs(thrust, torque_body) -> tuple:
     return thrust, torque_body
 
 
-def _deriv(params: SystemParams, y: np.ndarray, neg_thrust_col: np.ndarray,
-           torque_col: np.ndarray, full: bool = False):
-    """Time derivative of the packed state (eq. 1 + kinematics); see the module docstring.
+def _geometry(params: SystemParams, y: np.ndarray) -> list:
+    """The input-independent part of eq. (1) at the packed state ``y``.
 
-    Written for speed (few, batched numpy calls). ``neg_thrust_col`` is ``-T`` as (4, 1) [N],
-    ``torque_col`` is ``tau`` as (4, 3, 1) [N m]. The 6x6 system is solved for
-    ``x' = [ddp_o - G; -dw_o]`` with ``g'_i = [q_i; n_i]`` (same matrix up to the sign
-    flip of the second block). Returns the (90,) derivative and, with ``full``, a dict of
-    derived quantities.
+    Eq. (1) is affine in the inputs (``u_i = -T_i R_i e3`` and ``tau_i`` enter linearly), so
+    everything that depends on the state alone is computed here once per state: the
+    rotational kinematics ``dR = R Omega^x``, the gyroscopic terms, the link geometry, the 6x6
+    matrix of the payload system and (filled lazily by :func:`_deriv`) its Cholesky factor.
+    :func:`step` keeps the geometry of the state it returns, so the first RK4 stage of the
+    next step reuses it (the same numbers a fresh evaluation would compute).
+
+    Returns a list ``[base, rot, q, w, omega, r_o, gyro, s, skq, qx, mb, w2, g6, mass6,
+    factor]``; ``base`` is the (90,) derivative with the input-independent entries filled.
     """
     c = params._c
     q = y[_SL_Q].reshape(N_DRONES, 3)
@@ -437,34 +443,70 @@ def _deriv(params: SystemParams, y: np.ndarray, neg_thrust_col: np.ndarray,
     rot = y[_SL_ROT].reshape(5, 3, 3)
     omega = y[_SL_OMEGA].reshape(5, 3)
     r_o = rot[0]
-    dy = np.empty(_N_PACKED)
-    dy[_SL_POS] = y[_SL_VEL]
-
+    base = np.empty(_N_PACKED)
+    base[_SL_POS] = y[_SL_VEL]
     # Rotational kinematics and gyroscopic terms of payload and drones, batched (5 bodies).
     sk5 = (omega @ _SKEW_MAP).reshape(5, 3, 3)                  # Omega^x
-    d_rot = dy[_SL_ROT].reshape(5, 3, 3)
+    d_rot = base[_SL_ROT].reshape(5, 3, 3)
     np.matmul(rot, sk5, out=d_rot)                              # dR = R Omega^x
     gyro = sk5 @ (c['J_all'] @ omega[:, :, None])               # Omega x J Omega (5, 3, 1)
-    np.matmul(c['J_drone_inv'], torque_col - gyro[1:],
-              out=dy[_SL_DOMEGA_D].reshape(N_DRONES, 3, 1))     # attitude line of eq. (1)
-
     # Payload/link geometry.
     s = c['rho'] @ r_o.T                                        # R_o rho_i (4, 3)
     skq = (q @ _SKEW_MAP).reshape(N_DRONES, 3, 3)               # q_i^x
     qx = skq @ np.concatenate((s[:, :, None], w[:, :, None]), axis=2)   # [q x s, q x w]
-    np.negative(qx[:, :, 1], out=dy[_SL_Q].reshape(N_DRONES, 3))     # dq = w x q
+    np.negative(qx[:, :, 1], out=base[_SL_Q].reshape(N_DRONES, 3))   # dq = w x q
     mb = (d_rot[0] @ (sk5[0] @ c['m_rhoT'])).T                  # m_i R_o w^x w^x rho_i
-    u = neg_thrust_col * rot[1:, :, 2]                          # u_i = -T_i R_i e3
-    v = u - mb
-    w2 = _ADD_REDUCE(w * w, axis=1)                            # |w_i|^2
-    c_i = _ADD_REDUCE(q * v, axis=1)
-    c_i -= c['m_l'] * w2
+    w2 = _ADD_REDUCE(w * w, axis=1)                             # |w_i|^2
     g6 = np.concatenate((q, qx[:, :, 0] @ r_o), axis=1)         # [q_i; n_i] (4, 6)
     mass6 = (g6.T * c['m_row']) @ g6
     mass6 += c['mass6']
+    return [base, rot, q, w, omega, r_o, gyro, s, skq, qx, mb, w2, g6, mass6, None]
+
+
+def _solve_spd(geo: list, rhs: np.ndarray) -> np.ndarray:
+    """``mass6^-1 rhs`` by Cholesky (LAPACK dposv/dpotrs), the factor kept in ``geo``.
+
+    ``mass6 = diag(m_o I, J_o) + sum m_i g_i g_i^T`` is symmetric positive definite, so
+    Cholesky is exact where LU (np.linalg.solve) is, and its direct LAPACK call costs a
+    fraction of np.linalg.solve's overhead. Should LAPACK report failure (never for finite
+    data) np.linalg.solve decides, as before.
+    """
+    factor = geo[14]
+    if factor is not None:
+        x, info = _DPOTRS(factor, rhs)
+    else:
+        factor, x, info = _DPOSV(geo[13], rhs)
+        if info == 0:
+            geo[14] = factor
+    if info != 0:
+        return np.linalg.solve(geo[13], rhs)
+    return x
+
+
+def _deriv(params: SystemParams, y: np.ndarray, neg_thrust_col: np.ndarray,
+           torque_col: np.ndarray, full: bool = False, geo: list = None):
+    """Time derivative of the packed state (eq. 1 + kinematics); see the module docstring.
+
+    Written for speed (few, batched numpy calls). ``neg_thrust_col`` is ``-T`` as (4, 1) [N],
+    ``torque_col`` is ``tau`` as (4, 3, 1) [N m]; ``geo`` is :func:`_geometry` of ``y``
+    (computed here if None). The 6x6 system is solved for ``x' = [ddp_o - G; -dw_o]`` with
+    ``g'_i = [q_i; n_i]`` (same matrix up to the sign flip of the second block). Returns the
+    (90,) derivative and, with ``full``, a tuple of derived quantities.
+    """
+    c = params._c
+    if geo is None:
+        geo = _geometry(params, y)
+    base, rot, q, w, omega, r_o, gyro, s, skq, qx, mb, w2, g6 = geo[:13]
+    dy = base.copy()
+    np.matmul(c['J_drone_inv'], torque_col - gyro[1:],
+              out=dy[_SL_DOMEGA_D].reshape(N_DRONES, 3, 1))     # attitude line of eq. (1)
+    u = neg_thrust_col * rot[1:, :, 2]                          # u_i = -T_i R_i e3
+    v = u - mb
+    c_i = _ADD_REDUCE(q * v, axis=1)
+    c_i -= c['m_l'] * w2
     rhs = c_i @ g6
     rhs[3:] += gyro[0, :, 0]
-    x = np.linalg.solve(mass6, rhs)                             # [ddp_o - G; -dw_o]
+    x = _solve_spd(geo, rhs)                                    # [ddp_o - G; -dw_o]
     dy[_SL_VEL] = x[:3] + c['G']
     np.negative(x[3:], out=dy[_SL_DOMEGA_O])
     # t_i = joint acceleration - G - u_i / m_i = x1 + R_o (dw_o x rho_i) + b_i - u_i / m_i
@@ -494,9 +536,9 @@ def _deriv(params: SystemParams, y: np.ndarray, neg_thrust_col: np.ndarray,
 
 
 def _accelerations_packed(params: SystemParams, y: np.ndarray, neg_thrust_col: np.ndarray,
-                          torque_col: np.ndarray) -> Accelerations:
+                          torque_col: np.ndarray, geo: list = None) -> Accelerations:
     dy, (dq, ddq, pos_d, vel_d, acc_d, u, tension) = _deriv(
-        params, y, neg_thrust_col, torque_col, full=True)
+        params, y, neg_thrust_col, torque_col, full=True, geo=geo)
     dy.flags.writeable = False
     for arr in (ddq, pos_d, vel_d, acc_d, u, tension):
         arr.flags.writeable = False
@@ -530,7 +572,7 @@ def accelerations(params: SystemParams, state: SystemState, thrust,
     """
     thrust, torque_body = _check_inputs(thrust, torque_body)
     return _accelerations_packed(params, state._packed, -thrust[:, None],
-                                 torque_body[:, :, None])
+                                 torque_body[:, :, None], geo=_state_geometry(params, state))
 
 
 def _project(y: np.ndarray) -> None:
@@ -594,16 +636,17 @@ def step(params: SystemParams, state: SystemState, thrust, torque_body, dt: floa
         raise ValueError(f'dt: must be positive and finite, got {dt}')
     if int(substeps) != substeps or substeps < 1:
         raise ValueError(f'substeps: must be an integer >= 1, got {substeps}')
+    # A SystemState is finite by construction (checked by its constructor, or by the
+    # integration check below for states returned here), so it is not re-checked.
     y = state._packed
-    if not np.isfinite(y).all():
-        raise ValueError('state: contains non-finite values')
     h = dt / int(substeps)
     half = 0.5 * h
     sixth = h / 6.0
     neg_thrust_col = -thrust[:, None]
     torque_col = torque_body[:, :, None]
+    geo = _state_geometry(params, state)
     for _ in range(int(substeps)):
-        k1 = _deriv(params, y, neg_thrust_col, torque_col)
+        k1 = _deriv(params, y, neg_thrust_col, torque_col, geo=geo)
         k2 = _deriv(params, y + half * k1, neg_thrust_col, torque_col)
         k3 = _deriv(params, y + half * k2, neg_thrust_col, torque_col)
         k4 = _deriv(params, y + h * k3, neg_thrust_col, torque_col)
@@ -613,11 +656,24 @@ def step(params: SystemParams, state: SystemState, thrust, torque_body, dt: floa
         k1 += k4
         k1 *= sixth
         y = y + k1
+        geo = None
     if not np.isfinite(y).all():
         raise ValueError('step: integration produced non-finite values')
     _project(y)
-    acc = _accelerations_packed(params, y, neg_thrust_col, torque_col)
-    return _state_from_packed(y), acc
+    new_state = _state_from_packed(y)
+    acc = _accelerations_packed(params, y, neg_thrust_col, torque_col,
+                                geo=_state_geometry(params, new_state))
+    return new_state, acc
+
+
+def _state_geometry(params: SystemParams, state: SystemState) -> list:
+    """:func:`_geometry` of ``state``, computed once and kept on the (immutable) state."""
+    cached = state.__dict__.get('_geometry')
+    if cached is not None and cached[0] is params:
+        return cached[1]
+    geo = _geometry(params, state._packed)
+    state.__dict__['_geometry'] = (params, geo)
+    return geo
 
 
 def drone_positions(params: SystemParams, state: SystemState) -> np.ndarray:
