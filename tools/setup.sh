@@ -22,7 +22,10 @@ fi
   || _die "$_python is not CPython 3.11 ($("$_python" --version 2>&1)). Set PYTHON=/path/to/python3.11."
 
 # 2. The venv with the exact lock.
-_lock_hash=$(_hash "$_root/requirements.lock")
+# The install recipe version: bump it when the way the lock is installed changes.
+_recipe=3  # 3: byte-compiled at install (PYTHONDONTWRITEBYTECODE=1 is common here); not
+# `uv pip sync`: it would uninstall the egg-info records inside the ROS wheels with their files
+_lock_hash=$(echo "$_recipe" | cat - "$_root/requirements.lock" | sha256sum | cut -c1-16)
 if [ ! -x "$_venv/bin/python" ] || [ "$(cat "$_stamps/lock" 2>/dev/null)" != "$_lock_hash" ]; then
   _avail_kb=$(df -Pk "$_root" | awk 'NR==2 {print $4}')
   [ "${_avail_kb:-0}" -gt 1500000 ] || _die "less than 1.5 GB free on $(df -P "$_root" | awk 'NR==2 {print $6}'): free some disk space and run again."
@@ -40,7 +43,7 @@ if [ ! -x "$_venv/bin/python" ] || [ "$(cat "$_stamps/lock" 2>/dev/null)" != "$_
   # uv ignores /etc/pip.conf; pass its CA bundle when there is one.
   _cert=$(sed -n 's/^cert *= *//p' /etc/pip.conf 2>/dev/null | head -n 1)
   [ -n "$_cert" ] && export SSL_CERT_FILE=${SSL_CERT_FILE:-$_cert}
-  "$_venv/bin/uv" pip sync --quiet --python "$_venv/bin/python" "$_root/requirements.lock" \
+  "$_venv/bin/uv" pip install --quiet --compile-bytecode --python "$_venv/bin/python" -r "$_root/requirements.lock" \
     || _die "installing requirements.lock failed: is PyPI reachable? (uv's message is above)"
   mkdir -p "$_stamps"
   echo "$_lock_hash" > "$_stamps/lock"
@@ -59,6 +62,9 @@ if [ "$(cat "$_stamps/build" 2>/dev/null)" != "$_src_hash" ] || [ ! -d "$_root/r
       "-DCMAKE_PROJECT_INCLUDE=$_root/tools/cmake/fix_wheel_include_dirs.cmake" \
       "-DPython3_EXECUTABLE=$_venv/bin/python" >&2) \
     || _die "colcon build failed: see the messages above and ros_ws/log/latest_build/*/stdout_stderr.log"
+  # Byte-compile the workspace's Python once (nodes start faster; colcon does not).
+  "$_venv/bin/python" -m compileall -q -j 2 "$_root/ros_ws/install/lib/python3.11/site-packages" \
+    >/dev/null || _die "byte-compiling ros_ws/install failed"
   echo "$_src_hash" > "$_stamps/build"
 fi
-unset _root _python _venv _stamps _lock_hash _src_hash _avail_kb _uv_pin _cert
+unset _root _python _venv _stamps _recipe _lock_hash _src_hash _avail_kb _uv_pin _cert

@@ -29,6 +29,7 @@ from payload_msgs.msg import RelativeMeasurement
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
@@ -136,8 +137,11 @@ def main(args=None) -> None:
         rclpy.logging.get_logger('drone_agent').fatal(f'invalid configuration: {exc}')
         rclpy.try_shutdown()
         raise SystemExit(2)
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

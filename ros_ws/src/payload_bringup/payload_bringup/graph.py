@@ -135,6 +135,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     executor.add_node(node)
     bar = _Progress(float(flat['duration_s']), progress)
     code, reason = EXIT_OK, ''
+    first = None
     try:
         start_graph(group, params_file, bag)
         recorder = group.procs[0]
@@ -142,8 +143,21 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
             executor.spin_once(timeout_sec=0.1)
             msg = status['msg']
             if msg is not None:
-                bar.update(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+                t_sim = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                if first is None:
+                    first = (time.monotonic(), t_sim)
+                    cpu0 = group.cpu_seconds()
+                    bar.start = first[0]
+                bar.update(t_sim)
                 if msg.finished:
+                    cpu = group.cpu_seconds()
+                    per_step = {k: round((v - cpu0[k]) / max(msg.step, 1) * 1e3, 3)
+                                for k, v in cpu.items() if v is not None and cpu0.get(k)}
+                    (run_dir / 'cpu_ms_per_step.yaml').write_text(yaml.safe_dump(per_step))
+                    wall = time.monotonic() - first[0]
+                    print(f'fly: graph flew {t_sim - first[1]:.2f} s of sim time in '
+                          f'{wall:.2f} s wall ({(t_sim - first[1]) / max(wall, 1e-9):.2f}x '
+                          f'real time, {msg.step} steps)', file=sys.stderr)
                     if msg.reason != 'duration reached':
                         code, reason = EXIT_FLIGHT_FAILED, f'simulator: {msg.reason}'
                     break

@@ -65,7 +65,8 @@ def ros_args(params_files=(), overrides: dict | None = None, remaps: dict | None
         if isinstance(value, bool):
             text = 'true' if value else 'false'
         elif isinstance(value, (list, tuple)):
-            text = '[' + ','.join(repr(float(v)) if isinstance(v, float) else str(v)
+            text = '[' + ','.join(repr(float(v)) if isinstance(v, float)
+                                  else f"'{v}'" if isinstance(v, str) else str(v)
                                   for v in value) + ']'
         else:
             text = str(value)
@@ -128,6 +129,19 @@ class ProcessGroup:
                    env: dict | None = None) -> ManagedProcess:
         exe = resolve_executable(package, executable, env or self.env)
         return self.start(name, [exe, *args], env)
+
+    def cpu_seconds(self) -> dict:
+        """User + system CPU time [s] of each running process (from /proc)."""
+        out = {}
+        tick = os.sysconf('SC_CLK_TCK')
+        for proc in self.procs:
+            try:
+                fields = pathlib.Path(f'/proc/{proc.pid}/stat').read_text().rsplit(')', 1)[1]
+                vals = fields.split()
+                out[proc.name] = (int(vals[11]) + int(vals[12])) / tick
+            except (OSError, IndexError, ValueError):
+                out[proc.name] = None
+        return out
 
     def failed(self) -> list:
         """Processes that have exited with a non-zero code."""

@@ -22,6 +22,7 @@ from payload_bringup import bagio
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -61,6 +62,7 @@ class RecorderNode(Node):
         self._subs = {}
         self.count = 0
         self.finished_at = None
+        self.done = False
         for entry in topics:
             name, _, type_name = entry.partition(':')
             self._add_topic(name, type_name)
@@ -100,9 +102,10 @@ class RecorderNode(Node):
         if now - self._last_flush >= self._flush_period_s:
             self.flush()
             self._last_flush = now
-        if self.finished_at is not None and now - self.finished_at >= self._drain_s:
+        if (self.finished_at is not None and now - self.finished_at >= self._drain_s
+                and not self.done):
             self.get_logger().info(f'simulation finished; {self.count} messages recorded')
-            raise SystemExit(0)
+            self.done = True
 
     def flush(self) -> None:
         """Close the pending MCAP chunk and flush the file (bounded loss on SIGKILL)."""
@@ -127,12 +130,13 @@ def main(args=None) -> None:
         rclpy.try_shutdown()
         raise SystemExit(2)
     code = 0
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok(context=node.context) and not node.done:
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except SystemExit as exc:
-        code = exc.code or 0
     finally:
         node.close()
         node.destroy_node()

@@ -22,6 +22,7 @@ from payload_controller import payload_control as core
 from payload_msgs.msg import LinkSetpoint, PayloadState, RejectCount
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -111,8 +112,11 @@ def main(args=None) -> None:
         rclpy.logging.get_logger('payload_controller').fatal(f'invalid configuration: {exc}')
         rclpy.try_shutdown()
         raise SystemExit(2)
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

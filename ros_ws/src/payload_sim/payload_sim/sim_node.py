@@ -43,6 +43,7 @@ from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -247,6 +248,10 @@ class PayloadSimNode(Node):
     def exit_code(self) -> int:
         return self._exit_code
 
+    @property
+    def finished(self) -> bool:
+        return self._finished
+
 
 def params_yaml(flat: dict) -> str:
     """The resolved parameters as a ROS 2 parameter file text (for /sim/params)."""
@@ -321,9 +326,11 @@ def main(args=None) -> None:
         rclpy.try_shutdown()
         raise SystemExit(2)
     code = 0
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        while rclpy.ok() and not (node.exit_code and node._finished):
-            rclpy.spin_once(node, timeout_sec=0.1)
+        while rclpy.ok() and not (node.exit_code and node.finished):
+            executor.spin_once(timeout_sec=0.1)
         code = node.exit_code
         if code:
             time.sleep(0.5)  # let /sim/status reach the subscribers before exiting

@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""Robustness matrix of the model-free claim (docs/robustness.md).
+
+Both controller configurations (``paper``, ``tracking``), gains unchanged, on the paper's
+Sec. IV scenario (60 s, seed 0; metrics from ground truth for t >= 10 s):
+
+(a) drone mass / inertia the controller is *not* told (``drones.mass``,
+    ``drones.inertia_scale``): every mass in {0.7, 1.0, 1.3, 1.5} kg at inertia x1, the
+    inertia scales {0.5, 2} at 1 kg, and the four corners (0.7 | 1.5 kg) x (0.5 | 2);
+(b) payload mass {3, 5, 7, 8} kg, which the controller *is* told, with the inertia scaled
+    in proportion (``payload.inertia_diag = 0.83 m / 5``).
+
+Runs with 2 worker processes (``--workers``), prints a markdown table and writes it to
+``docs/robustness.md``. Usage::
+
+    .venv/bin/python tools/robustness.py [--duration 60] [--workers 2] [--out docs/robustness.md]
+
+Criterion for the ``tracking`` configuration: flies the whole duration with formation
+error <= 10 cm for t >= 10 s. A case that stops early is listed with the reason
+(``FlightLog.failure``) and the time it happened.
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import os
+import pathlib
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+for pkg in ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent',
+            'payload_bringup'):
+    sys.path.insert(0, str(ROOT / 'ros_ws' / 'src' / pkg))
+
+YAML = ROOT / 'ros_ws/src/payload_bringup/config/payload_transport.yaml'
+FORMATION_LIMIT = 0.10  # [m] robustness criterion (t >= 10 s)
+T_FROM = 10.0
+
+
+def cases() -> list:
+    """(label, overrides) of the grid (module doc)."""
+    out = [('nominal (m_i 1 kg, J x1, m_o 5 kg)', {})]
+    for m in (0.7, 1.3, 1.5):
+        out.append((f'drones {m} kg', {'drones.mass': [m] * 4}))
+    for s in (0.5, 2.0):
+        out.append((f'drone inertia x{s:g}', {'drones.inertia_scale': [s] * 4}))
+    for m in (0.7, 1.5):
+        for s in (0.5, 2.0):
+            out.append((f'drones {m} kg, inertia x{s:g}',
+                        {'drones.mass': [m] * 4, 'drones.inertia_scale': [s] * 4}))
+    for mo in (3.0, 7.0, 8.0):
+        out.append((f'payload {mo:g} kg', {'payload.mass': mo,
+                                           'payload.inertia_diag': [0.83 * mo / 5.0] * 3}))
+    return out
+
+
+def run_case(job: tuple) -> dict:
+    """Fly one case; return its row (metrics or the failure)."""
+    import numpy as np
+    from payload_bringup import inprocess, metrics
+    from payload_common import params
+    ctrl, label, over, duration = job
+    flat = params.load_files([YAML], {'controller': ctrl, 'duration_s': duration, 'seed': 0,
+                                      **over})
+    t0 = time.perf_counter()
+    log = inprocess.run(flat)
+    row = dict(ctrl=ctrl, label=label, failure=log.failure, t_end=float(log.t[-1]),
+               wall=time.perf_counter() - t0)
+    if log.t[-1] < T_FROM + 1.0:
+        return row
+    s = metrics.FlightSeries(
+        t=log.t, pos_world=log.pos, att_payload=log.quat, pos_ref_world=log.ref_pos,
+        pos_drone_world=log.drone_pos, q1_world=log.q[:, 0], q1_est_world=log.q_hat[:, 0],
+        q1_des_world=log.q_des[:, 0], dq1_world=log.dq[:, 0], dq1_est_world=log.dq_hat[:, 0],
+        thrust=log.thrust, torque_body=log.torque_body)
+    m = metrics.compute_metrics(s, r_x=flat['formation.r_x'], r_y=flat['formation.r_y'],
+                                t_from=T_FROM)
+    sel = log.t >= T_FROM
+    tau = log.torque_body[sel]
+    row.update(pos_rms=m.pos_err_rms, pos_max=m.pos_err_max, euler=max(m.euler_max_abs),
+               form=max(m.formation_err_x_max, m.formation_err_y_max), kf=m.q1_err_rms,
+               tau_lo=float(np.min(tau)), tau_hi=float(np.max(tau)),
+               tau_all=m.torque_abs_max)
+    return row
+
+
+def verdict(row: dict, duration: float) -> tuple:
+    """(flew?, note)."""
+    if row['failure']:
+        return 'no', f"stopped at t = {row['t_end']:.2f} s: {row['failure']}"
+    if 'form' not in row:
+        return 'no', 'too short'
+    if row['form'] > FORMATION_LIMIT:
+        return 'yes', f"formation error {row['form'] * 100:.1f} cm > 10 cm"
+    return 'yes', ''
+
+
+def table(rows: list, duration: float) -> str:
+    head = ('| config | case | flew? | pos err RMS / max [cm] | max abs Euler [rad] | '
+            'formation err [cm] | q1 KF RMS | torque range t>=10 s [N m] (max abs, all t) | '
+            'note |\n|---|---|---|---|---|---|---|---|---|\n')
+    lines = []
+    for r in rows:
+        flew, note = verdict(r, duration)
+        if 'form' in r:
+            cells = (f"{r['pos_rms'] * 100:.2f} / {r['pos_max'] * 100:.2f}",
+                     f"{r['euler']:.4f}", f"{r['form'] * 100:.2f}", f"{r['kf']:.2e}",
+                     f"[{r['tau_lo']:.3f}, {r['tau_hi']:.3f}] ({r['tau_all']:.1f})")
+        else:
+            cells = ('-',) * 5
+        lines.append(f"| {r['ctrl']} | {r['label']} | {flew} | " + ' | '.join(cells)
+                     + f' | {note} |')
+    return head + '\n'.join(lines) + '\n'
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--duration', type=float, default=60.0)
+    ap.add_argument('--workers', type=int, default=2)
+    ap.add_argument('--configs', default='paper,tracking')
+    ap.add_argument('--out', default=str(ROOT / 'docs' / 'robustness.md'))
+    args = ap.parse_args(argv)
+    jobs = [(c, label, over, args.duration) for c in args.configs.split(',')
+            for label, over in cases()]
+    t0 = time.perf_counter()
+    with mp.get_context('spawn').Pool(args.workers) as pool:
+        rows = []
+        for row in pool.imap(run_case, jobs):
+            rows.append(row)
+            print(f"  {row['ctrl']:8s} {row['label']:38s} t_end {row['t_end']:5.1f} s "
+                  f"({row['wall']:.0f} s wall) {row['failure']}", file=sys.stderr, flush=True)
+    text = table(rows, args.duration)
+    ok = all(verdict(r, args.duration) == ('yes', '') for r in rows if r['ctrl'] == 'tracking')
+    commit = os.popen(f'git -C {ROOT} rev-parse --short HEAD').read().strip()
+    doc = ('# Robustness matrix\n\n'
+           f'Generated by `.venv/bin/python tools/robustness.py` (commit {commit}, '
+           f'{args.duration:g} s per flight, seed 0, paper Sec. IV scenario, metrics from '
+           f'ground truth for t >= {T_FROM:g} s; wall {time.perf_counter() - t0:.0f} s on '
+           f'{args.workers} workers).\n\n'
+           'Drone mass / inertia are not known to the controller; the payload mass is '
+           '(inertia scaled with it). Gains of each configuration unchanged. Criterion for '
+           '`tracking`: flies the whole flight with formation error <= 10 cm. '
+           f"`tracking` meets it in every case: **{'yes' if ok else 'no'}**.\n\n" + text)
+    pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    pathlib.Path(args.out).write_text(doc)
+    print(text)
+    return 0 if ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
