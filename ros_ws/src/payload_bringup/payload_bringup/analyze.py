@@ -22,9 +22,11 @@ MCAP file without summary and no metadata.yaml) is read with the ``mcap`` librar
 reader up to its last complete chunk, and the report says how much was recovered.
 
 Decoding is vectorised (:func:`payload_bringup.bagwrite.decode`; the layout of each topic is
-found from its first message and checked against rosbags' ``deserialize_cdr``); a 60 s flight
-(180 k messages) loads in about 1.5 s. Exit codes of :func:`main`: 0 report written, 1 no usable
-ground truth (or unreadable bag), 2 usage error.
+found from its first message and checked against rosbags' ``deserialize_cdr``). A 60 s flight
+(180 k messages, 68 MB) loads in 1.2 s (150 k msg/s; rosbags' reader is 1.0 s of it); the
+stream-reader fallback runs at about 140 k msg/s; the report with figures takes about 4 s.
+Exit codes of :func:`main`: 0 report written, 1 no usable ground truth (or unreadable bag),
+2 usage error (bad option, no such path).
 """
 from __future__ import annotations
 
@@ -282,7 +284,8 @@ def load_series(bag) -> tuple:
 
     ``info``: ``bag``, ``reader`` ('rosbag2' or 'mcap-stream'), ``recovery`` (for a stream
     read), ``params`` (resolved), ``params_from_bag``, ``topics`` ({topic: messages}),
-    ``n_steps``, ``missing`` (topics), ``rows_present`` ({series: steps present}),
+    ``n_steps``, ``missing`` (topics), ``present`` ({series: (N,) bool mask of the steps
+    it has}) and ``rows_present`` (their counts),
     ``status`` (last /sim/status as a dict, if any) and ``warnings`` (list of str).
 
     Raises
@@ -558,7 +561,7 @@ def report(bag, figures: bool = True, out_dir=None):
     """
     try:
         series, info = load_series(bag)
-    except BagError as exc:
+    except (BagError, OSError) as exc:
         _err(f'error: {exc}')
         return None
     t_from = settled_from(series.t)

@@ -35,9 +35,10 @@ message:
    message (``fast=False``; a test compares both); any other rosbags storage falls back to
    that path.
 
-Measured on this project's machine (2 cores), 60 s flight at 200 Hz: 12001 steps x 15
-messages (180 k messages, 66 MB): about 0.45 s, i.e. ~400 k msg/s (``fast=False``: 3.0 s,
-60 k msg/s; rosbags objects + ``serialize_cdr``: ~6 s).
+Measured on this project's machine (2 cores), a 60 s flight at 200 Hz: 12001 steps x 15
+messages (180 k messages, 68 MB): 0.42 s, about 430 k msg/s. ``fast=False`` (same templates,
+``Writer.write`` per message): 0.80 s, 226 k msg/s; rosbags objects + ``serialize_cdr`` per
+message: about 30 k msg/s (6 s).
 """
 from __future__ import annotations
 
