@@ -118,33 +118,42 @@ def agent_inputs(meas, link, i: int) -> agent_control.AgentInputs:
 
 
 def _log_step(log: FlightLog, k: int, cores: Cores, meas, ctrl_out, agent_outs) -> None:
+    """Fill row ``k`` of ``log`` (truth at step k, the step's setpoints and commands).
+
+    Drone kinematics and ``dq = w x q`` come from the simulator's accelerations at this
+    state (:func:`payload_sim.simulator.truth`, ``acc.dq_link_world``), which already hold
+    them; a (4, 3) row is assigned from a list of its four (3,) rows in one go.
+    """
     a = log.arrays
     run = cores.sim
     st = run.state
     kin = simulator.truth(cores.sim_cfg, run)
+    rot_to_quat = so3.rot_to_quat
     a['t_ns'][k] = run.t_ns(cores.sim_cfg)
     a['pos'][k] = st.pos_world
     a['vel'][k] = st.vel_world
-    a['quat'][k] = so3.rot_to_quat(st.R_world_payload)
+    a['quat'][k] = rot_to_quat(st.R_world_payload)
     a['omega_body'][k] = st.omega_payload
     a['drone_pos'][k] = kin.pos_world
     a['drone_vel'][k] = kin.vel_world
-    a['drone_quat'][k] = [so3.rot_to_quat(r) for r in st.R_world_drone]
+    r_d = st.R_world_drone
+    a['drone_quat'][k] = [rot_to_quat(r_d[0]), rot_to_quat(r_d[1]), rot_to_quat(r_d[2]),
+                          rot_to_quat(r_d[3])]
     a['drone_omega_body'][k] = st.omega_drone
     a['q'][k] = st.q_link_world
-    a['dq'][k] = np.cross(st.w_link_world, st.q_link_world)
+    a['dq'][k] = run.acc.dq_link_world
     a['ref_pos'][k] = ctrl_out.ref.pos_world
-    a['ref_quat'][k] = so3.rot_to_quat(so3.euler_zyx_to_rot(ctrl_out.ref.euler_des))
-    for i, (link, out) in enumerate(zip(ctrl_out.links, agent_outs)):
-        a['q_des'][k, i] = link.q_des_world
-        a['dq_des'][k, i] = link.dq_des_world
-        a['force_des'][k, i] = link.force_des
-        a['thrust'][k, i] = out.thrust
-        a['torque_body'][k, i] = out.torque_body
-        a['u_world'][k, i] = out.u_world
-        a['attitude_des'][k, i] = out.Phi_d
-        a['q_hat'][k, i] = out.q_hat
-        a['dq_hat'][k, i] = out.dq_hat
+    a['ref_quat'][k] = rot_to_quat(so3.euler_zyx_to_rot(ctrl_out.ref.euler_des))
+    links = ctrl_out.links
+    a['q_des'][k] = [link.q_des_world for link in links]
+    a['dq_des'][k] = [link.dq_des_world for link in links]
+    a['force_des'][k] = [link.force_des for link in links]
+    a['thrust'][k] = [out.thrust for out in agent_outs]
+    a['torque_body'][k] = [out.torque_body for out in agent_outs]
+    a['u_world'][k] = [out.u_world for out in agent_outs]
+    a['attitude_des'][k] = [out.Phi_d for out in agent_outs]
+    a['q_hat'][k] = [out.q_hat for out in agent_outs]
+    a['dq_hat'][k] = [out.dq_hat for out in agent_outs]
 
 
 def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> FlightLog:
@@ -200,8 +209,10 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
 
 def _sane(sim_run: simulator.SimRun) -> bool:
     st = sim_run.state
-    speed = math.sqrt(float(st.vel_world @ st.vel_world))
-    return speed < 100.0 and float(np.abs(st.omega_drone).max()) < 1e3
+    vx, vy, vz = st.vel_world.tolist()
+    omega = st.omega_drone.ravel().tolist()
+    return (math.sqrt(vx * vx + vy * vy + vz * vz) < 100.0
+            and max(omega) < 1e3 and -min(omega) < 1e3)
 
 
 def fly(flat: dict, bag, progress: bool = True) -> int:

@@ -168,6 +168,13 @@ def _perturb(rot: np.ndarray, dphi: np.ndarray, sigma: float) -> np.ndarray:
     return rot @ so3.exp_so3(sigma * dphi)
 
 
+def _noisy(value: np.ndarray, sigma: float, z: np.ndarray) -> np.ndarray:
+    """``value + sigma z`` as a new array (a copy of ``value`` when ``sigma`` is 0)."""
+    if sigma == 0.0:
+        return value.copy()
+    return value + sigma * z
+
+
 def measure(config: SensorConfig, params: SystemParams, state: SystemState,
             acc: Accelerations, rng: np.random.Generator) -> Measurements:
     """Sample every sensor at ``state``.
@@ -187,28 +194,42 @@ def measure(config: SensorConfig, params: SystemParams, state: SystemState,
     Returns
     -------
     Measurements
+
+    Notes
+    -----
+    A channel with zero deviation is an exact copy of the truth (not ``truth + 0 z``, which
+    differs only in the sign of a zero); its normals are drawn all the same.
     """
     del params  # kept for a stable signature: the geometry (eq. 25) is already in ``acc``
     z = rng.standard_normal(N_NOISE)
     cfg = config
-    pos_rel = (acc.pos_drone_world - state.pos_world
-               + cfg.sigma_rel_pos * z[0:12].reshape(N_DRONES, 3))
-    acc_rel = (acc.acc_drone_world - acc.acc_payload_world
-               + cfg.sigma_rel_acc * z[12:24].reshape(N_DRONES, 3))
+    pos_rel = acc.pos_drone_world - state.pos_world
+    if cfg.sigma_rel_pos != 0.0:
+        pos_rel += cfg.sigma_rel_pos * z[0:12].reshape(N_DRONES, 3)
+    acc_rel = acc.acc_drone_world - acc.acc_payload_world
+    if cfg.sigma_rel_acc != 0.0:
+        acc_rel += cfg.sigma_rel_acc * z[12:24].reshape(N_DRONES, 3)
     r_o = _perturb(state.R_world_payload, z[30:33], cfg.sigma_payload_att)
     payload = PayloadSensorReport(
-        pos_world=state.pos_world + cfg.sigma_payload_pos * z[24:27],
-        vel_world=state.vel_world + cfg.sigma_payload_vel * z[27:30],
+        pos_world=_noisy(state.pos_world, cfg.sigma_payload_pos, z[24:27]),
+        vel_world=_noisy(state.vel_world, cfg.sigma_payload_vel, z[27:30]),
         quat_world_payload=so3.rot_to_quat(r_o),
         R_world_payload=r_o,
-        acc_world=acc.acc_payload_world + cfg.sigma_payload_acc * z[33:36],
-        omega_body=state.omega_payload + cfg.sigma_payload_omega * z[36:39],
-        domega_body=acc.domega_payload + cfg.sigma_payload_domega * z[39:42])
-    dphi = z[42:54].reshape(N_DRONES, 3)
-    r_d = np.stack([_perturb(state.R_world_drone[i], dphi[i], cfg.sigma_drone_att)
-                    for i in range(N_DRONES)])
+        acc_world=_noisy(acc.acc_payload_world, cfg.sigma_payload_acc, z[33:36]),
+        omega_body=_noisy(state.omega_payload, cfg.sigma_payload_omega, z[36:39]),
+        domega_body=_noisy(acc.domega_payload, cfg.sigma_payload_domega, z[39:42]))
+    if cfg.sigma_drone_att == 0.0:
+        r_d = state.R_world_drone.copy()
+    else:
+        dphi = z[42:54].reshape(N_DRONES, 3)
+        r_d = np.stack([_perturb(state.R_world_drone[i], dphi[i], cfg.sigma_drone_att)
+                        for i in range(N_DRONES)])
+    quat_d = np.empty((N_DRONES, 4))
+    for i in range(N_DRONES):
+        quat_d[i] = so3.rot_to_quat(r_d[i])
     drones = DroneImu(
-        quat_world_drone=np.stack([so3.rot_to_quat(r) for r in r_d]),
+        quat_world_drone=quat_d,
         R_world_drone=r_d,
-        omega_body=state.omega_drone + cfg.sigma_drone_omega * z[54:66].reshape(N_DRONES, 3))
+        omega_body=_noisy(state.omega_drone, cfg.sigma_drone_omega,
+                          z[54:66].reshape(N_DRONES, 3)))
     return Measurements(RelativeMeasurement(pos_rel, acc_rel), payload, drones)

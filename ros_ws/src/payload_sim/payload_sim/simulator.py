@@ -125,8 +125,17 @@ def measure(cfg: SimConfig, run: SimRun) -> sensors.Measurements:
 
 
 def truth(cfg: SimConfig, run: SimRun) -> dynamics.DroneKinematics:
-    """Ground-truth drone kinematics at step ``run.k`` (world_ned)."""
-    return dynamics.drone_kinematics(cfg.system, run.state, run.acc)
+    """Ground-truth drone kinematics at step ``run.k`` (world_ned).
+
+    The positions, velocities and accelerations of eqs. (25) and (27) were already evaluated
+    with ``run.acc`` at ``run.state`` (the same formulas as
+    :func:`payload_sim.dynamics.drone_kinematics`, equal to round-off; a test checks it), so
+    they are returned from there instead of being recomputed.
+    """
+    del cfg
+    acc = run.acc
+    return dynamics.DroneKinematics(acc.pos_drone_world, acc.vel_drone_world,
+                                    acc.acc_drone_world)
 
 
 def advance(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:

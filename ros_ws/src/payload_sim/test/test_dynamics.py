@@ -410,3 +410,43 @@ def test_projection_matches_so3_orthonormalize(noise):
     w = y[18:30].reshape(4, 3)
     assert np.abs(np.linalg.norm(q, axis=1) - 1.0).max() < 1e-15
     assert np.abs((q * w).sum(axis=1)).max() < 1e-14
+
+
+def test_step_reusing_kept_geometry_equals_fresh_state():
+    """step() keeps the input-independent part of eq. (1) on the state it returns and the
+    next step's first RK4 stage reuses it: same result as from an identical new state."""
+    params = dyn.SystemParams.from_paper()
+    q0 = dyn.formation_link_directions(params, 3.0, 3.0)
+    hover = dyn.hover_inputs(params, dyn.initial_state(params, [0.0, 0.0, -0.5], q0))
+    rng = np.random.default_rng(5)
+    state = hover.state
+    for _ in range(20):
+        thrust = hover.thrust * (1.0 + 0.05 * rng.normal(size=4))
+        torque = 0.05 * rng.normal(size=(4, 3))
+        fresh = dyn.SystemState(state.pos_world, state.vel_world, state.R_world_payload,
+                                state.omega_payload, state.q_link_world, state.w_link_world,
+                                state.R_world_drone, state.omega_drone)
+        new_state, acc = dyn.step(params, state, thrust, torque, 0.005)
+        ref_state, ref_acc = dyn.step(params, fresh, thrust, torque, 0.005)
+        np.testing.assert_array_equal(new_state._packed, ref_state._packed)
+        np.testing.assert_array_equal(acc.acc_drone_world, ref_acc.acc_drone_world)
+        np.testing.assert_array_equal(acc.tension_link, ref_acc.tension_link)
+        # and accelerations() at the new state under the same inputs agree with step's
+        again = dyn.accelerations(params, new_state, thrust, torque)
+        np.testing.assert_allclose(again.acc_payload_world, acc.acc_payload_world,
+                                   rtol=0.0, atol=1e-12)
+        state = new_state
+
+
+def test_cholesky_solve_matches_lu():
+    params = dyn.SystemParams.from_paper()
+    rng = np.random.default_rng(6)
+    q = dyn.formation_link_directions(params, 3.0, 3.0) + 0.1 * rng.normal(size=(4, 3))
+    state = dyn.initial_state(params, [0.0, 0.0, 0.0], q, w_link_world=rng.normal(size=(4, 3)),
+                              omega_payload=rng.normal(size=3))
+    geo = dyn._geometry(params, state._packed)
+    for _ in range(10):
+        rhs = rng.normal(size=6) * 50.0
+        np.testing.assert_allclose(dyn._solve_spd(geo, rhs), np.linalg.solve(geo[13], rhs),
+                                   rtol=1e-12, atol=1e-12)
+    assert geo[14] is not None     # factor kept after the first solve
