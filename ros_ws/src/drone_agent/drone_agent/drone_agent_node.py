@@ -17,12 +17,15 @@ Parameters: drone_index (1..4) and the ``agent`` role of payload_common.params.
 
 Lockstep: step k is computed once the four inputs stamped k are there; a repeat of the last
 step's inputs re-publishes the cached command (the simulator's re-request).
+Messages travel as serialized CDR (raw subscriptions, payload_common.wire) for speed; the
+types on the wire are the ones listed above.
 """
 from drone_agent import agent_control as core
 from drone_agent import config as agent_config
 from payload_common import conversions as cv
 from payload_common import lockstep
 from payload_common import so3
+from payload_common import wire
 from payload_common.ros_params import declare_for_role, ParameterError
 from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState, RejectCount
 from payload_msgs.msg import RelativeMeasurement
@@ -62,16 +65,23 @@ class DroneAgentNode(Node):
 
         self._pub_cmd = self.create_publisher(DroneCommand, 'cmd', LOCKSTEP_QOS)
         self._pub_rejected = self.create_publisher(RejectCount, '~/rejected', 10)
-        self.create_subscription(PayloadState, '/payload/state',
-                                 lambda m: self._on_input('payload', m), LOCKSTEP_QOS)
-        self.create_subscription(RelativeMeasurement, 'relative_measurement',
-                                 lambda m: self._on_input('relative', m), LOCKSTEP_QOS)
-        self.create_subscription(Imu, 'imu', lambda m: self._on_input('imu', m), LOCKSTEP_QOS)
-        self.create_subscription(LinkSetpoint, 'link_setpoint',
-                                 lambda m: self._on_input('setpoint', m), LOCKSTEP_QOS)
+        for slot, cls, topic, codec in (
+                ('payload', PayloadState, '/payload/state', wire.PAYLOAD_STATE),
+                ('relative', RelativeMeasurement, 'relative_measurement',
+                 wire.RELATIVE_MEASUREMENT),
+                ('imu', Imu, 'imu', wire.IMU),
+                ('setpoint', LinkSetpoint, 'link_setpoint', wire.LINK_SETPOINT)):
+            self.create_subscription(
+                cls, topic, lambda data, s=slot, c=codec: self._on_input(s, c, data),
+                LOCKSTEP_QOS, raw=True)
 
-    def _on_input(self, slot: str, msg) -> None:
-        status, inputs = self._sync.add(slot, cv.stamp_ns(msg.header.stamp), msg)
+    def _on_input(self, slot: str, codec: wire.Codec, data: bytes) -> None:
+        try:
+            msg = codec.decode(data)
+        except wire.WireError as exc:
+            self._reject(slot, str(exc))
+            return
+        status, inputs = self._sync.add(slot, wire.stamp_ns(msg), msg)
         if status == lockstep.DUPLICATE and self._last_cmd is not None:
             self._pub_cmd.publish(self._last_cmd)
         if inputs is None:
@@ -82,19 +92,14 @@ class DroneAgentNode(Node):
         except ValueError as exc:
             self._reject(slot, str(exc))
             return
-        cmd = DroneCommand()
-        cmd.header.stamp = inputs['payload'].header.stamp
-        cmd.header.frame_id = self._frame
-        cmd.step = inputs['payload'].step
-        cmd.drone_index = self._index
-        cmd.thrust = float(out.thrust)
-        cmd.torque_body = cv.array_to_vector3(out.torque_body)
-        cmd.force_des_world = cv.array_to_vector3(out.u_world)
-        cmd.attitude_des_euler = cv.array_to_vector3(out.Phi_d)
-        cmd.q_hat_world = cv.array_to_vector3(out.q_hat)
-        cmd.dq_hat_world = cv.array_to_vector3(out.dq_hat)
-        self._last_cmd = cmd
-        self._pub_cmd.publish(cmd)
+        pay = inputs['payload']
+        self._last_cmd = wire.DRONE_COMMAND.encode({
+            'sec': pay['sec'], 'nanosec': pay['nanosec'], 'frame_id': self._frame,
+            'step': pay['step'], 'drone_index': self._index, 'thrust': out.thrust,
+            'torque_body': out.torque_body, 'force_des_world': out.u_world,
+            'attitude_des_euler': out.Phi_d, 'q_hat_world': out.q_hat,
+            'dq_hat_world': out.dq_hat})
+        self._pub_cmd.publish(self._last_cmd)
 
     def _reject(self, topic: str, reason: str) -> None:
         self._rejected += 1
@@ -108,25 +113,27 @@ class DroneAgentNode(Node):
 
 
 def to_inputs(msgs: dict, index: int) -> core.AgentInputs:
-    """The four messages of one step -> the core's inputs (raises BadMessage/ValueError)."""
+    """The four decoded messages of one step -> the core's inputs.
+
+    Raises BadMessage (non-finite or non-unit values, wrong drone) or ValueError (the core's
+    own checks, e.g. a negative force).
+    """
     pay, rel, imu, sp = msgs['payload'], msgs['relative'], msgs['imu'], msgs['setpoint']
-    if rel.drone_index != index or sp.drone_index != index:
-        raise cv.BadMessage(f'message for drone {rel.drone_index}/{sp.drone_index} on the '
-                            f'topics of drone {index}')
+    if rel['drone_index'] != index or sp['drone_index'] != index:
+        raise cv.BadMessage(f'message for drone {rel["drone_index"]}/{sp["drone_index"]} on '
+                            f'the topics of drone {index}')
+    fa = cv.finite_array
     return core.AgentInputs(
-        rel_pos_world=cv.vector3_to_array(rel.relative_position_world, 'relative_position'),
-        rel_acc_world=cv.vector3_to_array(rel.relative_acceleration_world,
-                                          'relative_acceleration'),
-        R_world_payload=so3.quat_to_rot(cv.quaternion_to_array(pay.pose.orientation,
-                                                               'payload orientation')),
-        omega_payload_frd=cv.vector3_to_array(pay.angular_velocity_body, 'angular_velocity'),
-        domega_payload_frd=cv.vector3_to_array(pay.angular_acceleration_body,
-                                               'angular_acceleration'),
-        R_world_drone=so3.quat_to_rot(cv.quaternion_to_array(imu.orientation, 'imu orientation')),
-        omega_drone_frd=cv.vector3_to_array(imu.angular_velocity, 'imu angular_velocity'),
-        q_des_world=cv.vector3_to_array(sp.q_des_world, 'q_des'),
-        dq_des_world=cv.vector3_to_array(sp.dq_des_world, 'dq_des'),
-        force_des=sp.force_des)
+        rel_pos_world=fa(rel['relative_position_world'], 'relative_position'),
+        rel_acc_world=fa(rel['relative_acceleration_world'], 'relative_acceleration'),
+        R_world_payload=so3.quat_to_rot(fa(pay['orientation'], 'payload orientation', True)),
+        omega_payload_frd=fa(pay['angular_velocity_body'], 'angular_velocity'),
+        domega_payload_frd=fa(pay['angular_acceleration_body'], 'angular_acceleration'),
+        R_world_drone=so3.quat_to_rot(fa(imu['orientation'], 'imu orientation', True)),
+        omega_drone_frd=fa(imu['angular_velocity'], 'imu angular_velocity'),
+        q_des_world=fa(sp['q_des_world'], 'q_des'),
+        dq_des_world=fa(sp['dq_des_world'], 'dq_des'),
+        force_des=cv.finite_float(sp['force_des'], 'force_des'))
 
 
 def main(args=None) -> None:

@@ -68,3 +68,23 @@ def ns_to_stamp(ns: int) -> Time:
 def ns_to_seconds(ns: int) -> float:
     """The one conversion of sim time to seconds used by every mode."""
     return int(ns) * 1e-9
+
+
+def finite_array(values, what: str, unit_norm: bool = False) -> np.ndarray:
+    """A decoded wire field (tuple of floats) -> float64 array, checked finite.
+
+    With ``unit_norm`` the values must be a unit quaternion (to 1e-6).
+    """
+    arr = np.array(_finite(values, what), dtype=float)
+    if unit_norm:
+        norm = float(np.linalg.norm(arr))
+        if abs(norm - 1.0) > 1e-6:
+            raise BadMessage(f'{what} is not a unit quaternion (norm {norm:.9g})')
+    return arr
+
+
+def finite_float(value, what: str) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise BadMessage(f'{what} is not finite: {value}')
+    return value

@@ -10,12 +10,14 @@ Parameters: the ``controller`` role of payload_common.params (payload mass and i
 joint offsets, link length, formation, reference, gains.<controller>.*).
 
 Lockstep: one output set per input stamp; a repeat of the last input re-publishes the
-cached outputs (the simulator's re-request after a lost message).
+cached outputs (the simulator's re-request after a lost message). Messages travel as
+serialized CDR (raw subscription, payload_common.wire) for speed.
 """
 from geometry_msgs.msg import PoseStamped
 from payload_common import conversions as cv
 from payload_common import lockstep
 from payload_common import so3
+from payload_common import wire
 from payload_common.ros_params import declare_for_role, ParameterError
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
@@ -46,10 +48,16 @@ class PayloadControllerNode(Node):
                                             LOCKSTEP_QOS) for i in range(1, N_DRONES + 1)]
         self._pub_ref = self.create_publisher(PoseStamped, '/payload/reference', LOCKSTEP_QOS)
         self._pub_rejected = self.create_publisher(RejectCount, '~/rejected', 10)
-        self.create_subscription(PayloadState, '/payload/state', self._on_state, LOCKSTEP_QOS)
+        self.create_subscription(PayloadState, '/payload/state', self._on_state, LOCKSTEP_QOS,
+                                 raw=True)
 
-    def _on_state(self, msg: PayloadState) -> None:
-        ns = cv.stamp_ns(msg.header.stamp)
+    def _on_state(self, data: bytes) -> None:
+        try:
+            msg = wire.PAYLOAD_STATE.decode(data)
+        except wire.WireError as exc:
+            self._reject('/payload/state', str(exc))
+            return
+        ns = wire.stamp_ns(msg)
         status, inputs = self._sync.add('payload', ns, msg)
         if status == lockstep.DUPLICATE and self._last is not None:
             self._publish(*self._last)
@@ -62,20 +70,14 @@ class PayloadControllerNode(Node):
         except ValueError as exc:
             self._reject('/payload/state', str(exc))
             return
-        setpoints = []
-        for i, link in enumerate(out.links, start=1):
-            sp = LinkSetpoint(step=msg.step, drone_index=i, force_des=float(link.force_des))
-            sp.header.stamp = msg.header.stamp
-            sp.header.frame_id = 'world_ned'
-            sp.q_des_world = cv.array_to_vector3(link.q_des_world)
-            sp.dq_des_world = cv.array_to_vector3(link.dq_des_world)
-            setpoints.append(sp)
-        ref = PoseStamped()
-        ref.header.stamp = msg.header.stamp
-        ref.header.frame_id = 'world_ned'
-        ref.pose.position = cv.array_to_point(out.ref.pos_world)
-        ref.pose.orientation = cv.array_to_quaternion(
-            so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des)))
+        stamp = {'sec': msg['sec'], 'nanosec': msg['nanosec'], 'frame_id': 'world_ned'}
+        setpoints = [wire.LINK_SETPOINT.encode({
+            **stamp, 'step': msg['step'], 'drone_index': i, 'q_des_world': link.q_des_world,
+            'dq_des_world': link.dq_des_world, 'force_des': link.force_des})
+            for i, link in enumerate(out.links, start=1)]
+        ref = wire.POSE_STAMPED.encode({
+            **stamp, 'position': out.ref.pos_world,
+            'orientation': so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des))})
         self._last = (setpoints, ref)
         self._publish(setpoints, ref)
 
@@ -95,13 +97,14 @@ class PayloadControllerNode(Node):
         self._pub_rejected.publish(msg)
 
 
-def to_measurement(msg: PayloadState) -> core.PayloadMeasurement:
-    """PayloadState -> the core's input (raises BadMessage on non-finite fields)."""
+def to_measurement(msg: dict) -> core.PayloadMeasurement:
+    """Decoded PayloadState -> the core's input (raises BadMessage on bad fields)."""
+    fa = cv.finite_array
     return core.PayloadMeasurement(
-        pos_world=cv.point_to_array(msg.pose.position, 'payload position'),
-        vel_world=cv.vector3_to_array(msg.velocity_world, 'payload velocity'),
-        quat_world_payload=cv.quaternion_to_array(msg.pose.orientation, 'payload orientation'),
-        omega_body=cv.vector3_to_array(msg.angular_velocity_body, 'payload angular velocity'))
+        pos_world=fa(msg['position'], 'payload position'),
+        vel_world=fa(msg['velocity_world'], 'payload velocity'),
+        quat_world_payload=fa(msg['orientation'], 'payload orientation', True),
+        omega_body=fa(msg['angular_velocity_body'], 'payload angular velocity'))
 
 
 def main(args=None) -> None:

@@ -26,7 +26,6 @@ Publishes (RELIABLE; KEEP_LAST 100 unless stated):
 Subscribes: /drone_<i>/cmd payload_msgs/DroneCommand.
 Twist convention of the odometries (REP-105): linear and angular velocity in the child frame.
 """
-import math
 import time
 
 from geometry_msgs.msg import TransformStamped
@@ -35,6 +34,7 @@ from payload_common import conversions as cv
 from payload_common import frames
 from payload_common import lockstep
 from payload_common import so3
+from payload_common import wire
 from payload_common.ros_params import declare_for_role, ParameterError
 from payload_msgs.msg import DroneCommand, PayloadState, RejectCount, RelativeMeasurement
 from payload_msgs.msg import SimStatus
@@ -58,6 +58,8 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 N_DRONES = 4
+# sensor_msgs/Imu: linear acceleration not provided (covariance[0] = -1, REP-145).
+NO_LINEAR_ACCELERATION = (-1.0,) + (0.0,) * 8
 SETTLE_S = 1.0          # [s] wall time between "graph complete" and step 0
 STATUS_EVERY = 20       # [steps] /sim/status period while flying
 
@@ -109,7 +111,8 @@ class PayloadSimNode(Node):
         self._pub_rejected = pub(RejectCount, '~/rejected', 10)
         for i in range(1, N_DRONES + 1):
             self.create_subscription(DroneCommand, f'/drone_{i}/cmd',
-                                     lambda m, i=i: self._on_cmd(i, m), LOCKSTEP_QOS)
+                                     lambda m, i=i: self._on_cmd(i, m), LOCKSTEP_QOS,
+                                     raw=True)
         self.create_timer(0.05, self._on_watchdog,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -129,6 +132,7 @@ class PayloadSimNode(Node):
     def _start(self) -> None:
         self._started = True
         tf = TransformStamped()
+        tf.header.stamp = cv.ns_to_stamp(0)
         tf.header.frame_id = frames.WORLD_ENU
         tf.child_frame_id = frames.WORLD_NED
         tf.transform.rotation = cv.array_to_quaternion(frames.quat_enu_ned())
@@ -149,34 +153,35 @@ class PayloadSimNode(Node):
             self._finish('duration reached', 0)
 
     def _send_step(self) -> None:
+        """Lockstep inputs first (the critical path), then clock and ground truth."""
         clock, state, rels, imus, odom, drone_odoms = self._step_msgs
-        self._pub_clock.publish(clock)
-        for pub_o, o in zip(self._pub_drone_odom, drone_odoms):
-            pub_o.publish(o)
-        self._pub_odom.publish(odom)
         for pub_r, r, pub_i, m in zip(self._pub_rel, rels, self._pub_imu, imus):
             pub_r.publish(r)
             pub_i.publish(m)
         self._pub_state.publish(state)
         self._published_at = time.monotonic()
+        self._pub_clock.publish(clock)
+        self._pub_odom.publish(odom)
+        for pub_o, o in zip(self._pub_drone_odom, drone_odoms):
+            pub_o.publish(o)
 
-    def _on_cmd(self, index: int, msg: DroneCommand) -> None:
+    def _on_cmd(self, index: int, data: bytes) -> None:
         if self._finished:
             return
         try:
-            if msg.drone_index != index:
-                raise cv.BadMessage(f'drone_index {msg.drone_index} on /drone_{index}/cmd')
-            thrust = float(msg.thrust)
-            if not math.isfinite(thrust):
-                raise cv.BadMessage(f'thrust is not finite: {thrust}')
-            torque = cv.vector3_to_array(msg.torque_body, 'torque_body')
-        except cv.BadMessage as exc:
+            msg = wire.DRONE_COMMAND.decode(data)
+            if msg['drone_index'] != index:
+                raise cv.BadMessage(f'drone_index {msg["drone_index"]} on /drone_{index}/cmd')
+            thrust = cv.finite_float(msg['thrust'], 'thrust')
+            torque = cv.finite_array(msg['torque_body'], 'torque_body')
+        except (wire.WireError, cv.BadMessage) as exc:
             self._reject(f'/drone_{index}/cmd', str(exc))
             return
-        status, cmds = self._sync.add(index, cv.stamp_ns(msg.header.stamp), (thrust, torque))
+        ns = wire.stamp_ns(msg)
+        status, cmds = self._sync.add(index, ns, (thrust, torque))
         if cmds is None:
             return
-        if cv.stamp_ns(msg.header.stamp) != self._run.t_ns(self._cfg):
+        if ns != self._run.t_ns(self._cfg):
             return  # commands for a step we are not at (cannot happen in lockstep)
         self._consecutive = 0
         thrusts = [cmds[i][0] for i in range(1, N_DRONES + 1)]
@@ -265,56 +270,42 @@ def params_yaml(flat: dict) -> str:
     return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)
 
 
-def _odom(stamp, child: str, pos, quat, vel_world, omega_body, r_world_body) -> Odometry:
-    msg = Odometry()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frames.WORLD_NED
-    msg.child_frame_id = child
-    msg.pose.pose.position = cv.array_to_point(pos)
-    msg.pose.pose.orientation = cv.array_to_quaternion(quat)
-    msg.twist.twist.linear = cv.array_to_vector3(r_world_body.T @ vel_world)
-    msg.twist.twist.angular = cv.array_to_vector3(omega_body)
-    return msg
+def _odom(stamp: dict, child: str, pos, quat, vel_world, omega_body, r_world_body) -> bytes:
+    return wire.ODOMETRY.encode({**stamp, 'frame_id': frames.WORLD_NED, 'child_frame_id': child,
+                                 'position': pos, 'orientation': quat,
+                                 'linear': r_world_body.T @ vel_world, 'angular': omega_body})
 
 
 def step_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
-    """Every message of step ``run.k``: clock, payload state, relative, imu, odometries."""
+    """Every message of step ``run.k`` as CDR bytes: clock, payload state, relative, imu,
+    odometries (see the module doc for topics and frames)."""
     meas = simulator.measure(cfg, run)
     kin = simulator.truth(cfg, run)
-    ns = run.t_ns(cfg)
-    stamp = cv.ns_to_stamp(ns)
+    stamp = wire.stamp_fields(run.t_ns(cfg))
     st = run.state
     p = meas.payload
-    state = PayloadState(step=run.k)
-    state.header.stamp = stamp
-    state.header.frame_id = frames.WORLD_NED
-    state.pose.position = cv.array_to_point(p.pos_world)
-    state.pose.orientation = cv.array_to_quaternion(p.quat_world_payload)
-    state.velocity_world = cv.array_to_vector3(p.vel_world)
-    state.acceleration_world = cv.array_to_vector3(p.acc_world)
-    state.angular_velocity_body = cv.array_to_vector3(p.omega_body)
-    state.angular_acceleration_body = cv.array_to_vector3(p.domega_body)
+    state = wire.PAYLOAD_STATE.encode({
+        **stamp, 'frame_id': frames.WORLD_NED, 'step': run.k, 'position': p.pos_world,
+        'orientation': p.quat_world_payload, 'velocity_world': p.vel_world,
+        'acceleration_world': p.acc_world, 'angular_velocity_body': p.omega_body,
+        'angular_acceleration_body': p.domega_body})
     rels, imus, drone_odoms = [], [], []
     for i in range(N_DRONES):
-        rel = RelativeMeasurement(step=run.k, drone_index=i + 1)
-        rel.header.stamp = stamp
-        rel.header.frame_id = frames.WORLD_NED
-        rel.relative_position_world = cv.array_to_vector3(meas.relative.pos_rel_world[i])
-        rel.relative_acceleration_world = cv.array_to_vector3(meas.relative.acc_rel_world[i])
-        rels.append(rel)
-        imu = Imu()
-        imu.header.stamp = stamp
-        imu.header.frame_id = frames.drone_frame(i + 1)
-        imu.orientation = cv.array_to_quaternion(meas.drones.quat_world_drone[i])
-        imu.angular_velocity = cv.array_to_vector3(meas.drones.omega_body[i])
-        imu.linear_acceleration_covariance[0] = -1.0  # not provided (REP-145)
-        imus.append(imu)
+        rels.append(wire.RELATIVE_MEASUREMENT.encode({
+            **stamp, 'frame_id': frames.WORLD_NED, 'step': run.k, 'drone_index': i + 1,
+            'relative_position_world': meas.relative.pos_rel_world[i],
+            'relative_acceleration_world': meas.relative.acc_rel_world[i]}))
+        imus.append(wire.IMU.encode({
+            **stamp, 'frame_id': frames.drone_frame(i + 1),
+            'orientation': meas.drones.quat_world_drone[i],
+            'angular_velocity': meas.drones.omega_body[i],
+            'linear_acceleration_covariance': NO_LINEAR_ACCELERATION}))
         drone_odoms.append(_odom(stamp, frames.drone_frame(i + 1), kin.pos_world[i],
                                  so3.rot_to_quat(st.R_world_drone[i]), kin.vel_world[i],
                                  st.omega_drone[i], st.R_world_drone[i]))
     odom = _odom(stamp, frames.PAYLOAD_FRD, st.pos_world, so3.rot_to_quat(st.R_world_payload),
                  st.vel_world, st.omega_payload, st.R_world_payload)
-    return ClockMsg(clock=stamp), state, rels, imus, odom, drone_odoms
+    return wire.CLOCK.encode(stamp), state, rels, imus, odom, drone_odoms
 
 
 def main(args=None) -> None:
@@ -344,4 +335,3 @@ def main(args=None) -> None:
 
 if __name__ == '__main__':
     main()
-

@@ -1,0 +1,159 @@
+"""payload_common.wire produces rclpy's CDR layout (rclpy reads it back to the same message)
+and decodes rclpy's and rosbags' bytes."""
+import numpy as np
+import pytest
+
+from payload_common import wire
+
+pytestmark = pytest.mark.ros
+serialization = pytest.importorskip('rclpy.serialization')
+
+
+def _vec(rng, n):
+    return [float(v) for v in rng.normal(size=n) * 10]
+
+
+def _cases(rng):
+    """(codec, values, rclpy message) triples with the same content."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Odometry
+    from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState, RelativeMeasurement
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import Imu
+
+    def header(msg, values, frame):
+        values.update(sec=int(rng.integers(0, 2 ** 31 - 1)),
+                      nanosec=int(rng.integers(0, 10 ** 9)), frame_id=frame)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = values['sec'], values['nanosec']
+        msg.header.frame_id = frame
+
+    def v3(obj, vals):
+        obj.x, obj.y, obj.z = vals
+
+    def q4(obj, vals):
+        obj.x, obj.y, obj.z, obj.w = vals
+
+    out = []
+    m, v = PayloadState(), {}
+    header(m, v, 'world_ned')
+    v.update(step=int(rng.integers(0, 2 ** 40)), position=_vec(rng, 3),
+             orientation=_vec(rng, 4), velocity_world=_vec(rng, 3),
+             acceleration_world=_vec(rng, 3), angular_velocity_body=_vec(rng, 3),
+             angular_acceleration_body=_vec(rng, 3))
+    m.step = v['step']
+    v3(m.pose.position, v['position'])
+    q4(m.pose.orientation, v['orientation'])
+    for name in ('velocity_world', 'acceleration_world', 'angular_velocity_body',
+                 'angular_acceleration_body'):
+        v3(getattr(m, name), v[name])
+    out.append((wire.PAYLOAD_STATE, v, m))
+
+    m, v = RelativeMeasurement(), {}
+    header(m, v, 'world_ned')
+    v.update(step=7, drone_index=3, relative_position_world=_vec(rng, 3),
+             relative_acceleration_world=_vec(rng, 3))
+    m.step, m.drone_index = 7, 3
+    v3(m.relative_position_world, v['relative_position_world'])
+    v3(m.relative_acceleration_world, v['relative_acceleration_world'])
+    out.append((wire.RELATIVE_MEASUREMENT, v, m))
+
+    m, v = LinkSetpoint(), {}
+    header(m, v, 'world_ned')
+    v.update(step=9, drone_index=2, q_des_world=_vec(rng, 3), dq_des_world=_vec(rng, 3),
+             force_des=12.5)
+    m.step, m.drone_index, m.force_des = 9, 2, 12.5
+    v3(m.q_des_world, v['q_des_world'])
+    v3(m.dq_des_world, v['dq_des_world'])
+    out.append((wire.LINK_SETPOINT, v, m))
+
+    m, v = DroneCommand(), {}
+    header(m, v, 'drone_4/base_link_frd')
+    v.update(step=11, drone_index=4, thrust=21.0)
+    m.step, m.drone_index, m.thrust = 11, 4, 21.0
+    for name in ('torque_body', 'force_des_world', 'attitude_des_euler', 'q_hat_world',
+                 'dq_hat_world'):
+        v[name] = _vec(rng, 3)
+        v3(getattr(m, name), v[name])
+    out.append((wire.DRONE_COMMAND, v, m))
+
+    m, v = Imu(), {}
+    header(m, v, 'drone_1/base_link_frd')
+    v.update(orientation=_vec(rng, 4), angular_velocity=_vec(rng, 3),
+             linear_acceleration=_vec(rng, 3), orientation_covariance=_vec(rng, 9),
+             angular_velocity_covariance=_vec(rng, 9),
+             linear_acceleration_covariance=_vec(rng, 9))
+    q4(m.orientation, v['orientation'])
+    v3(m.angular_velocity, v['angular_velocity'])
+    v3(m.linear_acceleration, v['linear_acceleration'])
+    m.orientation_covariance = np.array(v['orientation_covariance'])
+    m.angular_velocity_covariance = np.array(v['angular_velocity_covariance'])
+    m.linear_acceleration_covariance = np.array(v['linear_acceleration_covariance'])
+    out.append((wire.IMU, v, m))
+
+    m, v = Odometry(), {}
+    header(m, v, 'world_ned')
+    v.update(child_frame_id='drone_2/base_link_frd', position=_vec(rng, 3),
+             orientation=_vec(rng, 4), linear=_vec(rng, 3), angular=_vec(rng, 3),
+             pose_covariance=_vec(rng, 36), twist_covariance=_vec(rng, 36))
+    m.child_frame_id = v['child_frame_id']
+    v3(m.pose.pose.position, v['position'])
+    q4(m.pose.pose.orientation, v['orientation'])
+    v3(m.twist.twist.linear, v['linear'])
+    v3(m.twist.twist.angular, v['angular'])
+    m.pose.covariance = np.array(v['pose_covariance'])
+    m.twist.covariance = np.array(v['twist_covariance'])
+    out.append((wire.ODOMETRY, v, m))
+
+    m, v = PoseStamped(), {}
+    header(m, v, 'world_ned')
+    v.update(position=_vec(rng, 3), orientation=_vec(rng, 4))
+    v3(m.pose.position, v['position'])
+    q4(m.pose.orientation, v['orientation'])
+    out.append((wire.POSE_STAMPED, v, m))
+
+    m, v = Clock(), {'sec': 5, 'nanosec': 123}
+    m.clock.sec, m.clock.nanosec = 5, 123
+    out.append((wire.CLOCK, v, m))
+    return out
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_encode_is_rclpy_bytes_and_decodes_back(seed):
+    for codec, values, msg in _cases(np.random.default_rng(seed)):
+        data = codec.encode(values)
+        theirs = serialization.serialize_message(msg)
+        # Same layout; padding bytes are not initialised by rclpy, so compare content.
+        assert len(data) == len(theirs), codec.type_name
+        assert serialization.deserialize_message(data, type(msg)) == msg, codec.type_name
+        decoded = codec.decode(theirs)
+        for key, value in values.items():
+            got = decoded[key]
+            assert (list(got) if isinstance(got, tuple) else got) == value, (codec.type_name,
+                                                                             key)
+
+
+def test_rosbags_reads_the_bytes():
+    from payload_bringup.bagio import typestore
+    store = typestore()
+    for codec, values, msg in _cases(np.random.default_rng(5)):
+        ros = store.deserialize_cdr(codec.encode(values), codec.type_name)
+        again = codec.decode(bytes(store.serialize_cdr(ros, codec.type_name)))
+        assert again == codec.decode(codec.encode(values)), codec.type_name
+
+
+def test_other_frame_length_still_decodes():
+    v = {'sec': 1, 'nanosec': 2, 'frame_id': 'a_much_longer_frame_name_than_usual', 'step': 3,
+         'drone_index': 1, 'relative_position_world': [1.0, 2.0, 3.0],
+         'relative_acceleration_world': [4.0, 5.0, 6.0]}
+    out = wire.RELATIVE_MEASUREMENT.decode(wire.RELATIVE_MEASUREMENT.encode(v))
+    assert out['relative_acceleration_world'] == (4.0, 5.0, 6.0)
+    assert out['frame_id'] == v['frame_id']
+
+
+def test_garbage_is_a_wire_error():
+    with pytest.raises(wire.WireError):
+        wire.DRONE_COMMAND.decode(b'\x00\x01\x00\x00\x01')
+    with pytest.raises(wire.WireError):
+        wire.DRONE_COMMAND.decode(b'\x01\x00\x00\x00' + bytes(100))
+    with pytest.raises(wire.WireError, match='expected 3 values'):
+        wire.DRONE_COMMAND.encode({'torque_body': [1.0]})
