@@ -10,7 +10,7 @@
     duration_s: 60.0
     # seed of the one noise generator of the simulator; range [0, inf]; read by sim
     seed: 0
-    # controller configuration: paper | tracking; read by controller,agent
+    # controller configuration: paper | tracking (the simulator only records it); read by sim,controller,agent
     controller: 'tracking'
     # gravity g_e [m/s^2] (NED: +z is down); range [0, inf]; read-only; read by sim,controller,agent
     gravity: 9.81

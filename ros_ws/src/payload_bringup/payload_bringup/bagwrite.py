@@ -5,7 +5,7 @@ storage_plugin=StoragePlugin.MCAP)``); its topics, types, frames and stamps are 
 graph's recorder produces, so :mod:`payload_bringup.analyze` reads both the same way:
 
 - ``/sim/params`` std_msgs/String, once at the first step: the YAML of
-  :func:`payload_bringup.graph.write_params_file`; ``/tf_static`` tf2_msgs/TFMessage, once:
+  :func:`payload_common.params.params_file_text`; ``/tf_static`` tf2_msgs/TFMessage, once:
   ``world`` (ENU) -> ``world_ned``;
 - per control step k (t_k = k / rate_hz, header stamps and bag timestamps in sim-time ns):
   ``/clock``; ``/sim/payload/odom`` and ``/sim/drone_<i>/odom`` nav_msgs/Odometry (frame
@@ -43,14 +43,13 @@ message: about 30 k msg/s (6 s).
 from __future__ import annotations
 
 import pathlib
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
-from payload_common import frames, so3
+from payload_common import frames, params, so3
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from payload_bringup import bagio, graph
+from payload_bringup import bagio
 
 N_DRONES = 4
 NS_PER_S = 1_000_000_000
@@ -325,9 +324,8 @@ def tf_static_msg(store):
 
 
 def params_text(flat: dict) -> str:
-    """The /sim/params text: exactly what :func:`graph.write_params_file` writes."""
-    with tempfile.TemporaryDirectory() as tmp:
-        return graph.write_params_file(flat, pathlib.Path(tmp) / 'params.yaml').read_text()
+    """The /sim/params text (:func:`payload_common.params.params_file_text`)."""
+    return params.params_file_text(flat)
 
 
 def _child_velocity(quat: np.ndarray, vel_world: np.ndarray) -> np.ndarray:
@@ -530,8 +528,6 @@ def synthetic_log(n: int = 400, rate_hz: float = 200.0, flat: dict | None = None
     with the geometry of ``flat`` (defaults of payload_common.params), so the true q_i and
     dq_i are recovered from the odometries to round-off.
     """
-    from payload_common import params
-
     from payload_bringup.inprocess import FlightLog
     flat = params.defaults() if flat is None else flat
     d1, d2 = flat['payload.joint_offset_x'], flat['payload.joint_offset_y']

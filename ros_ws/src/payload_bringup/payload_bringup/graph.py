@@ -17,6 +17,7 @@ import time
 import yaml
 
 from payload_bringup.processes import ProcessGroup, ros_args, ros_env
+from payload_common import params
 
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 N_DRONES = 4
@@ -48,14 +49,7 @@ def contract_topics() -> list:
 
 def write_params_file(flat: dict, path: pathlib.Path) -> pathlib.Path:
     """One ROS 2 parameter file (``/**``) with every resolved value, nested by dots."""
-    tree: dict = {}
-    for name, value in flat.items():
-        node = tree
-        *groups, leaf = name.split('.')
-        for g in groups:
-            node = node.setdefault(g, {})
-        node[leaf] = list(value) if isinstance(value, (list, tuple)) else value
-    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False))
+    path.write_text(params.params_file_text(flat))
     return path
 
 
@@ -138,6 +132,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     first = None
     try:
         start_graph(group, params_file, bag)
+        (run_dir / 'pids.yaml').write_text(yaml.safe_dump({p.name: p.pid for p in group.procs}))
         recorder = group.procs[0]
         while True:
             executor.spin_once(timeout_sec=0.1)

@@ -189,8 +189,8 @@ SCHEMA_LIST = [
     ParamSpec('duration_s', 60.0, 'flight duration [s] (sim time)', 0.0, None, roles=(SIM,)),
     ParamSpec('seed', 0, 'seed of the one noise generator of the simulator', 0, None,
               roles=(SIM,)),
-    ParamSpec('controller', 'tracking', 'controller configuration: paper | tracking',
-              roles=(CTRL, AGENT), choices=CONTROLLERS),
+    ParamSpec('controller', 'tracking', 'controller configuration: paper | tracking (the '
+              'simulator only records it)', choices=CONTROLLERS),
     # Physics (the simulator's truth; the controller is told the payload's values)
     ParamSpec('gravity', 9.81, 'gravity g_e [m/s^2] (NED: +z is down)', 0.0, None,
               read_only=True),
@@ -378,3 +378,19 @@ def schema_yaml() -> str:
         lines.append(f'{indent}# {spec.description}{rng}{ro}; read by {roles}')
         lines.append(f'{indent}{leaf}: {_yaml_value(spec.default)}')
     return '\n'.join(lines) + '\n'
+
+
+def params_file_text(flat: dict) -> str:
+    """Resolved values as one ROS 2 parameter file (``/**``), groups nested by the dots.
+
+    What ``./fly`` passes to every node (``--params-file``) and what the simulator
+    publishes on /sim/params, so that a bag says how it was flown.
+    """
+    tree: dict = {}
+    for name, value in flat.items():
+        node = tree
+        *groups, leaf = name.split('.')
+        for g in groups:
+            node = node.setdefault(g, {})
+        node[leaf] = list(value) if isinstance(value, (list, tuple)) else value
+    return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)

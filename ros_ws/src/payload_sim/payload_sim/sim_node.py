@@ -33,6 +33,7 @@ from nav_msgs.msg import Odometry
 from payload_common import conversions as cv
 from payload_common import frames
 from payload_common import lockstep
+from payload_common import params
 from payload_common import so3
 from payload_common import wire
 from payload_common.ros_params import declare_for_role, ParameterError
@@ -50,7 +51,6 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
-import yaml
 
 LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                           reliability=ReliabilityPolicy.RELIABLE)
@@ -137,7 +137,7 @@ class PayloadSimNode(Node):
         tf.child_frame_id = frames.WORLD_NED
         tf.transform.rotation = cv.array_to_quaternion(frames.quat_enu_ned())
         self._pub_tf.publish(TFMessage(transforms=[tf]))
-        self._pub_params.publish(String(data=params_yaml(self._flat)))
+        self._pub_params.publish(String(data=params.params_file_text(self._flat)))
         self.get_logger().info(
             f'graph complete: flying {self._cfg.n_steps} steps of {self._cfg.dt * 1e3:g} ms')
         self._publish_step()
@@ -256,18 +256,6 @@ class PayloadSimNode(Node):
     @property
     def finished(self) -> bool:
         return self._finished
-
-
-def params_yaml(flat: dict) -> str:
-    """The resolved parameters as a ROS 2 parameter file text (for /sim/params)."""
-    tree: dict = {}
-    for name, value in flat.items():
-        node = tree
-        *groups, leaf = name.split('.')
-        for g in groups:
-            node = node.setdefault(g, {})
-        node[leaf] = list(value) if isinstance(value, (list, tuple)) else value
-    return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)
 
 
 def _odom(stamp: dict, child: str, pos, quat, vel_world, omega_body, r_world_body) -> bytes:
