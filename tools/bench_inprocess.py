@@ -16,10 +16,13 @@ It flies the 20 s paper scenario (``controller=paper``, the bringup YAML) with
   add ~0.1 us per call, the flight figures above are measured without them.
 
 Every figure is the median over ``--repeats`` flights (each repetition's figure is the mean
-over its steps). With ``--baseline REV`` the same measurements are also taken on
-``ros_ws/src`` as of git revision ``REV`` (exported with ``git archive``) in the same run,
-the two trees alternating repetition by repetition (fresh subprocess each), and printed
-side by side with the working tree.
+over its steps). With ``--baseline REV`` the same measurements are also taken, in the same
+run, on a copy of the working tree's ``ros_ws/src`` in which the performance-owned files
+(:data:`OWNED`: so3, amfc, dynamics, sensors, simulator, inprocess) are replaced by their
+versions at git revision ``REV``, so both columns fly the same controllers; with
+``--baseline-tree REV`` the whole ``ros_ws/src`` at ``REV`` is used instead (``git
+archive``). The trees alternate repetition by repetition (a fresh subprocess each), and the
+results are printed side by side.
 
 Wall clock vs CPU time: the real-time factor is a wall-clock figure, but on a shared
 machine other processes inflate it. So the flight is reported both ways (``wall`` from
@@ -32,6 +35,7 @@ import argparse
 import json
 import os
 import pathlib
+import shutil
 import statistics
 import subprocess
 import sys
@@ -46,6 +50,9 @@ YAML = 'payload_bringup/config/payload_transport.yaml'
 COMPONENTS = ('measure', 'controller_inputs', 'controller_step', 'agent_inputs', 'agent_step',
               'advance', 'log_step', 'other')
 CALLS_PER_STEP = {'agent_inputs': 4, 'agent_step': 4}
+OWNED = ('payload_common/payload_common/so3.py', 'payload_common/payload_common/amfc.py',
+         'payload_sim/payload_sim/dynamics.py', 'payload_sim/payload_sim/sensors.py',
+         'payload_sim/payload_sim/simulator.py', 'payload_bringup/payload_bringup/inprocess.py')
 
 
 def _setup_path(src: pathlib.Path) -> None:
@@ -144,6 +151,17 @@ def _export(rev: str, dest: pathlib.Path) -> pathlib.Path:
     return dest / 'ros_ws' / 'src'
 
 
+def _overlay(rev: str, dest: pathlib.Path) -> pathlib.Path:
+    src = dest / 'overlay'
+    shutil.copytree(ROOT / 'ros_ws' / 'src', src,
+                    ignore=shutil.ignore_patterns('__pycache__', 'build', 'install', 'log'))
+    for rel in OWNED:
+        text = subprocess.run(['git', '-C', str(ROOT), 'show', f'{rev}:ros_ws/src/{rel}'],
+                              check=True, capture_output=True).stdout
+        (src / rel).write_bytes(text)
+    return src
+
+
 def _run_child(src: pathlib.Path, args) -> dict:
     cmd = [sys.executable, __file__, '--child', str(src), '--repeats', '1',
            '--duration', str(args.duration)]
@@ -188,7 +206,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--repeats', type=int, default=5)
     parser.add_argument('--duration', type=float, default=20.0, help='flight length [s]')
-    parser.add_argument('--baseline', metavar='REV', help='also benchmark ros_ws/src at REV')
+    parser.add_argument('--baseline', metavar='REV',
+                        help='also benchmark the working tree with the OWNED files at REV')
+    parser.add_argument('--baseline-tree', metavar='REV',
+                        help='also benchmark the whole ros_ws/src at REV')
     parser.add_argument('--child', help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -196,8 +217,12 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as tmp:
         trees = [('working tree', ROOT / 'ros_ws' / 'src')]
+        if args.baseline_tree:
+            trees.insert(0, (f'tree {args.baseline_tree[:8]}',
+                             _export(args.baseline_tree, pathlib.Path(tmp))))
         if args.baseline:
-            trees.insert(0, (args.baseline[:12], _export(args.baseline, pathlib.Path(tmp))))
+            trees.insert(0, (f'files {args.baseline[:8]}',
+                             _overlay(args.baseline, pathlib.Path(tmp))))
         parts = {label: [] for label, _ in trees}
         for _ in range(args.repeats):
             for label, src in trees:

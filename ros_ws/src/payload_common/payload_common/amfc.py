@@ -120,7 +120,7 @@ class AmfcConfig:
         return {}
 
     def _constants(self, dt: float) -> tuple:
-        """Per-channel tuples ``(q, r, 2 q, -2 q, 2 r q, 0.25 r, e1, 1 - e1, e2, 1 - e2)``.
+        """Per-channel tuples ``(r, 2 q, -2 q, 2 r q, 0.25 r, e1, 1 - e1, e2, 1 - e2)``.
 
         Each is the same floating-point expression that :func:`step` would evaluate, so
         caching changes no result.
@@ -134,7 +134,7 @@ class AmfcConfig:
             for q, r, g1, g2 in zip(qs, rs, g1s, g2s):
                 e1 = math.exp(-b1 * g1 * dt)
                 e2 = math.exp(-b2 * g2 * dt)
-                consts.append((q, r, 2.0 * q, -2.0 * q, 2.0 * r * q, 0.25 * r,
+                consts.append((r, 2.0 * q, -2.0 * q, 2.0 * r * q, 0.25 * r,
                                e1, 1.0 - e1, e2, 1.0 - e2))
             consts = tuple(consts)
             if len(table) < 64:      # bounded: a node with jittery dt must not grow it
@@ -260,9 +260,10 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     z_new = []
     # Per channel: the arithmetic of riccati_scalar_exact and of the module doc, inlined,
     # with the dt-only factors from the config's cache (same expressions, same results).
-    for (q, r, two_q, m2q, two_rq, r4, e1, c1, e2, c2), p, a, g, z, xi, xdi, dxdi in zip(
-            cfg._step_constants.get(dt) or cfg._constants(dt), state.p.tolist(), state.a_hat.tolist(),
-            state.g_hat.tolist(), state.zeta.tolist(), xs, xds, dxds):
+    consts = cfg._step_constants.get(dt) or cfg._constants(dt)
+    for (r, two_q, m2q, two_rq, r4, e1, c1, e2, c2), p, a, g, z, xi, xdi, dxdi in zip(
+            consts, state.p.tolist(), state.a_hat.tolist(), state.g_hat.tolist(),
+            state.zeta.tolist(), xs, xds, dxds):
         e = xdi - xi
         sig = e + z
         u.append(dxdi - a * xi - g - z + (1.0 + two_q / p + a) * sig - r4 * p * sig)

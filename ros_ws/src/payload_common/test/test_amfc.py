@@ -234,3 +234,21 @@ def test_scalar_plant_discretisation_converges_with_dt():
     d2 = abs(res[0.0025] - res[0.00125])
     assert d2 < 0.75 * d1
     assert d1 < 5e-3
+
+
+def test_fast_step_inlines_riccati_scalar_exact_and_caches_dt():
+    """The inlined Riccati update of step() is riccati_scalar_exact, bit for bit, for any dt."""
+    rng = np.random.default_rng(42)
+    cfg = amfc.AmfcConfig(n=4, q=rng.uniform(0.1, 3.0, 4), r=rng.uniform(0.1, 3.0, 4),
+                          gamma1=rng.uniform(0.1, 1e3, 4), gamma2=rng.uniform(0.1, 1e3, 4),
+                          beta1=0.7, beta2=1e-3)
+    state = amfc.AmfcState(p=rng.uniform(0.2, 4.0, 4), a_hat=np.array([-2.0, -0.1, 0.0, 1.5]),
+                           g_hat=rng.normal(size=4), zeta=rng.normal(size=4))
+    for dt in (0.005, 0.001, 0.005, 0.02):
+        nxt, _ = amfc.step(cfg, state, rng.normal(size=4), rng.normal(size=4),
+                           rng.normal(size=4), dt)
+        expected = [amfc.riccati_scalar_exact(p, a, q, r, dt) for p, a, q, r in
+                    zip(state.p, state.a_hat, cfg.q, cfg.r)]
+        assert nxt.p.tolist() == expected
+        assert isinstance(nxt, amfc.AmfcState) and nxt.p.shape == (4,)
+    assert sorted(cfg._step_constants) == [0.001, 0.005, 0.02]
