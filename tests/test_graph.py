@@ -1,0 +1,131 @@
+"""The distributed graph: separate node processes over loopback DDS, lockstep sim time.
+
+Each test runs on its own ROS_DOMAIN_ID (conftest) and ends every process it starts.
+"""
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from payload_bringup import analyze, fly, graph, inprocess, metrics
+from payload_common import params
+
+pytestmark = [pytest.mark.ros, pytest.mark.graph]
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def _flat(**over):
+    return params.load_files([fly.default_params_file()], over)
+
+
+def test_lockstep_flight_matches_inprocess_and_meets_metrics(ros_domain_id, tmp_path):
+    """13 s of the paper scenario (tracking) through the graph: the recorded ground truth
+    equals the in-process run with the same seed and parameters to 1e-9, and satisfies the
+    flight-core bounds for its length (t >= 10 s, as tests/test_closed_loop.py)."""
+    flat = _flat(duration_s=13.0, controller='tracking', seed=3)
+    bag = tmp_path / 'bag'
+    assert graph.fly(flat, [], {}, bag, progress=False) == 0
+    series, info = analyze.load_series(bag)
+    log = inprocess.run(flat)
+    assert log.failure == ''
+    assert info['n_steps'] == log.steps == 2601
+    np.testing.assert_allclose(series.t, log.t, rtol=0, atol=1e-12)
+    for name, ref in (('pos_world', log.pos), ('att_payload', log.quat),
+                      ('pos_drone_world', log.drone_pos), ('pos_ref_world', log.ref_pos),
+                      ('thrust', log.thrust), ('torque_body', log.torque_body),
+                      ('q1_est_world', log.q_hat[:, 0])):
+        got = getattr(series, name)
+        err = float(np.max(np.abs(got - ref)))
+        assert err <= 1e-9, f'{name}: graph and in-process differ by {err:.3g}'
+    m = metrics.compute_metrics(series, r_x=flat['formation.r_x'], r_y=flat['formation.r_y'],
+                                t_from=10.0)
+    assert m.pos_err_max <= 0.06
+    assert max(m.euler_max_abs) <= 0.02
+    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
+    assert m.q1_err_rms <= 1e-3
+    # Every contract topic is in the bag, /tf_static and /sim/params once.
+    for topic in ('/sim/payload/odom', '/payload/reference', '/clock', '/tf_static',
+                  '/sim/params', '/sim/status', *(f'/sim/drone_{i}/odom' for i in range(1, 5))):
+        assert info['topics'].get(topic, 0) >= 1, topic
+
+
+def _fly_cli(tmp_path, *args) -> subprocess.Popen:
+    env = dict(os.environ)
+    return subprocess.Popen([sys.executable, '-m', 'payload_bringup.fly', *args,
+                             '--bag', str(tmp_path / 'bag'), '--no-figures', '--quiet'],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+
+
+def _wait_for(path: pathlib.Path, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not path.exists():
+        assert time.monotonic() < deadline, f'{path} did not appear'
+        time.sleep(0.2)
+
+
+def _wait_for_flight(bag: pathlib.Path, timeout_s: float, min_bytes: int = 1_000_000) -> None:
+    """Until the recorder has flushed about 1 s of flight (~1 MB) to the bag."""
+    deadline = time.monotonic() + timeout_s
+    while sum(p.stat().st_size for p in bag.glob('*.mcap')) < min_bytes:
+        assert time.monotonic() < deadline, f'{bag} did not grow'
+        time.sleep(0.2)
+
+
+def test_killed_agent_is_reported_and_bag_stays_readable(ros_domain_id, tmp_path):
+    """SIGKILL drone 3 mid-run: the simulator reports its missing commands, ./fly exits
+    non-zero with that reason, and the bag is closed and readable."""
+    proc = _fly_cli(tmp_path, '--duration', '60', '--set', 'sim.command_timeout_s=1.0',
+                    '--set', 'sim.max_timeouts=2')
+    try:
+        pids_file = tmp_path / 'bag_run' / 'pids.yaml'
+        _wait_for(pids_file, 60)
+        pids = yaml.safe_load(pids_file.read_text())
+        _wait_for(tmp_path / 'bag', 60)
+        _wait_for_flight(tmp_path / 'bag', 60)
+        os.kill(pids['drone_3'], signal.SIGKILL)
+        out, _ = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 1, out
+    assert 'drone_3 exited with code -9' in out, out
+    assert 'no command from drone(s) [3]' in out, out
+    series, info = analyze.load_series(tmp_path / 'bag')
+    assert info['reader'] == 'rosbag2'  # closed properly (metadata.yaml written)
+    assert series.t[-1] > 0.3
+    assert info['status']['finished'] and 'drone(s) [3]' in info['status']['reason']
+    for pid in pids.values():
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+
+
+def test_sigint_closes_the_bag(ros_domain_id, tmp_path):
+    """Ctrl-C on ./fly: every process ends, the bag is complete and readable, exit 130."""
+    proc = _fly_cli(tmp_path, '--duration', '60')
+    try:
+        pids_file = tmp_path / 'bag_run' / 'pids.yaml'
+        _wait_for(pids_file, 60)
+        pids = yaml.safe_load(pids_file.read_text())
+        _wait_for(tmp_path / 'bag', 60)
+        _wait_for_flight(tmp_path / 'bag', 60)
+        os.kill(proc.pid, signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, out
+    series, info = analyze.load_series(tmp_path / 'bag')
+    assert info['reader'] == 'rosbag2'
+    assert series.t[-1] > 0.3
+    for pid in pids.values():
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
