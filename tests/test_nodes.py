@@ -1,0 +1,166 @@
+"""Each node alone: invalid parameters stop it with a clear message and a non-zero exit
+code; non-finite or out-of-range input messages are rejected and counted, never used."""
+import math
+import subprocess
+import time
+
+import pytest
+
+from payload_bringup.processes import resolve_executable, ros_args
+from payload_common import wire
+
+pytestmark = [pytest.mark.ros, pytest.mark.graph]
+
+
+@pytest.mark.parametrize('package,exe,args,expected', [
+    ('drone_agent', 'drone_agent_node', {'gains.tracking.k_q': -1.0},
+     ["'gains.tracking.k_q'", '[0, inf]']),
+    ('drone_agent', 'drone_agent_node', {'drone_index': 7}, ['drone_index', '[1, 4]']),
+    ('payload_controller', 'payload_controller_node', {'formation.r_x': 9.0},
+     ['r_x_des', 'Remark']),
+    ('payload_controller', 'payload_controller_node', {'controller': 'fast'},
+     ["'controller' must be one of"]),
+    ('payload_sim', 'payload_sim_node', {'payload.mass': -5.0},
+     ["'payload.mass'", '[1e-06, inf]']),
+    ('payload_sim', 'payload_sim_node', {'drones.mass': [1.0, 1.0]},
+     ["'drones.mass' must have 4 elements"]),
+])
+def test_invalid_parameter_stops_the_node(node_env, package, exe, args, expected):
+    proc = subprocess.run([str(resolve_executable(package, exe, node_env)),
+                           *ros_args(overrides=args)], env=node_env, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    text = proc.stdout + proc.stderr
+    for piece in expected:
+        assert piece in text, text
+
+
+class _Probe:
+    """A test node: raw publishers and a subscription that collects raw messages."""
+
+    def __init__(self, context):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        self.node = rclpy.create_node('probe', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.got = {}
+
+    def pub(self, cls, topic):
+        from drone_agent.drone_agent_node import LOCKSTEP_QOS
+        return self.node.create_publisher(cls, topic, LOCKSTEP_QOS)
+
+    def sub(self, cls, topic, raw=True):
+        from drone_agent.drone_agent_node import LOCKSTEP_QOS
+        self.got[topic] = []
+        self.node.create_subscription(cls, topic, self.got[topic].append, LOCKSTEP_QOS,
+                                      raw=raw)
+
+    def spin(self, seconds, until=None):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+            if until is not None and until():
+                return True
+        return False
+
+    def wait_matched(self, pubs, timeout=20.0):
+        return self.spin(timeout, lambda: all(p.get_subscription_count() > 0 for p in pubs))
+
+
+def _stamp(k):
+    return wire.stamp_fields(k * 5_000_000)
+
+
+def _agent_inputs(k, nan_field=None):
+    """Valid inputs of drone 1 at step k (hover geometry); optionally one NaN field."""
+    h = 0.25
+    c = math.sqrt(1 - h * h)
+    s = _stamp(k)
+    state = {**s, 'frame_id': 'world_ned', 'step': k, 'position': (0.0, 4.2, -0.5),
+             'orientation': (0.0, 0.0, 0.0, 1.0)}
+    rel = {**s, 'frame_id': 'world_ned', 'step': k, 'drone_index': 1,
+           'relative_position_world': (1.0 + 2 * h, 0.0, -2 * c)}
+    imu = {**s, 'frame_id': 'drone_1/base_link_frd', 'orientation': (0.0, 0.0, 0.0, 1.0)}
+    sp = {**s, 'frame_id': 'world_ned', 'step': k, 'drone_index': 1,
+          'q_des_world': (-h, 0.0, c), 'force_des': 12.0}
+    if nan_field == 'relative':
+        rel['relative_acceleration_world'] = (math.nan, 0.0, 0.0)
+    if nan_field == 'setpoint':
+        sp['force_des'] = math.inf
+    if nan_field == 'negative_force':
+        sp['force_des'] = -3.0
+    return state, rel, imu, sp
+
+
+def test_agent_rejects_bad_inputs_and_keeps_flying(processes, rclpy_context):
+    from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState, RejectCount
+    from payload_msgs.msg import RelativeMeasurement
+    from sensor_msgs.msg import Imu
+    processes.start_node('drone_1', 'drone_agent', 'drone_agent_node', ros_args(
+        overrides={'drone_index': 1}, namespace='/drone_1'))
+    probe = _Probe(rclpy_context)
+    pubs = [probe.pub(PayloadState, '/payload/state'),
+            probe.pub(RelativeMeasurement, '/drone_1/relative_measurement'),
+            probe.pub(Imu, '/drone_1/imu'), probe.pub(LinkSetpoint, '/drone_1/link_setpoint')]
+    codecs = [wire.PAYLOAD_STATE, wire.RELATIVE_MEASUREMENT, wire.IMU, wire.LINK_SETPOINT]
+    probe.sub(DroneCommand, '/drone_1/cmd')
+    probe.sub(RejectCount, '/drone_1/drone_agent/rejected', raw=False)
+    assert probe.wait_matched(pubs), processes.procs[0].log_text()
+    probe.spin(1.0)
+    for k, bad in enumerate(['relative', 'setpoint', 'negative_force', None]):
+        for pub, codec, values in zip(pubs, codecs, _agent_inputs(k, bad)):
+            pub.publish(codec.encode(values))
+        probe.spin(3.0, lambda: len(probe.got['/drone_1/drone_agent/rejected'])
+                   + len(probe.got['/drone_1/cmd']) > k)
+    rejected = probe.got['/drone_1/drone_agent/rejected']
+    assert [r.rejected_messages for r in rejected] == [1, 2, 3]
+    assert 'not finite' in rejected[0].last_reason
+    assert 'force_des' in rejected[2].last_reason
+    cmds = [wire.DRONE_COMMAND.decode(c) for c in probe.got['/drone_1/cmd']]
+    assert [c['step'] for c in cmds] == [3]  # only the valid step produced a command
+    assert math.isfinite(cmds[0]['thrust']) and all(map(math.isfinite, cmds[0]['torque_body']))
+
+
+def test_controller_rejects_non_finite_state(processes, rclpy_context):
+    from payload_msgs.msg import LinkSetpoint, PayloadState, RejectCount
+    processes.start_node('ctrl', 'payload_controller', 'payload_controller_node', ros_args())
+    probe = _Probe(rclpy_context)
+    pub = probe.pub(PayloadState, '/payload/state')
+    probe.sub(LinkSetpoint, '/drone_2/link_setpoint')
+    probe.sub(RejectCount, '/payload_controller/rejected', raw=False)
+    assert probe.wait_matched([pub]), processes.procs[0].log_text()
+    probe.spin(1.0)
+    good = {**_stamp(1), 'frame_id': 'world_ned', 'step': 1, 'position': (0.0, 4.2, -0.5),
+            'orientation': (0.0, 0.0, 0.0, 1.0)}
+    bad = {**good, **_stamp(0), 'step': 0, 'velocity_world': (0.0, math.nan, 0.0)}
+    unnormalised = {**good, **_stamp(2), 'step': 2, 'orientation': (0.0, 0.0, 0.0, 2.0)}
+    for values in (bad, good, unnormalised):
+        pub.publish(wire.PAYLOAD_STATE.encode(values))
+    probe.spin(5.0, lambda: len(probe.got['/payload_controller/rejected']) >= 2
+               and probe.got['/drone_2/link_setpoint'])
+    rejected = probe.got['/payload_controller/rejected']
+    assert [r.rejected_messages for r in rejected] == [1, 2]
+    assert 'unit quaternion' in rejected[1].last_reason
+    steps = [wire.LINK_SETPOINT.decode(m)['step'] for m in probe.got['/drone_2/link_setpoint']]
+    assert steps == [1]
+
+
+def test_simulator_never_integrates_a_non_finite_command(processes, rclpy_context):
+    from payload_msgs.msg import DroneCommand, RejectCount
+    processes.start_node('sim', 'payload_sim', 'payload_sim_node', ros_args())
+    probe = _Probe(rclpy_context)
+    pub = probe.pub(DroneCommand, '/drone_1/cmd')
+    probe.sub(RejectCount, '/payload_sim/rejected', raw=False)
+    assert probe.wait_matched([pub]), processes.procs[0].log_text()
+    probe.spin(1.0)
+    cmd = {**_stamp(0), 'frame_id': 'drone_1/base_link_frd', 'drone_index': 1,
+           'thrust': math.nan, 'torque_body': (0.0, 0.0, 0.0)}
+    pub.publish(wire.DRONE_COMMAND.encode(cmd))
+    pub.publish(wire.DRONE_COMMAND.encode({**cmd, 'thrust': 20.0, 'drone_index': 2}))
+    probe.spin(5.0, lambda: len(probe.got['/payload_sim/rejected']) >= 2)
+    rejected = probe.got['/payload_sim/rejected']
+    assert [r.rejected_messages for r in rejected] == [1, 2]
+    assert 'thrust is not finite' in rejected[0].last_reason
+    assert 'drone_index 2' in rejected[1].last_reason
