@@ -57,7 +57,7 @@ def test_every_field_is_documented():
     for name in CUSTOM_TYPES:
         lines = (msg_dir() / f'{name}.msg').read_text().splitlines()
         for i, line in enumerate(lines):
-            if line.strip() and not line.startswith('#') and not line.startswith('std_msgs/Header'):
+            if line.strip() and not line.startswith(('#', 'std_msgs/Header')):
                 assert any(prev.startswith('#') for prev in lines[max(0, i - 3):i]), \
                     f'{name}.msg: field {line!r} has no comment'
 
