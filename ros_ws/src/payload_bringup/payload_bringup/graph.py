@@ -148,11 +148,17 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
                     cpu = group.cpu_seconds()
                     per_step = {k: round((v - cpu0[k]) / max(msg.step, 1) * 1e3, 3)
                                 for k, v in cpu.items() if v is not None and cpu0.get(k)}
-                    (run_dir / 'cpu_ms_per_step.yaml').write_text(yaml.safe_dump(per_step))
                     wall = time.monotonic() - first[0]
                     print(f'fly: graph flew {t_sim - first[1]:.2f} s of sim time in '
                           f'{wall:.2f} s wall ({(t_sim - first[1]) / max(wall, 1e-9):.2f}x '
-                          f'real time, {msg.step} steps)', file=sys.stderr)
+                          f'real time, {msg.step} steps); step round trip (measurements '
+                          f'-> four commands) median {msg.step_latency_median_ms:.2f} ms, '
+                          f'p99 {msg.step_latency_p99_ms:.2f} ms', file=sys.stderr)
+                    summary = {'sim_s': t_sim - first[1], 'wall_s': wall, 'steps': msg.step,
+                               'latency_median_ms': msg.step_latency_median_ms,
+                               'latency_p99_ms': msg.step_latency_p99_ms,
+                               'cpu_ms_per_step': per_step}
+                    (run_dir / 'summary.yaml').write_text(yaml.safe_dump(summary))
                     if msg.reason != 'duration reached':
                         code, reason = EXIT_FLIGHT_FAILED, f'simulator: {msg.reason}'
                     break

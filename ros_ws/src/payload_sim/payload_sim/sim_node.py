@@ -94,6 +94,7 @@ class PayloadSimNode(Node):
         self._timeouts = 0
         self._consecutive = 0
         self._rejected = 0
+        self._latency_s = []  # per step: publish of the inputs -> all four commands [s]
 
         pub = self.create_publisher
         self._pub_clock = pub(ClockMsg, '/clock', LOCKSTEP_QOS)
@@ -184,6 +185,7 @@ class PayloadSimNode(Node):
         if ns != self._run.t_ns(self._cfg):
             return  # commands for a step we are not at (cannot happen in lockstep)
         self._consecutive = 0
+        self._latency_s.append(time.monotonic() - self._published_at)
         thrusts = [cmds[i][0] for i in range(1, N_DRONES + 1)]
         torques = [cmds[i][1] for i in range(1, N_DRONES + 1)]
         try:
@@ -229,6 +231,10 @@ class PayloadSimNode(Node):
         msg = SimStatus(step=self._run.k, command_timeouts=self._timeouts,
                         missing_drones=[int(i) for i in missing],
                         rejected_messages=self._rejected, finished=finished, reason=reason)
+        if self._latency_s and (finished or self._run.k % (10 * STATUS_EVERY) == 0):
+            lat = sorted(self._latency_s)
+            msg.step_latency_median_ms = 1e3 * lat[len(lat) // 2]
+            msg.step_latency_p99_ms = 1e3 * lat[min(len(lat) - 1, int(0.99 * len(lat)))]
         msg.header.stamp = cv.ns_to_stamp(self._run.t_ns(self._cfg))
         msg.header.frame_id = 'world_ned'
         self._pub_status.publish(msg)
