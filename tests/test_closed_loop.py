@@ -7,6 +7,11 @@ bounds consistent with the 60 s targets (docs/decisions.md, "Measured metrics");
 The key regression: with the literal eq. (2) ``u_par`` along the *actual* link
 (``u_par_mode='projected'``) the scheme diverges within a few seconds (paper gains: ~2 s);
 with ``'desired'`` (the default) it flies (docs/decisions.md, "u_par").
+
+Section 7 of docs/decisions.md (``tracking``: A_hat leakage ``beta2 = 100`` in AMFC-3/4 and
+the link-rate feed-forward) has its own regressions: heavy drones (1.5 kg, diverged at
+10.7 s), light low-inertia drones (0.7 kg, J x0.5, diverged at 0.13 s), the bounded AMFC-3
+``A_hat`` and the published ``dq_i^d``.
 """
 import pathlib
 
@@ -20,10 +25,13 @@ YAML = (pathlib.Path(__file__).resolve().parents[1]
         / 'ros_ws/src/payload_bringup/config/payload_transport.yaml')
 
 
-def _fly(ctrl: str, duration: float, **over):
-    flat = params.load_files([YAML], {'controller': ctrl, 'duration_s': duration, 'seed': 0,
+def _flat(ctrl: str, duration: float, **over):
+    return params.load_files([YAML], {'controller': ctrl, 'duration_s': duration, 'seed': 0,
                                       **over})
-    return inprocess.run(flat)
+
+
+def _fly(ctrl: str, duration: float, **over):
+    return inprocess.run(_flat(ctrl, duration, **over))
 
 
 def _metrics(log, t_from: float):
@@ -52,7 +60,7 @@ def test_tracking_configuration_converges():
     log = _fly('tracking', 14.0)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
-    assert m.pos_err_max <= 0.06
+    assert m.pos_err_max <= 0.05
     assert max(m.euler_max_abs) <= 0.02
     assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
     assert m.q1_err_rms <= 1e-3
@@ -63,6 +71,80 @@ def test_u_par_along_actual_link_diverges():
     inverted-pendulum links: the paper configuration diverges within 4 s."""
     log = _fly('paper', 4.0, **{'gains.paper.u_par_mode': 'projected'})
     assert 'diverged' in log.failure
+
+
+def test_tracking_heavy_drones_fly():
+    """1.5 kg drones (not told to the controller) used to diverge at 10.7 s: AMFC-3's
+    A_hat drifted up while it carried the drones' unknown weight (docs/decisions.md 7)."""
+    log = _fly('tracking', 14.0, **{'drones.mass': [1.5] * 4})
+    assert log.failure == ''
+    m = _metrics(log, t_from=10.0)
+    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
+    assert m.pos_err_max <= 0.05
+
+
+def test_tracking_light_low_inertia_drones_survive_start_up():
+    """0.7 kg drones with half the inertia used to diverge at 0.13 s: the fast A_hat of the
+    AMFC-4 rate channels acts as a cubic gain that breaks the 5 ms loop at J x0.5; with
+    the leakage beta2 = 100 the start-up torque stays bounded (was 37-40 N m)."""
+    log = _fly('tracking', 3.0, **{'drones.mass': [0.7] * 4, 'drones.inertia_scale': [0.5] * 4})
+    assert log.failure == ''
+    assert np.max(np.abs(log.torque_body)) <= 15.0
+
+
+def test_tracking_amfc3_a_hat_stays_bounded():
+    """The A_hat equilibrium nu = P sigma (sigma - x) / beta2 with the persistent sigma that
+    carries the drone weight's perpendicular part: with beta2 = 1 the AMFC-3 A_hat of link 1
+    reaches ~0.6 by 12 s (and ~1.8 by 60 s, raising the link-loop gain); beta2 = 100 keeps it
+    more than an order of magnitude smaller (measured 0.05 vs 0.63)."""
+    from drone_agent import agent_control
+    from payload_bringup.inprocess import agent_inputs, build, controller_inputs
+    from payload_controller import payload_control
+    from payload_sim import simulator
+
+    def a_hat_after(seconds, **over):
+        cores = build(_flat('tracking', seconds, **over))
+        for _ in range(cores.sim_cfg.n_steps):
+            meas = simulator.measure(cores.sim_cfg, cores.sim)
+            t = cores.sim.t_ns(cores.sim_cfg) * 1e-9
+            cores.ctrl_state, out = payload_control.step(
+                cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
+            cmds = []
+            for i in range(4):
+                cores.agent_states[i], o = agent_control.step(
+                    cores.agent_cfgs[i], cores.agent_states[i],
+                    agent_inputs(meas, out.links[i], i), cores.dt)
+                cmds.append(o)
+            cores.sim = simulator.advance(cores.sim_cfg, cores.sim,
+                                          np.array([o.thrust for o in cmds]),
+                                          np.array([o.torque_body for o in cmds]))
+        return float(np.max(np.abs(cores.agent_states[0].amfc3.a_hat)))
+
+    leaky = a_hat_after(12.0)
+    drifting = a_hat_after(12.0, **{'gains.tracking.amfc3.beta2': 1.0})
+    assert drifting > 0.3
+    assert leaky < 0.1 * drifting
+
+
+def test_tracking_publishes_the_link_rate_feed_forward():
+    """link_rate_ff (tracking default): dq_i^d is the low-passed (tau = 50 ms) backward
+    difference of q_i^d, tangent to it; removing it brings back the link lag (larger error)."""
+    log = _fly('tracking', 14.0)
+    assert log.failure == ''
+    dt = 0.005
+    q_des, dq_des = log.q_des, log.dq_des
+    np.testing.assert_allclose(np.einsum('kij,kij->ki', q_des, dq_des), 0.0, atol=1e-9)
+    alpha = dt / (0.05 + dt)                         # link_rate_tau = 50 ms
+    expect = np.zeros_like(dq_des)                   # zeros on the first step
+    for k in range(1, len(q_des)):
+        f = expect[k - 1] + alpha * ((q_des[k] - q_des[k - 1]) / dt - expect[k - 1])
+        expect[k] = f - np.einsum('ij,ij->i', f, q_des[k])[:, None] * q_des[k]
+    np.testing.assert_allclose(dq_des, expect, atol=1e-9)
+    assert np.max(np.abs(dq_des[log.t >= 10.0])) > 1e-3
+    m_on = _metrics(log, t_from=10.0)
+    m_off = _metrics(_fly('tracking', 14.0, **{'gains.tracking.link_rate_ff': False}),
+                     t_from=10.0)
+    assert m_on.pos_err_rms < 0.8 * m_off.pos_err_rms
 
 
 @pytest.mark.slow
@@ -76,12 +158,12 @@ def test_paper_configuration_60s_targets():
 
 
 @pytest.mark.slow
-def test_tracking_configuration_30s():
-    log = _fly('tracking', 30.0)
+def test_tracking_configuration_60s_targets():
+    log = _fly('tracking', 60.0)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
-    assert m.pos_err_rms <= 0.03
-    assert m.pos_err_max <= 0.06
+    assert m.pos_err_rms <= 0.02
+    assert m.pos_err_max <= 0.05
     assert max(m.euler_max_abs) <= 0.02
     assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
     assert np.isfinite(m.torque_abs_max)

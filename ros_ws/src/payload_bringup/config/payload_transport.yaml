@@ -112,7 +112,7 @@
           k2: 1.0
           # controller Levant boundary layer; range [1e-12, inf]; read by controller
           smoothing: 0.01
-        # publish a filtered finite-difference dq_i^d (else zeros); read by controller
+        # publish a filtered finite-difference dq_i^d (else zeros); tracking: on, removes the link lag behind the rotating q_i^d (docs/decisions.md section 7); read by controller
         link_rate_ff: false
         # low-pass time constant of dq_i^d [s]; range [1e-09, inf]; read by controller
         link_rate_tau: 0.05
@@ -237,8 +237,8 @@
           k2: 1.0
           # controller Levant boundary layer; range [1e-12, inf]; read by controller
           smoothing: 0.01
-        # publish a filtered finite-difference dq_i^d (else zeros); read by controller
-        link_rate_ff: false
+        # publish a filtered finite-difference dq_i^d (else zeros); tracking: on, removes the link lag behind the rotating q_i^d (docs/decisions.md section 7); read by controller
+        link_rate_ff: true
         # low-pass time constant of dq_i^d [s]; range [1e-09, inf]; read by controller
         link_rate_tau: 0.05
         # k1, k2 of eq. (20): paper (equal split of eq. 19) or exact (Newton solve, errata 6); read by controller
@@ -328,7 +328,7 @@
           # gains.tracking.amfc3 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by agent
           beta1: 1.0
           # gains.tracking.amfc3 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by agent
-          beta2: 1.0
+          beta2: 100.0
         amfc4:
           # gains.tracking.amfc4 (Lemma-1, diagonal of the 6x6 matrix) Q; range [1e-12, inf]; read by agent
           q: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
@@ -341,4 +341,4 @@
           # gains.tracking.amfc4 beta1 (leakage of g_hat) [-]; range [1e-12, inf]; read by agent
           beta1: 1.0
           # gains.tracking.amfc4 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by agent
-          beta2: 1.0
+          beta2: 100.0

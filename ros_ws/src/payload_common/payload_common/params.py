@@ -129,8 +129,9 @@ def _gains(name: str, tracking: bool) -> list:
                   roles=(CTRL,)),
         ParamSpec(f'{g}.levant.smoothing', 0.01, 'controller Levant boundary layer', 1e-12,
                   None, roles=(CTRL,)),
-        ParamSpec(f'{g}.link_rate_ff', False, 'publish a filtered finite-difference dq_i^d '
-                  '(else zeros)', roles=(CTRL,)),
+        ParamSpec(f'{g}.link_rate_ff', tracking, 'publish a filtered finite-difference dq_i^d '
+                  '(else zeros); tracking: on, removes the link lag behind the rotating q_i^d '
+                  '(docs/decisions.md section 7)', roles=(CTRL,)),
         ParamSpec(f'{g}.link_rate_tau', 0.05, 'low-pass time constant of dq_i^d [s]', 1e-9,
                   None, roles=(CTRL,)),
         ParamSpec(f'{g}.formation_mode', 'paper', 'k1, k2 of eq. (20): paper (equal split of '
@@ -175,10 +176,16 @@ def _gains(name: str, tracking: bool) -> list:
     ]
     specs += _amfc(f'{g}.amfc1', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1.0, (CTRL,))
     specs += _amfc(f'{g}.amfc2', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1e-3, (CTRL,))
-    specs += _amfc(f'{g}.amfc3', 3, [1] * 3, [1] * 3, [0.01] * 3, [0.01] * 3, 1.0, 1.0,
+    # tracking: beta2 = 100 (strong A_hat leakage) in AMFC-3 and AMFC-4 bounds the A_hat
+    # drift of Lemma-1 (equilibrium nu = P sigma (sigma - x) / beta2): AMFC-3 carries the
+    # drone weight's perpendicular part with a persistent sigma (A_hat grew to ~2, heavy
+    # drones diverged), AMFC-4's rate channels turn it into a cubic gain that breaks the
+    # 5 ms discrete loop on light, low-inertia drones (docs/decisions.md section 7).
+    a_beta2 = 100.0 if tracking else 1.0
+    specs += _amfc(f'{g}.amfc3', 3, [1] * 3, [1] * 3, [0.01] * 3, [0.01] * 3, 1.0, a_beta2,
                    (AGENT,))
     specs += _amfc(f'{g}.amfc4', 6, [1] * 6, [1] * 6, [1, 1, 1, 1e3, 1e3, 1e3],
-                   [1, 1, 1, 1e3, 1e3, 1e3], 1.0, 1.0, (AGENT,))
+                   [1, 1, 1, 1e3, 1e3, 1e3], 1.0, a_beta2, (AGENT,))
     return specs
 
 
