@@ -6,9 +6,12 @@ list of topics (the graph's contract, so nothing is missed at start-up) and, whe
 i.e. sim time with ``use_sim_time``.
 
 Durability of the bag: the MCAP chunk is closed and the file flushed every
-``flush_period_s`` of wall time, so a SIGKILL loses at most that much; SIGINT/SIGTERM close
-the bag properly (metadata.yaml written). With ``stop_on_finish`` the recorder ends by
-itself ``drain_s`` after the simulator reports ``finished`` on /sim/status.
+``flush_period_s`` of wall time (its own steady timer), so a SIGKILL loses about that much
+wall time of messages (times the real-time factor in sim time; 0.1 s lost 0.05-0.15 s of
+sim time, tests/test_bag_robustness.py and bags/README.md); SIGINT/SIGTERM close the bag
+properly (metadata.yaml written). A flush costs well under 1 ms (one chunk record, its
+message indexes and a write(2); about 1 kB of index per chunk). With ``stop_on_finish``
+the recorder ends by itself ``drain_s`` after the simulator reports ``finished`` on /sim/status.
 
 Parameters: bag_path (string, required), topics (string array, 'name:pkg/msg/Type'),
 discover (bool), flush_period_s, drain_s, stop_on_finish.
@@ -19,10 +22,8 @@ import pathlib
 import time
 
 from payload_bringup import bagio
-import rclpy
+from payload_common.node_runtime import run
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -48,9 +49,11 @@ class RecorderNode(Node):
         bag_path = self.declare_parameter('bag_path', '').value
         topics = self.declare_parameter('topics', ['/clock:rosgraph_msgs/msg/Clock']).value
         self._discover = self.declare_parameter('discover', True).value
-        self._flush_period_s = self.declare_parameter('flush_period_s', 0.5).value
+        self._flush_period_s = self.declare_parameter('flush_period_s', 0.1).value
         self._drain_s = self.declare_parameter('drain_s', 1.0).value
         self._stop_on_finish = self.declare_parameter('stop_on_finish', True).value
+        if not self._flush_period_s > 0.0:
+            raise ValueError(f'flush_period_s must be positive, got {self._flush_period_s}')
         if not bag_path:
             raise ValueError('parameter bag_path is required (a directory that does not exist)')
         if pathlib.Path(bag_path).exists():
@@ -67,8 +70,8 @@ class RecorderNode(Node):
             name, _, type_name = entry.partition(':')
             self._add_topic(name, type_name)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._last_flush = time.monotonic()
         self.create_timer(0.2, self._on_timer, clock=steady)
+        self.create_timer(self._flush_period_s, self.flush, clock=steady)
 
     def _add_topic(self, name: str, type_name: str) -> None:
         if name in self._subs:
@@ -99,9 +102,6 @@ class RecorderNode(Node):
                 if name not in self._subs and types:
                     self._add_topic(name, types[0])
         now = time.monotonic()
-        if now - self._last_flush >= self._flush_period_s:
-            self.flush()
-            self._last_flush = now
         if (self.finished_at is not None and now - self.finished_at >= self._drain_s
                 and not self.done):
             self.get_logger().info(f'simulation finished; {self.count} messages recorded')
@@ -109,6 +109,8 @@ class RecorderNode(Node):
 
     def flush(self) -> None:
         """Close the pending MCAP chunk and flush the file (bounded loss on SIGKILL)."""
+        if self._writer is None:
+            return
         storage = self._writer.storage
         if storage is not None and storage.chunk.bio.tell():
             storage.close_chunk()
@@ -122,23 +124,4 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = RecorderNode()
-    except ValueError as exc:
-        rclpy.logging.get_logger('recorder').fatal(str(exc))
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    code = 0
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while rclpy.ok(context=node.context) and not node.done:
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+    raise SystemExit(run(RecorderNode, 'recorder', args))
