@@ -20,8 +20,8 @@ SRC = ROOT / 'ros_ws' / 'src'
 NODE_PACKAGES = ('payload_sim', 'payload_controller', 'drone_agent')
 MSG_PACKAGES = ('payload_msgs', 'geometry_msgs', 'nav_msgs', 'sensor_msgs', 'std_msgs',
                 'rosgraph_msgs', 'tf2_msgs', 'builtin_interfaces', 'rcl_interfaces')
-RCLPY_ALLOWED = {'graph.py'}
-MSGS_ALLOWED = {'conversions.py', 'ros_params.py', 'graph.py'}
+RCLPY_ALLOWED = {'graph.py', 'node_runtime.py'}  # node_runtime: the shared ROS layer of nodes
+MSGS_ALLOWED = {'conversions.py', 'ros_params.py', 'graph.py', 'node_runtime.py'}
 
 
 def _sources():

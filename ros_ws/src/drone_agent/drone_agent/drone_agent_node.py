@@ -27,18 +27,12 @@ from payload_common import lockstep
 from payload_common import so3
 from payload_common import wire
 from payload_common.ros_params import declare_for_role, ParameterError
-from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState, RejectCount
+from payload_common.node_runtime import LOCKSTEP_QOS, RejectCounter, run
+from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState
 from payload_msgs.msg import RelativeMeasurement
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
-
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                          reliability=ReliabilityPolicy.RELIABLE)
 SLOTS = ('payload', 'relative', 'imu', 'setpoint')
 
 
@@ -60,11 +54,10 @@ class DroneAgentNode(Node):
         self._state = core.initial_state(self._cfg)
         self._sync = lockstep.StepCollector(SLOTS)
         self._last_cmd = None
-        self._rejected = 0
         self._frame = f'drone_{self._index}/base_link_frd'
 
         self._pub_cmd = self.create_publisher(DroneCommand, 'cmd', LOCKSTEP_QOS)
-        self._pub_rejected = self.create_publisher(RejectCount, '~/rejected', 10)
+        self._reject = RejectCounter(self)
         for slot, cls, topic, codec in (
                 ('payload', PayloadState, '/payload/state', wire.PAYLOAD_STATE),
                 ('relative', RelativeMeasurement, 'relative_measurement',
@@ -101,16 +94,6 @@ class DroneAgentNode(Node):
             'dq_hat_world': out.dq_hat})
         self._pub_cmd.publish(self._last_cmd)
 
-    def _reject(self, topic: str, reason: str) -> None:
-        self._rejected += 1
-        self.get_logger().warning(f'rejected input ({topic}): {reason}',
-                                  throttle_duration_sec=2.0)
-        msg = RejectCount(node=self.get_fully_qualified_name(),
-                          rejected_messages=self._rejected, last_topic=topic,
-                          last_reason=reason[:200])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._pub_rejected.publish(msg)
-
 
 def to_inputs(msgs: dict, index: int) -> core.AgentInputs:
     """The four decoded messages of one step -> the core's inputs.
@@ -137,20 +120,4 @@ def to_inputs(msgs: dict, index: int) -> core.AgentInputs:
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = DroneAgentNode()
-    except (ParameterError, ValueError) as exc:
-        rclpy.logging.get_logger('drone_agent').fatal(f'invalid configuration: {exc}')
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while rclpy.ok(context=node.context):
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    raise SystemExit(run(DroneAgentNode, 'drone_agent', args))

@@ -18,18 +18,12 @@ from payload_common import conversions as cv
 from payload_common import lockstep
 from payload_common import so3
 from payload_common import wire
-from payload_common.ros_params import declare_for_role, ParameterError
+from payload_common.ros_params import declare_for_role
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
-from payload_msgs.msg import LinkSetpoint, PayloadState, RejectCount
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
+from payload_common.node_runtime import LOCKSTEP_QOS, RejectCounter, run
+from payload_msgs.msg import LinkSetpoint, PayloadState
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                          reliability=ReliabilityPolicy.RELIABLE)
 N_DRONES = 4
 
 
@@ -43,11 +37,10 @@ class PayloadControllerNode(Node):
         self._state = core.initial_state(self._cfg)
         self._sync = lockstep.StepCollector(('payload',))
         self._last = None
-        self._rejected = 0
         self._pubs = [self.create_publisher(LinkSetpoint, f'/drone_{i}/link_setpoint',
                                             LOCKSTEP_QOS) for i in range(1, N_DRONES + 1)]
         self._pub_ref = self.create_publisher(PoseStamped, '/payload/reference', LOCKSTEP_QOS)
-        self._pub_rejected = self.create_publisher(RejectCount, '~/rejected', 10)
+        self._reject = RejectCounter(self)
         self.create_subscription(PayloadState, '/payload/state', self._on_state, LOCKSTEP_QOS,
                                  raw=True)
 
@@ -86,16 +79,6 @@ class PayloadControllerNode(Node):
             pub.publish(sp)
         self._pub_ref.publish(ref)
 
-    def _reject(self, topic: str, reason: str) -> None:
-        self._rejected += 1
-        self.get_logger().warning(f'rejected input ({topic}): {reason}',
-                                  throttle_duration_sec=2.0)
-        msg = RejectCount(node=self.get_fully_qualified_name(),
-                          rejected_messages=self._rejected, last_topic=topic,
-                          last_reason=reason[:200])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._pub_rejected.publish(msg)
-
 
 def to_measurement(msg: dict) -> core.PayloadMeasurement:
     """Decoded PayloadState -> the core's input (raises BadMessage on bad fields)."""
@@ -108,20 +91,4 @@ def to_measurement(msg: dict) -> core.PayloadMeasurement:
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = PayloadControllerNode()
-    except (ParameterError, ValueError) as exc:
-        rclpy.logging.get_logger('payload_controller').fatal(f'invalid configuration: {exc}')
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while rclpy.ok(context=node.context):
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    raise SystemExit(run(PayloadControllerNode, 'payload_controller', args))

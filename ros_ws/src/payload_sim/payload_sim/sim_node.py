@@ -37,14 +37,12 @@ from payload_common import params
 from payload_common import so3
 from payload_common import wire
 from payload_common.ros_params import declare_for_role, ParameterError
-from payload_msgs.msg import DroneCommand, PayloadState, RejectCount, RelativeMeasurement
+from payload_common.node_runtime import LOCKSTEP_QOS, RejectCounter, run
+from payload_msgs.msg import DroneCommand, PayloadState, RelativeMeasurement
 from payload_msgs.msg import SimStatus
 from payload_sim import simulator
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -52,8 +50,6 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                          reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -88,12 +84,12 @@ class PayloadSimNode(Node):
         self._started = False
         self._ready_since = None
         self._finished = False
+        self._finished_at = 0.0
         self._exit_code = 0
         self._step_msgs = []
         self._published_at = 0.0
         self._timeouts = 0
         self._consecutive = 0
-        self._rejected = 0
         self._latency_s = []  # per step: publish of the inputs -> all four commands [s]
 
         pub = self.create_publisher
@@ -109,7 +105,7 @@ class PayloadSimNode(Node):
         self._pub_status = pub(SimStatus, '/sim/status', LOCKSTEP_QOS)
         self._pub_params = pub(String, '/sim/params', LATCHED_QOS)
         self._pub_tf = pub(TFMessage, '/tf_static', LATCHED_QOS)
-        self._pub_rejected = pub(RejectCount, '~/rejected', 10)
+        self._reject = RejectCounter(self, lambda: cv.ns_to_stamp(self._run.t_ns(self._cfg)))
         for i in range(1, N_DRONES + 1):
             self.create_subscription(DroneCommand, f'/drone_{i}/cmd',
                                      lambda m, i=i: self._on_cmd(i, m), LOCKSTEP_QOS,
@@ -230,7 +226,8 @@ class PayloadSimNode(Node):
     def _publish_status(self, reason: str, missing=(), finished: bool = False) -> None:
         msg = SimStatus(step=self._run.k, command_timeouts=self._timeouts,
                         missing_drones=[int(i) for i in missing],
-                        rejected_messages=self._rejected, finished=finished, reason=reason)
+                        rejected_messages=self._reject.count, finished=finished,
+                        reason=reason)
         if self._latency_s and (finished or self._run.k % (10 * STATUS_EVERY) == 0):
             lat = sorted(self._latency_s)
             msg.step_latency_median_ms = 1e3 * lat[len(lat) // 2]
@@ -241,27 +238,21 @@ class PayloadSimNode(Node):
 
     def _finish(self, reason: str, code: int, missing=()) -> None:
         self._finished = True
+        self._finished_at = time.monotonic()
         self._exit_code = code
         self._publish_status(reason, missing, finished=True)
         log = self.get_logger().info if code == 0 else self.get_logger().error
         log(f'finished: {reason}')
-
-    def _reject(self, topic: str, reason: str) -> None:
-        self._rejected += 1
-        self.get_logger().warning(f'rejected ({topic}): {reason}', throttle_duration_sec=2.0)
-        msg = RejectCount(node=self.get_fully_qualified_name(),
-                          rejected_messages=self._rejected, last_topic=topic,
-                          last_reason=reason[:200])
-        msg.header.stamp = cv.ns_to_stamp(self._run.t_ns(self._cfg))
-        self._pub_rejected.publish(msg)
 
     @property
     def exit_code(self) -> int:
         return self._exit_code
 
     @property
-    def finished(self) -> bool:
-        return self._finished
+    def done(self) -> bool:
+        """True once the run failed and /sim/status had time to reach its subscribers
+        (node_runtime.run then exits with :attr:`exit_code`); a successful run stays up."""
+        return bool(self._exit_code) and time.monotonic() - self._finished_at > 0.5
 
 
 def _odom(stamp: dict, child: str, pos, quat, vel_world, omega_body, r_world_body) -> bytes:
@@ -303,28 +294,7 @@ def step_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = PayloadSimNode()
-    except (ParameterError, ValueError) as exc:
-        rclpy.logging.get_logger('payload_sim').fatal(f'invalid configuration: {exc}')
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    code = 0
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while rclpy.ok() and not (node.exit_code and node.finished):
-            executor.spin_once(timeout_sec=0.1)
-        code = node.exit_code
-        if code:
-            time.sleep(0.5)  # let /sim/status reach the subscribers before exiting
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+    raise SystemExit(run(PayloadSimNode, 'payload_sim', args))
 
 
 if __name__ == '__main__':
