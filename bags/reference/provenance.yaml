@@ -1,0 +1,44 @@
+command: ./fly --duration 2.5 --controller tracking --seed 0 --bag bags/reference
+  --no-figures --quiet
+commit: 5143072df885fc25366f47f72c99a391a0646d16
+modified_files: []
+recorded_utc: '2026-12-13 13:10:25'
+mcap_bytes: 4051820
+messages: 12055
+duration_s: 2.5
+topics:
+  /clock: 501
+  /tf_static: 1
+  /sim/status: 27
+  /sim/payload/odom: 501
+  /payload/state: 501
+  /payload/reference: 501
+  /payload_controller/rejected: 0
+  /payload_sim/rejected: 0
+  /sim/drone_1/odom: 501
+  /drone_1/relative_measurement: 501
+  /drone_1/imu: 501
+  /drone_1/link_setpoint: 501
+  /drone_1/cmd: 501
+  /drone_1/drone_agent/rejected: 0
+  /sim/drone_2/odom: 501
+  /drone_2/relative_measurement: 501
+  /drone_2/imu: 501
+  /drone_2/link_setpoint: 501
+  /drone_2/cmd: 501
+  /drone_2/drone_agent/rejected: 0
+  /sim/drone_3/odom: 501
+  /drone_3/relative_measurement: 501
+  /drone_3/imu: 501
+  /drone_3/link_setpoint: 501
+  /drone_3/cmd: 501
+  /drone_3/drone_agent/rejected: 0
+  /sim/drone_4/odom: 501
+  /drone_4/relative_measurement: 501
+  /drone_4/imu: 501
+  /drone_4/link_setpoint: 501
+  /drone_4/cmd: 501
+  /drone_4/drone_agent/rejected: 0
+  /parameter_events: 0
+  /rosout: 2
+  /sim/params: 1
