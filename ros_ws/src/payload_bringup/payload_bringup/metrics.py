@@ -252,5 +252,6 @@ def format_table(metrics: FlightMetrics) -> str:
 def format_markdown(metrics: FlightMetrics) -> str:
     """Markdown table with columns metric | value | unit."""
     lines = ['| metric | value | unit |', '|---|---:|---|']
-    lines += [f'| {a} | {b} | {c} |' for a, b, c in _rows(metrics)]
+    cells = [[str(x).replace('|', '\\|') for x in row] for row in _rows(metrics)]
+    lines += [f'| {a} | {b} | {c} |' for a, b, c in cells]
     return '\n'.join(lines) + '\n'

@@ -115,3 +115,15 @@ def test_write_figures(tmp_path):
         data.pop(key)
     fewer = plots.write_figures(data, tmp_path / 'few')
     assert len(fewer) == 4
+
+
+def test_markdown_rows_keep_three_columns():
+    """Labels such as 'max |Euler|' must not split a Markdown table row."""
+    t = np.linspace(0.0, 20.0, 401)
+    series = metrics.FlightSeries(
+        t=t, pos_world=np.zeros((t.size, 3)), att_payload=np.tile([0.0, 0.0, 0.0, 1.0],
+                                                                  (t.size, 1)),
+        pos_ref_world=np.zeros((t.size, 3)), pos_drone_world=np.zeros((t.size, 4, 3)))
+    text = metrics.format_markdown(metrics.compute_metrics(series))
+    for line in text.splitlines():
+        assert line.replace('\\|', '').count('|') == 4, line
