@@ -7,7 +7,7 @@ i.e. sim time with ``use_sim_time``.
 
 Durability of the bag: the MCAP chunk is closed and the file flushed every
 ``flush_period_s`` of wall time (its own steady timer), so a SIGKILL loses about that much
-wall time of messages (times the real-time factor in sim time; 0.1 s lost 0.05-0.15 s of
+wall time of messages (times the real-time factor in sim time; 0.1 s lost 0.015-0.135 s of
 sim time, tests/test_bag_robustness.py and bags/README.md); SIGINT/SIGTERM close the bag
 properly (metadata.yaml written). A flush costs well under 1 ms (one chunk record, its
 message indexes and a write(2); about 1 kB of index per chunk). With ``stop_on_finish``
