@@ -56,8 +56,6 @@ sigma_rate_init^2) kron I_3`` (no predict on that call).
 from dataclasses import dataclass, field
 import math
 
-from filterpy.kalman import predict as kf_predict
-from filterpy.kalman import update as kf_update
 import numpy as np
 from payload_common.so3 import skew
 from scipy.linalg import expm
@@ -387,6 +385,10 @@ def step_filterpy(cfg: LinkKfConfig, x: np.ndarray, P: np.ndarray, u_prev: np.nd
     P : (6, 6) array
     """
     f_d, b_d, c_ob, q_d, r = matrices_eq30(cfg, _check_dt(dt))
+    # Imported here: filterpy pulls in scipy.stats (~0.7 s), which the nodes' fast path
+    # never needs; the reference filter is for tests and replays.
+    from filterpy.kalman import predict as kf_predict
+    from filterpy.kalman import update as kf_update
     x, P = kf_predict(x, P, F=f_d, Q=q_d, u=u_prev, B=b_d)
     x, P = kf_update(x, P, y, r, c_ob)
     return x, P
