@@ -40,6 +40,17 @@ Why: with Table I gains (``gamma = 1e3``, ``beta = 1``) the leakage rate
 ``gamma beta dt = 5`` at ``dt = 5 ms``, so explicit Euler of the adaptation laws has the
 multiplier ``1 - 5 = -4`` and diverges; the exact form has ``exp(-5)`` and is
 unconditionally stable. The scheme reduces to the continuous law as ``dt -> 0``.
+
+Projection (optional, ``a_hat_max``)
+-----------------------------------
+With a small ``beta2`` the A-hat law integrates ``P sigma (sigma - x) > 0`` whenever the
+loop oscillates or is noisy (``sigma ~ -x``), so ``A_hat`` and with it the loop gain
+(``~ 1 + 1.5 A_hat``) can grow without bound (parameter drift). ``a_hat_max`` projects
+``nu`` onto ``nu_i <= a_hat_max_i`` after each step (the upper face of the usual box
+projection of robust adaptive control); the Riccati equation then sees the bounded
+``A_hat``. Without it (None, default, or all ``inf``) the step is bit-identical to the
+plain law. Used by the ``tracking`` configuration's AMFC-2 yaw channel
+(docs/decisions.md section 8).
 """
 from dataclasses import dataclass
 import functools
@@ -90,6 +101,10 @@ class AmfcConfig:
         Diagonals of the adaptation gains of ``g_hat`` and ``A_hat`` (positive).
     beta1, beta2 : float
         Leakage (sigma-modification) factors of ``g_hat`` and ``A_hat`` (positive).
+    a_hat_max : (n,) array or None
+        Optional projection of ``A_hat`` (module doc, "Projection"): after each step
+        ``nu_i <- min(nu_i, a_hat_max_i)``; ``inf`` leaves a channel free. None (default):
+        no projection, the plain Lemma-1 law.
     """
 
     n: int
@@ -99,6 +114,7 @@ class AmfcConfig:
     gamma2: np.ndarray
     beta1: float
     beta2: float
+    a_hat_max: np.ndarray = None
 
     def __post_init__(self):
         if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
@@ -108,6 +124,23 @@ class AmfcConfig:
             object.__setattr__(self, name, _vector(name, getattr(self, name), self.n))
         for name in ('beta1', 'beta2'):
             object.__setattr__(self, name, _positive_scalar(name, getattr(self, name)))
+        if self.a_hat_max is not None:
+            bound = np.array(self.a_hat_max, dtype=float).reshape(-1) \
+                if np.ndim(self.a_hat_max) else None
+            if bound is None or bound.shape != (self.n,):
+                raise ValueError(f'a_hat_max must have shape ({self.n},), '
+                                 f'got {np.shape(self.a_hat_max)}')
+            if np.any(np.isnan(bound)) or np.any(bound <= 0.0):
+                raise ValueError(f'a_hat_max must be positive (inf = free), got {bound}')
+            bound.setflags(write=False)
+            object.__setattr__(self, 'a_hat_max', bound)
+
+    @functools.cached_property
+    def _a_max(self):
+        """Per-channel bounds as Python floats, or None (no projection: fast path as before)."""
+        if self.a_hat_max is None or not np.any(np.isfinite(self.a_hat_max)):
+            return None
+        return self.a_hat_max.tolist()
 
     @functools.cached_property
     def _channels(self) -> tuple:
@@ -143,11 +176,12 @@ class AmfcConfig:
 
     @classmethod
     def uniform(cls, n: int, q: float = 1.0, r: float = 1.0, gamma1: float = 1.0,
-                gamma2: float = 1.0, beta1: float = 1.0, beta2: float = 1.0) -> 'AmfcConfig':
+                gamma2: float = 1.0, beta1: float = 1.0, beta2: float = 1.0,
+                a_hat_max=None) -> 'AmfcConfig':
         """Config with the same scalar gain on every channel (``Q = q I`` etc.)."""
         one = np.ones(n)
         return cls(n=n, q=q * one, r=r * one, gamma1=gamma1 * one, gamma2=gamma2 * one,
-                   beta1=beta1, beta2=beta2)
+                   beta1=beta1, beta2=beta2, a_hat_max=a_hat_max)
 
 
 @dataclass(frozen=True, eq=False)
@@ -280,6 +314,9 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
         g_new.append(e1 * g + c1 * (ps / b1))
         a_new.append(e2 * a + c2 * (ps * (xi - sig) / b2))
         z_new.append(z + dt * e)
+    a_max = cfg._a_max
+    if a_max is not None:                    # projection (module doc); None: untouched
+        a_new = [a if a <= hi else hi for a, hi in zip(a_new, a_max)]
     nxt = object.__new__(AmfcState)          # trusted: shapes hold by construction
     nxt.__dict__.update(p=np.array(p_new), a_hat=np.array(a_new), g_hat=np.array(g_new),
                         zeta=np.array(z_new))
@@ -298,6 +335,8 @@ class AmfcMatrixConfig:
         Adaptation gain matrices (eigenvalues with positive real part).
     beta1, beta2 : float
         Positive leakage factors.
+    a_hat_max : (n,) array or None
+        Optional upper bound of ``nu`` (projection, as :class:`AmfcConfig`).
     """
 
     q: np.ndarray
@@ -306,6 +345,7 @@ class AmfcMatrixConfig:
     gamma2: np.ndarray
     beta1: float
     beta2: float
+    a_hat_max: np.ndarray = None
 
     def __post_init__(self):
         shape = np.shape(self.q)
@@ -337,7 +377,8 @@ class AmfcMatrixConfig:
     def from_diagonal(cls, cfg: AmfcConfig) -> 'AmfcMatrixConfig':
         """The matrix form of a diagonal :class:`AmfcConfig`."""
         return cls(q=np.diag(cfg.q), r=np.diag(cfg.r), gamma1=np.diag(cfg.gamma1),
-                   gamma2=np.diag(cfg.gamma2), beta1=cfg.beta1, beta2=cfg.beta2)
+                   gamma2=np.diag(cfg.gamma2), beta1=cfg.beta1, beta2=cfg.beta2,
+                   a_hat_max=cfg.a_hat_max)
 
 
 @dataclass(frozen=True, eq=False)
@@ -433,5 +474,7 @@ def step_matrix(cfg: AmfcMatrixConfig, state: AmfcMatrixState, x: np.ndarray,
     g_new = _exact_leaky(state.g_hat, -(p @ sig) / cfg.beta1, cfg.beta1 * cfg.gamma1, dt)
     nu_inf = -(p @ np.diag(sig) @ (x - sig)) / cfg.beta2
     a_new = _exact_leaky(state.a_hat, nu_inf, cfg.beta2 * cfg.gamma2, dt)
+    if cfg.a_hat_max is not None:
+        a_new = np.minimum(a_new, np.asarray(cfg.a_hat_max, dtype=float))
     nxt = AmfcMatrixState(p=p_new, a_hat=a_new, g_hat=g_new, zeta=state.zeta + dt * e)
     return nxt, u

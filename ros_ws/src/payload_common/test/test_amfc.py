@@ -252,3 +252,55 @@ def test_fast_step_inlines_riccati_scalar_exact_and_caches_dt():
         assert nxt.p.tolist() == expected
         assert isinstance(nxt, amfc.AmfcState) and nxt.p.shape == (4,)
     assert sorted(cfg._step_constants) == [0.001, 0.005, 0.02]
+
+
+def _drift_inputs(rng, n, steps):
+    """Noisy set-point data that makes the A-hat law drift upwards (sigma ~ -x)."""
+    return [tuple(rng.normal(scale=s, size=n) for s in (0.05, 0.005, 0.005))
+            for _ in range(steps)]
+
+
+def test_a_hat_projection_none_or_inf_is_bit_identical_to_the_plain_law():
+    rng = np.random.default_rng(3)
+    kw = dict(q=1.0, r=1.0, gamma1=1e3, gamma2=1e3, beta1=1.0, beta2=1e-3)
+    plain = amfc.AmfcConfig.uniform(3, **kw)
+    free = amfc.AmfcConfig.uniform(3, a_hat_max=[math.inf] * 3, **kw)
+    assert plain.a_hat_max is None and free._a_max is None
+    s1 = s2 = amfc.initial_state(plain)
+    for x, x_d, dx_d in _drift_inputs(rng, 3, 200):
+        s1, u1 = amfc.step(plain, s1, x, x_d, dx_d, 0.005)
+        s2, u2 = amfc.step(free, s2, x, x_d, dx_d, 0.005)
+        assert np.array_equal(u1, u2)
+        for name in ('p', 'a_hat', 'g_hat', 'zeta'):
+            assert np.array_equal(getattr(s1, name), getattr(s2, name))
+
+
+def test_a_hat_projection_bounds_only_the_chosen_channel_and_matches_matrix_path():
+    rng = np.random.default_rng(4)
+    kw = dict(q=1.0, r=1.0, gamma1=1e3, gamma2=1e3, beta1=1.0, beta2=1e-3)
+    plain = amfc.AmfcConfig.uniform(3, **kw)
+    cfg = amfc.AmfcConfig.uniform(3, a_hat_max=[math.inf, math.inf, 0.5], **kw)
+    mcfg = amfc.AmfcMatrixConfig.from_diagonal(cfg)
+    np.testing.assert_array_equal(mcfg.a_hat_max, cfg.a_hat_max)
+    s0 = s1 = amfc.initial_state(cfg)
+    ms = amfc.AmfcMatrixState.from_diagonal(s1)
+    hit = False
+    for x, x_d, dx_d in _drift_inputs(rng, 3, 200):
+        s0, _ = amfc.step(plain, s0, x, x_d, dx_d, 0.005)
+        s1, u = amfc.step(cfg, s1, x, x_d, dx_d, 0.005)
+        ms, um = amfc.step_matrix(mcfg, ms, x, x_d, dx_d, 0.005)
+        assert s1.a_hat[2] <= 0.5
+        hit = hit or s0.a_hat[2] > 0.5
+        np.testing.assert_allclose(u, um, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(s1.a_hat, ms.a_hat, rtol=1e-9, atol=1e-9)
+    assert hit, 'the unprojected law must drift past the bound for this test to mean anything'
+    assert s0.a_hat[2] > 0.6                          # drift of the plain law (sigma ~ -x)
+    np.testing.assert_array_equal(s1.a_hat[:2], s0.a_hat[:2])   # free channels untouched
+    assert s1.a_hat[2] == 0.5
+
+
+@pytest.mark.parametrize('bound', [[1.0, 1.0], [1.0, 0.0, 1.0], [1.0, -1.0, 1.0],
+                                   [1.0, math.nan, 1.0], 2.0])
+def test_a_hat_projection_validation(bound):
+    with pytest.raises(ValueError, match='a_hat_max'):
+        amfc.AmfcConfig.uniform(3, a_hat_max=bound)
