@@ -84,7 +84,8 @@ def _flatten(tree: dict, prefix: str = '') -> dict:
 def load_reference(bag: pathlib.Path = REFERENCE) -> Recording:
     """Read the bag with rosbags (first message of each stamp: a repeat is a re-request)."""
     from rosbags.rosbag2 import Reader
-    assert (bag / 'metadata.yaml').is_file(), f'{bag}: no reference bag (tools/record_reference_bag.sh)'
+    assert (bag / 'metadata.yaml').is_file(), \
+        f'{bag}: no reference bag (tools/record_reference_bag.sh)'
     raw: dict = {t: {} for t in REPLAYED}
     sim_text = None
     with Reader(bag) as reader:

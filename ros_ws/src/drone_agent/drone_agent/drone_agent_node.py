@@ -5,7 +5,7 @@ Start one per drone, in its namespace, with its index::
     drone_agent_node --ros-args -r __ns:=/drone_3 -p drone_index:=3 \\
         --params-file payload_transport.yaml -p use_sim_time:=true
 
-Subscribes (RELIABLE, KEEP_LAST 100; onboard information only):
+Subscribes (node_runtime.LOCKSTEP_QOS: RELIABLE, KEEP_LAST 1000; onboard information only):
     /payload/state            payload_msgs/PayloadState  what the payload transmits
     relative_measurement      payload_msgs/RelativeMeasurement  own relative position/accel.
     imu                       sensor_msgs/Imu            own attitude and body rates

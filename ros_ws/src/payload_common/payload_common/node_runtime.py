@@ -19,9 +19,11 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from payload_common.ros_params import ParameterError
 
-# Lockstep topics: RELIABLE (a step must not be lost), KEEP_LAST 100 (slack for the
-# recorder), volatile.
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+# Lockstep topics: RELIABLE (a step must not be lost), volatile, KEEP_LAST 1000. The depth
+# is the slack of a slow reader: the lockstep partners are never more than one step behind,
+# but the recorder may lag on a loaded machine, and a RELIABLE KEEP_LAST writer drops
+# samples older than its depth for a reader that has not acknowledged them (5 s at 200 Hz).
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE)
 
 

@@ -1,6 +1,6 @@
 """ROS wrapper of the payload-level controller (``payload_control.step``); no maths here.
 
-Subscribes (RELIABLE, KEEP_LAST 100):
+Subscribes (node_runtime.LOCKSTEP_QOS: RELIABLE, KEEP_LAST 1000):
     /payload/state          payload_msgs/PayloadState   the payload's sensor module
 Publishes:
     /drone_<i>/link_setpoint payload_msgs/LinkSetpoint  q_i^d, dq_i^d (world_ned), f_i^d [N]

@@ -12,7 +12,7 @@ re-requested by re-publishing step k's messages; it is never replaced. After
 Start-up: stepping begins when every lockstep topic has its publishers and subscribers
 (plus ``wait_extra_subscribers`` observers, e.g. a recorder, on every published topic).
 
-Publishes (RELIABLE; KEEP_LAST 100 unless stated):
+Publishes (node_runtime.LOCKSTEP_QOS: RELIABLE, KEEP_LAST 1000, unless stated):
     /clock                         rosgraph_msgs/Clock
     /payload/state                 payload_msgs/PayloadState (the payload's sensor module)
     /drone_<i>/relative_measurement payload_msgs/RelativeMeasurement (noisy, world_ned)
