@@ -13,6 +13,11 @@ properly (metadata.yaml written). A flush costs well under 1 ms (one chunk recor
 message indexes and a write(2); about 1 kB of index per chunk). With ``stop_on_finish``
 the recorder ends by itself ``drain_s`` after the simulator reports ``finished`` on /sim/status.
 
+Start-up handshake: once every topic of ``topics`` has a matched publisher (the reader's
+own match count, the only reliable sign that no message will be missed), the recorder
+publishes its name once on ``/recorder/ready`` (std_msgs/String, TRANSIENT_LOCAL); the
+simulator waits for ``sim.wait_extra_subscribers`` such messages before step 0.
+
 Parameters: bag_path (string, required), topics (string array, 'name:pkg/msg/Type'),
 discover (bool), flush_period_s, drain_s, stop_on_finish.
 QoS: RELIABLE, KEEP_LAST 1000 (TRANSIENT_LOCAL for /tf_static).
@@ -27,6 +32,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
+from std_msgs.msg import String
 
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE)
@@ -63,12 +69,17 @@ class RecorderNode(Node):
         self._writer.open()
         self._connections = {}
         self._subs = {}
+        self._required = []
+        self._ready_sent = False
+        self._pub_ready = self.create_publisher(String, '/recorder/ready', LATCHED_QOS)
         self.count = 0
         self.finished_at = None
         self.done = False
         for entry in topics:
             name, _, type_name = entry.partition(':')
             self._add_topic(name, type_name)
+            if self._subs.get(name) is not None:
+                self._required.append(self._subs[name])
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.2, self._on_timer, clock=steady)
         self.create_timer(self._flush_period_s, self.flush, clock=steady)
@@ -97,6 +108,10 @@ class RecorderNode(Node):
                 self.finished_at = time.monotonic()
 
     def _on_timer(self) -> None:
+        if not self._ready_sent and all(s.get_publisher_count() > 0 for s in self._required):
+            self._ready_sent = True
+            self._pub_ready.publish(String(data=self.get_fully_qualified_name()))
+            self.get_logger().info(f'recording {len(self._required)} topics: all matched')
         if self._discover:
             for name, types in self.get_topic_names_and_types():
                 if name not in self._subs and types:

@@ -10,7 +10,8 @@ re-requested by re-publishing step k's messages; it is never replaced. After
 ``finished=true`` with the reason, and the node exits with code 1.
 
 Start-up: stepping begins when every lockstep topic has its publishers and subscribers
-(plus ``wait_extra_subscribers`` observers, e.g. a recorder, on every published topic).
+and ``sim.wait_extra_subscribers`` recorders have said on ``/recorder/ready`` that all their
+topics are matched (so the bag misses no step).
 
 Publishes (node_runtime.LOCKSTEP_QOS: RELIABLE, KEEP_LAST 1000, unless stated):
     /clock                         rosgraph_msgs/Clock
@@ -106,6 +107,9 @@ class PayloadSimNode(Node):
         self._pub_params = pub(String, '/sim/params', LATCHED_QOS)
         self._pub_tf = pub(TFMessage, '/tf_static', LATCHED_QOS)
         self._reject = RejectCounter(self, lambda: cv.ns_to_stamp(self._run.t_ns(self._cfg)))
+        self._recorders_ready = set()
+        self.create_subscription(String, '/recorder/ready',
+                                 lambda m: self._recorders_ready.add(m.data), LATCHED_QOS)
         for i in range(1, N_DRONES + 1):
             self.create_subscription(DroneCommand, f'/drone_{i}/cmd',
                                      lambda m, i=i: self._on_cmd(i, m), LOCKSTEP_QOS,
@@ -115,16 +119,25 @@ class PayloadSimNode(Node):
 
     # -- start-up -------------------------------------------------------------------------
     def _graph_ready(self) -> bool:
+        """Every lockstep topic has its publisher and subscribers, and every topic the
+        graph publishes has ``wait_extra_subscribers`` more (the recorders)."""
         e = self._extra
-        ok = self.count_subscribers('/payload/state') >= 1 + N_DRONES + e
+        need = [('/payload/state', 'sub', 1 + N_DRONES + e), ('/sim/payload/odom', 'sub', e),
+                ('/payload/reference', 'pub', 1), ('/payload/reference', 'sub', e),
+                ('/clock', 'sub', e)]
         for i in range(1, N_DRONES + 1):
-            ok = ok and self.count_subscribers(f'/drone_{i}/relative_measurement') >= 1 + e
-            ok = ok and self.count_subscribers(f'/drone_{i}/imu') >= 1 + e
-            ok = ok and self.count_publishers(f'/drone_{i}/link_setpoint') >= 1
-            ok = ok and self.count_subscribers(f'/drone_{i}/link_setpoint') >= 1 + e
-            ok = ok and self.count_publishers(f'/drone_{i}/cmd') >= 1
-            ok = ok and self.count_subscribers(f'/sim/drone_{i}/odom') >= e
-        return ok and self.count_subscribers('/sim/payload/odom') >= e
+            need += [(f'/drone_{i}/relative_measurement', 'sub', 1 + e),
+                     (f'/drone_{i}/imu', 'sub', 1 + e),
+                     (f'/drone_{i}/link_setpoint', 'pub', 1),
+                     (f'/drone_{i}/link_setpoint', 'sub', 1 + e),
+                     (f'/drone_{i}/cmd', 'pub', 1), (f'/drone_{i}/cmd', 'sub', 1 + e),
+                     (f'/sim/drone_{i}/odom', 'sub', e)]
+        for topic, kind, n in need:
+            count = self.count_publishers(topic) if kind == 'pub' else \
+                self.count_subscribers(topic)
+            if count < n:
+                return False
+        return len(self._recorders_ready) >= e
 
     def _start(self) -> None:
         self._started = True
