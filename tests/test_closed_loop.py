@@ -11,7 +11,8 @@ with ``'desired'`` (the default) it flies (docs/decisions.md, "u_par").
 Section 7 of docs/decisions.md (``tracking``: A_hat leakage ``beta2 = 100`` in AMFC-3/4 and
 the link-rate feed-forward) has its own regressions: heavy drones (1.5 kg, diverged at
 10.7 s), light low-inertia drones (0.7 kg, J x0.5, diverged at 0.13 s), the bounded AMFC-3
-``A_hat`` and the published ``dq_i^d``.
+``A_hat`` and the published ``dq_i^d``. Section 8 (yaw: ``k_a_yaw = 3``, AMFC-2 yaw
+``A_hat <= 1.5``): 1.5 kg drones with inertia x2 (diverged at 11.3 s).
 """
 import pathlib
 
@@ -80,6 +81,31 @@ def test_tracking_heavy_drones_fly():
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
     assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
+    assert m.pos_err_max <= 0.05
+
+
+HEAVY_SLOW = {'drones.mass': [1.5] * 4, 'drones.inertia_scale': [2.0] * 4}
+OLD_YAW = {'gains.tracking.k_a_yaw': 0.0, 'gains.tracking.amfc2.a_hat_max': [0.0] * 3}
+
+
+def test_tracking_heavy_high_inertia_drones_old_yaw_gains_diverge():
+    """Cause of docs/decisions.md section 8: with k_a = 1 on yaw and the free A_hat of
+    AMFC-2 (beta2 = 1e-3) the yaw A_hat drifts past the margin of the slow yaw actuator of
+    1.5 kg / J x2 drones and the flight diverges (at 11.3 s)."""
+    log = _fly('tracking', 13.0, **HEAVY_SLOW, **OLD_YAW)
+    assert log.failure != ''
+    assert 10.0 < log.t[-1] < 13.0
+
+
+def test_tracking_heavy_high_inertia_drones_fly():
+    """1.5 kg drones with inertia x2 (not told to the controller): with k_a_yaw = 3 and the
+    AMFC-2 yaw projection A_hat <= 1.5 they fly past the old divergence (11.3 s) with the
+    formation, attitude and tracking targets met (60 s: docs/robustness.md)."""
+    log = _fly('tracking', 20.0, **HEAVY_SLOW)
+    assert log.failure == ''
+    m = _metrics(log, t_from=10.0)
+    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
+    assert max(m.euler_max_abs) <= 0.02
     assert m.pos_err_max <= 0.05
 
 

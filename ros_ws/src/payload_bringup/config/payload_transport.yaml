@@ -97,6 +97,8 @@
         k_p: 1.0
         # attitude P gain k_a [1/s]; range [0, inf]; read by controller
         k_a: 1.0
+        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 3, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8); range [0, inf]; read by controller
+        k_a_yaw: 0.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
@@ -191,6 +193,8 @@
           beta1: 1.0
           # gains.paper.amfc2 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
           beta2: 0.001
+          # AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), 0 = none [-]; range [0, inf]; read by controller
+          a_hat_max: [0.0, 0.0, 0.0]
         amfc3:
           # gains.paper.amfc3 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by agent
           q: [1.0, 1.0, 1.0]
@@ -222,6 +226,8 @@
         k_p: 1.0
         # attitude P gain k_a [1/s]; range [0, inf]; read by controller
         k_a: 1.0
+        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 3, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8); range [0, inf]; read by controller
+        k_a_yaw: 3.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
@@ -316,6 +322,8 @@
           beta1: 1.0
           # gains.tracking.amfc2 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
           beta2: 0.001
+          # AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), 0 = none [-]; range [0, inf]; read by controller
+          a_hat_max: [0.0, 0.0, 1.5]
         amfc3:
           # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by agent
           q: [1.0, 1.0, 1.0]

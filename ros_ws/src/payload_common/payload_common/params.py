@@ -112,6 +112,10 @@ def _gains(name: str, tracking: bool) -> list:
     specs = [
         ParamSpec(f'{g}.k_p', 1.0, 'position P gain k_p [1/s]', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.k_a', 1.0, 'attitude P gain k_a [1/s]', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.k_a_yaw', 3.0 if tracking else 0.0, 'attitude P gain of the yaw '
+                  'axis [1/s], 0 = k_a; tracking: 3, yaw stiffness from the angle loop, not '
+                  'from the A_hat drift of AMFC-2 (docs/decisions.md section 8)', 0.0, None,
+                  roles=(CTRL,)),
         ParamSpec(f'{g}.k_q', 10.0, 'link direction P gain k_q [1/s]', 0.0, None,
                   roles=(AGENT,)),
         ParamSpec(f'{g}.vel_ff_gain', 1.0 if tracking else 0.0,
@@ -176,6 +180,14 @@ def _gains(name: str, tracking: bool) -> list:
     ]
     specs += _amfc(f'{g}.amfc1', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1.0, (CTRL,))
     specs += _amfc(f'{g}.amfc2', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1e-3, (CTRL,))
+    # tracking: projection A_hat_yaw <= 1.5 in AMFC-2 (with k_a_yaw = 3). The yaw actuator
+    # (drones moving sideways) has a gain ~0.06-0.1 at 1 rad/s and reaches -180 deg at
+    # ~14 rad/s; with beta2 = 1e-3 the yaw A_hat drifts up on every oscillation
+    # (P sigma (sigma - x) > 0) and the rate gain ~ 1 + 1.5 A_hat passes that phase
+    # crossover (1.5 kg / J x2 drones diverged at 11.3 s; docs/decisions.md section 8).
+    specs += [ParamSpec(f'{g}.amfc2.a_hat_max', [0.0, 0.0, 1.5] if tracking else [0.0] * 3,
+                        'AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), '
+                        '0 = none [-]', 0.0, None, roles=(CTRL,))]
     # tracking: beta2 = 100 (strong A_hat leakage) in AMFC-3 and AMFC-4 bounds the A_hat
     # drift of Lemma-1 (equilibrium nu = P sigma (sigma - x) / beta2): AMFC-3 carries the
     # drone weight's perpendicular part with a persistent sigma (A_hat grew to ~2, heavy

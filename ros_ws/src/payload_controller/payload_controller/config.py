@@ -13,9 +13,14 @@ from payload_controller.pinv import PinvConfig
 
 
 def _amfc(gains: dict, name: str) -> amfc.AmfcConfig:
+    bound = gains.get(f'{name}.a_hat_max')
+    a_hat_max = None
+    if bound is not None and any(b > 0.0 for b in bound):   # 0 = no bound on that channel
+        a_hat_max = [b if b > 0.0 else float('inf') for b in bound]
     return amfc.AmfcConfig(n=3, q=gains[f'{name}.q'], r=gains[f'{name}.r'],
                            gamma1=gains[f'{name}.gamma1'], gamma2=gains[f'{name}.gamma2'],
-                           beta1=gains[f'{name}.beta1'], beta2=gains[f'{name}.beta2'])
+                           beta1=gains[f'{name}.beta1'], beta2=gains[f'{name}.beta2'],
+                           a_hat_max=a_hat_max)
 
 
 def reference_config(flat: dict, gains: dict) -> ReferenceConfig:
@@ -52,7 +57,7 @@ def build(flat: dict) -> tuple:
                       formation_mode=gains['formation_mode'])
     cfg = core.PayloadControlConfig(
         pinv=pinv, reference=reference_config(flat, gains), k_p=gains['k_p'],
-        k_a=gains['k_a'], amfc1=_amfc(gains, 'amfc1'), amfc2=_amfc(gains, 'amfc2'),
+        k_a=gains['k_a'], k_a_yaw=gains.get('k_a_yaw') or None, amfc1=_amfc(gains, 'amfc1'), amfc2=_amfc(gains, 'amfc2'),
         vel_ff_gain=gains['vel_ff_gain'], acc_ff_gain=gains['acc_ff_gain'],
         dxd_source=gains['dxd_source'],
         levant=core.LevantConfig(k1=gains['levant.k1'], k2=gains['levant.k2'],

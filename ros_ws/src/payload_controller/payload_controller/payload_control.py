@@ -148,6 +148,8 @@ class PayloadControlConfig:
         Position P gain [1/s] (Table I: 1).
     k_a : float
         Attitude P gain [1/s] (Table I: 1).
+    k_a_yaw : float or None
+        Attitude P gain of the yaw axis [1/s]; None (default): ``k_a`` on all three axes.
     amfc1 : AmfcConfig
         AMFC-1 (velocity, n = 3). Table I with errata 7: beta1 = 1, beta2 = 1.
     amfc2 : AmfcConfig
@@ -170,6 +172,7 @@ class PayloadControlConfig:
     reference: ReferenceConfig = field(default_factory=ReferenceConfig)
     k_p: float = 1.0
     k_a: float = 1.0
+    k_a_yaw: float = None
     amfc1: amfc.AmfcConfig = field(default_factory=lambda: _table1_amfc(1.0, 1.0))
     amfc2: amfc.AmfcConfig = field(default_factory=lambda: _table1_amfc(1.0, 1e-3))
     vel_ff_gain: float = 0.0
@@ -190,6 +193,8 @@ class PayloadControlConfig:
                 raise ValueError(f'{name} must have n = 3, got {getattr(self, name).n}')
         for name in ('k_p', 'k_a', 'link_rate_tau'):
             object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
+        if self.k_a_yaw is not None:
+            object.__setattr__(self, 'k_a_yaw', _check_positive('k_a_yaw', self.k_a_yaw))
         for name in ('vel_ff_gain', 'acc_ff_gain'):
             object.__setattr__(self, name,
                                _check_positive(name, getattr(self, name), allow_zero=True))
@@ -370,13 +375,17 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
     k_p, k_a, c_v = cfg.k_p, cfg.k_a, cfg.vel_ff_gain
     vel_des = k_p * (ref.pos_world - inputs.pos_world) + c_v * ref.vel_world
     e_att = [_wrap(a - b) for a, b in zip(ref.euler_des.tolist(), euler.tolist())]
-    omega_des = np.array([k_a * e_att[0], k_a * e_att[1], k_a * e_att[2]])
+    k_z = k_a if cfg.k_a_yaw is None else cfg.k_a_yaw
+    omega_des = np.array([k_a * e_att[0], k_a * e_att[1], k_z * e_att[2]])
 
     # dx_d/dt (errata 9).
     levant_state = state.levant
     if cfg.dxd_source == 'analytic':
         dvel_des = k_p * (ref.vel_world - vel) + c_v * ref.acc_world
-        domega_des = -k_a * (so3.euler_rates_matrix(euler) @ omega)
+        euler_rates = so3.euler_rates_matrix(euler) @ omega
+        domega_des = -k_a * euler_rates
+        if cfg.k_a_yaw is not None:
+            domega_des[2] = -k_z * euler_rates[2]
     else:
         x_d = np.concatenate([vel_des, omega_des])
         if levant_state is None:

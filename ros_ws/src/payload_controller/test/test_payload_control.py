@@ -242,3 +242,38 @@ def test_erratum13_unknown_weight_sags_then_recovers():
     sag = np.array([p[2] + 1.0 for _, p, _, _ in log])
     assert sag.max() > 0.1
     assert abs(sag[-1]) < 1e-3
+
+
+def test_amfc2_yaw_projection_parameter_reaches_the_core():
+    """gains.<cfg>.amfc2.a_hat_max: 0 = no bound; tracking bounds only the yaw A_hat."""
+    import pathlib
+    from payload_common import params
+    from payload_controller import config as ctrl_config
+    yaml = (pathlib.Path(__file__).resolve().parents[2] / 'payload_bringup' / 'config'
+            / 'payload_transport.yaml')
+    trk, _ = ctrl_config.build(params.load_files([yaml], {'controller': 'tracking'}))
+    pap, _ = ctrl_config.build(params.load_files([yaml], {'controller': 'paper'}))
+    assert pap.amfc2.a_hat_max is None and pap.amfc1.a_hat_max is None
+    assert trk.amfc1.a_hat_max is None
+    np.testing.assert_array_equal(trk.amfc2.a_hat_max, [math.inf, math.inf, 1.5])
+    assert (trk.k_a, trk.k_a_yaw, pap.k_a_yaw) == (1.0, 3.0, None)
+
+
+def test_k_a_yaw_scales_only_the_yaw_set_point_and_its_derivative():
+    """k_a_yaw: omega^d_z = k_a_yaw wrap(psi_d - psi) and its chain-rule dx_d; None = k_a."""
+    base = pc.paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
+    yaw3 = pc.paper_config(reference=base.reference, k_a_yaw=3.0)
+    same = pc.paper_config(reference=base.reference, k_a_yaw=1.0)
+    quat = so3.rot_to_quat(so3.euler_zyx_to_rot(np.array([0.02, -0.01, 0.05])))
+    meas = pc.PayloadMeasurement(pos_world=[0.0, 0.0, -1.0], vel_world=np.zeros(3),
+                                 quat_world_payload=quat, omega_body=[0.01, 0.02, -0.03])
+    _, o1 = pc.step(base, pc.initial_state(base), meas, 0.0, 0.005)
+    _, o3 = pc.step(yaw3, pc.initial_state(yaw3), meas, 0.0, 0.005)
+    _, o1b = pc.step(same, pc.initial_state(same), meas, 0.0, 0.005)
+    np.testing.assert_array_equal(o1.omega_des_body[:2], o3.omega_des_body[:2])
+    assert o3.omega_des_body[2] == pytest.approx(3.0 * o1.omega_des_body[2], rel=1e-12)
+    np.testing.assert_array_equal(o1.accel_des[3:5], o3.accel_des[3:5])
+    assert o3.accel_des[5] != o1.accel_des[5]
+    np.testing.assert_array_equal(o1.accel_des, o1b.accel_des)
+    with pytest.raises(ValueError, match='k_a_yaw'):
+        pc.paper_config(k_a_yaw=-1.0)
