@@ -184,6 +184,8 @@ def test_sigkill_of_the_recorder_loses_little(processes, rclpy_context, tmp_path
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(not os.environ.get('PAYLOAD_KILL_LOG'),
+                    reason='a measurement (bags/README.md): PAYLOAD_KILL_LOG=file runs it')
 @pytest.mark.parametrize('flush_period_s', [0.5, 0.1, 0.05])
 @pytest.mark.parametrize('kill_at_s', [2.0, 3.33])
 def test_sigkill_loss_by_flush_period(processes, rclpy_context, tmp_path, flush_period_s,
