@@ -57,7 +57,8 @@ def build(flat: dict) -> tuple:
                       formation_mode=gains['formation_mode'])
     cfg = core.PayloadControlConfig(
         pinv=pinv, reference=reference_config(flat, gains), k_p=gains['k_p'],
-        k_a=gains['k_a'], k_a_yaw=gains.get('k_a_yaw') or None, amfc1=_amfc(gains, 'amfc1'), amfc2=_amfc(gains, 'amfc2'),
+        k_a=gains['k_a'], k_a_yaw=gains.get('k_a_yaw') or None,   # 0 = k_a
+        amfc1=_amfc(gains, 'amfc1'), amfc2=_amfc(gains, 'amfc2'),
         vel_ff_gain=gains['vel_ff_gain'], acc_ff_gain=gains['acc_ff_gain'],
         dxd_source=gains['dxd_source'],
         levant=core.LevantConfig(k1=gains['levant.k1'], k2=gains['levant.k2'],
