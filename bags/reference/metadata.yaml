@@ -7,11 +7,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 2500000000
-    message_count: 12055
+    message_count: 12057
     path: reference.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 12055
+  message_count: 12057
   relative_file_paths:
   - reference.mcap
   ros_distro: rosbags
@@ -283,7 +283,15 @@ rosbag2_bagfile_information:
       type: rcl_interfaces/msg/ParameterEvent
       type_description_hash: 
         RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
-  - message_count: 2
+  - message_count: 1
+    topic_metadata:
+      name: /recorder/ready
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: std_msgs/msg/String
+      type_description_hash: 
+        RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  - message_count: 3
     topic_metadata:
       name: /rosout
       offered_qos_profiles: []

@@ -79,6 +79,7 @@
       paper:
         k_p: 1.0
         k_a: 1.0
+        k_a_yaw: 0.0
         k_q: 10.0
         vel_ff_gain: 0.0
         acc_ff_gain: 0.0
@@ -152,6 +153,10 @@
           - 1000.0
           beta1: 1.0
           beta2: 0.001
+          a_hat_max:
+          - 0.0
+          - 0.0
+          - 0.0
         amfc3:
           q:
           - 1.0
@@ -205,6 +210,7 @@
       tracking:
         k_p: 1.0
         k_a: 1.0
+        k_a_yaw: 3.0
         k_q: 10.0
         vel_ff_gain: 1.0
         acc_ff_gain: 1.0
@@ -278,6 +284,10 @@
           - 1000.0
           beta1: 1.0
           beta2: 0.001
+          a_hat_max:
+          - 0.0
+          - 0.0
+          - 1.5
         amfc3:
           q:
           - 1.0

@@ -1,10 +1,10 @@
 command: ./fly --duration 2.5 --controller tracking --seed 0 --bag bags/reference
   --no-figures --quiet
-commit: 5143072df885fc25366f47f72c99a391a0646d16
+commit: 3b506defc19eac453e4fa1f7bdf473f8c53012a8
 modified_files: []
-recorded_utc: '2026-12-13 13:10:25'
-mcap_bytes: 4051820
-messages: 12055
+recorded_utc: '2026-12-13 13:31:04'
+mcap_bytes: 4050964
+messages: 12057
 duration_s: 2.5
 topics:
   /clock: 501
@@ -40,5 +40,6 @@ topics:
   /drone_4/cmd: 501
   /drone_4/drone_agent/rejected: 0
   /parameter_events: 0
-  /rosout: 2
+  /recorder/ready: 1
+  /rosout: 3
   /sim/params: 1
