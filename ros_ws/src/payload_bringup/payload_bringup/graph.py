@@ -187,7 +187,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
         bar.close()
         code, reason = EXIT_INTERRUPTED, 'interrupted (Ctrl-C)'
     finally:
-        exit_codes = group.stop_all()
+        exit_codes = group.stop_all(last=('recorder',))
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     bad = {k: v for k, v in exit_codes.items() if v not in (0, None)}

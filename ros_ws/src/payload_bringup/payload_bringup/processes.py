@@ -168,21 +168,33 @@ class ProcessGroup:
             pass
         return proc.popen.wait()
 
-    def stop_all(self, timeout_s: float = 5.0) -> dict:
-        """End every process (SIGINT to all first, so they shut down in parallel)."""
-        for proc in self.procs:
+    def stop_all(self, timeout_s: float = 5.0, last: tuple = (), last_timeout_s: float = 30.0
+                 ) -> dict:
+        """End every process (SIGINT to all first, so they shut down in parallel).
+
+        Processes named in ``last`` (e.g. a recorder that must close its bag) are stopped
+        after all the others, with their own, longer timeout.
+        """
+        first = [p for p in self.procs if p.name not in last]
+        later = [p for p in self.procs if p.name in last]
+        codes = self._stop_group(first, timeout_s)
+        codes.update(self._stop_group(later, last_timeout_s))
+        return {p.name: codes[p.name] for p in self.procs}
+
+    def _stop_group(self, procs: list, timeout_s: float) -> dict:
+        for proc in procs:
             if proc.popen.poll() is None:
                 try:
                     os.kill(proc.pid, signal.SIGINT)
                 except ProcessLookupError:
                     pass
         deadline = time.monotonic() + timeout_s
-        for proc in self.procs:
+        for proc in procs:
             try:
                 proc.popen.wait(max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 pass
-        return {proc.name: self.stop(proc, 0.5) for proc in self.procs}
+        return {proc.name: self.stop(proc, 0.5) for proc in procs}
 
     def __enter__(self) -> 'ProcessGroup':
         return self

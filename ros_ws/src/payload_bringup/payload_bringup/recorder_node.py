@@ -24,6 +24,7 @@ QoS: RELIABLE, KEEP_LAST 1000 (TRANSIENT_LOCAL for /tf_static).
 """
 import importlib
 import pathlib
+import signal
 import time
 
 from payload_bringup import bagio
@@ -133,7 +134,11 @@ class RecorderNode(Node):
             storage.bio.flush()
 
     def close(self) -> None:
+        """Write the MCAP summary and metadata.yaml. Further SIGINT/SIGTERM are ignored
+        while closing: a second Ctrl-C must not leave a bag without its metadata."""
         if self._writer is not None:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
             self._writer.close()
             self._writer = None
 
