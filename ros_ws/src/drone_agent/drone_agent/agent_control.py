@@ -82,20 +82,11 @@ from drone_agent import link_kf
 import numpy as np
 from payload_common import amfc
 from payload_common.so3 import rot_to_euler_zyx
+from payload_common.validate import positive
 
 FF_MODES = ('none', 'analytic', 'levant', 'filtered')
 U_PAR_MODES = ('projected', 'along_link', 'desired')
 THRUST_EPS = 1e-9  # [N] below this |u| the direction of eq. (5) is undefined: Phi_d = 0
-
-
-def _positive(name: str, value) -> float:
-    try:
-        val = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a positive finite float, got {value!r}') from None
-    if not math.isfinite(val) or val <= 0.0:
-        raise ValueError(f'{name} must be a positive finite float, got {value!r}')
-    return val
 
 
 def _array(name: str, value, shape: tuple) -> np.ndarray:
@@ -161,7 +152,7 @@ class FeedForwardConfig:
         if self.mode not in FF_MODES:
             raise ValueError(f'mode must be one of {FF_MODES}, got {self.mode!r}')
         for name in ('k1', 'k2', 'eps', 'tau'):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
 
 
 @dataclass(frozen=True)
@@ -202,7 +193,7 @@ class AgentConfig:
     def __post_init__(self):
         if not isinstance(self.kf, link_kf.LinkKfConfig):
             raise ValueError(f'kf must be a LinkKfConfig, got {type(self.kf).__name__}')
-        object.__setattr__(self, 'k_q', _positive('k_q', self.k_q))
+        object.__setattr__(self, 'k_q', positive('k_q', self.k_q))
         for name, n in (('amfc3', 3), ('amfc4', 6)):
             val = getattr(self, name)
             if not isinstance(val, amfc.AmfcConfig) or val.n != n:

@@ -58,6 +58,7 @@ import math
 
 import numpy as np
 from payload_common.so3 import skew
+from payload_common.validate import check_dt
 from scipy.linalg import expm
 
 
@@ -68,13 +69,6 @@ def _finite_vector(name: str, value, shape: tuple) -> np.ndarray:
     if not math.isfinite(float(arr.sum())):
         raise ValueError(f'{name} must be finite, got {arr}')
     return arr
-
-
-def _check_dt(dt: float) -> float:
-    dt = float(dt)
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise ValueError(f'dt must be positive and finite, got {dt!r}')
-    return dt
 
 
 @dataclass(frozen=True)
@@ -292,7 +286,7 @@ def step(cfg: LinkKfConfig, state: LinkKfState, rel_pos_world: np.ndarray,
         nxt = LinkKfState(q=y, dq=np.zeros(3), p_qq=r, p_qd=0.0,
                           p_dd=cfg.sigma_rate_init ** 2, u_prev=u, initialized=True)
         return nxt, _estimate(y.tolist(), [0.0, 0.0, 0.0])
-    dt = _check_dt(dt)
+    dt = check_dt(dt)
     # predict: x = F x + B_d u_prev ; P = F P F^T + s_u B_d B_d^T
     b0 = 0.5 * dt * dt
     p11, p12, p22 = state.p_qq, state.p_qd, state.p_dd
@@ -384,7 +378,7 @@ def step_filterpy(cfg: LinkKfConfig, x: np.ndarray, P: np.ndarray, u_prev: np.nd
     x : (6,) array
     P : (6, 6) array
     """
-    f_d, b_d, c_ob, q_d, r = matrices_eq30(cfg, _check_dt(dt))
+    f_d, b_d, c_ob, q_d, r = matrices_eq30(cfg, check_dt(dt))
     # Imported here: filterpy pulls in scipy.stats (~0.7 s), which the nodes' fast path
     # never needs; the reference filter is for tests and replays.
     from filterpy.kalman import predict as kf_predict

@@ -57,6 +57,7 @@ import functools
 import math
 
 import numpy as np
+from payload_common.validate import check_dt, positive
 from scipy.linalg import expm
 
 
@@ -68,23 +69,6 @@ def _vector(name: str, value, n: int) -> np.ndarray:
         raise ValueError(f'{name} must be finite and positive, got {arr}')
     arr.setflags(write=False)
     return arr
-
-
-def _positive_scalar(name: str, value) -> float:
-    try:
-        val = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a positive finite float, got {value!r}') from None
-    if not math.isfinite(val) or val <= 0.0:
-        raise ValueError(f'{name} must be a positive finite float, got {value!r}')
-    return val
-
-
-def _check_dt(dt: float) -> float:
-    dt = float(dt)
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise ValueError(f'dt must be positive and finite, got {dt!r}')
-    return dt
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,7 +107,7 @@ class AmfcConfig:
         for name in ('q', 'r', 'gamma1', 'gamma2'):
             object.__setattr__(self, name, _vector(name, getattr(self, name), self.n))
         for name in ('beta1', 'beta2'):
-            object.__setattr__(self, name, _positive_scalar(name, getattr(self, name)))
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
         if self.a_hat_max is not None:
             bound = np.array(self.a_hat_max, dtype=float).reshape(-1) \
                 if np.ndim(self.a_hat_max) else None
@@ -278,7 +262,7 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     u : (n,) array
         Control output from the state at the start of the step (units of ``dx/dt``).
     """
-    dt = _check_dt(dt)
+    dt = check_dt(dt)
     xs = np.asarray(x, dtype=float).tolist()
     xds = np.asarray(x_d, dtype=float).tolist()
     dxds = np.asarray(dx_d, dtype=float).tolist()
@@ -366,7 +350,7 @@ class AmfcMatrixConfig:
             if np.min(np.linalg.eigvals(getattr(self, name)).real) <= 0.0:
                 raise ValueError(f'{name} must have eigenvalues with positive real part')
         for name in ('beta1', 'beta2'):
-            object.__setattr__(self, name, _positive_scalar(name, getattr(self, name)))
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
 
     @property
     def n(self) -> int:
@@ -456,7 +440,7 @@ def step_matrix(cfg: AmfcMatrixConfig, state: AmfcMatrixState, x: np.ndarray,
     next_state : AmfcMatrixState
     u : (n,) array
     """
-    dt = _check_dt(dt)
+    dt = check_dt(dt)
     x = np.asarray(x, dtype=float)
     x_d = np.asarray(x_d, dtype=float)
     dx_d = np.asarray(dx_d, dtype=float)

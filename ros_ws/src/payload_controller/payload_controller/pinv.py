@@ -42,20 +42,11 @@ import math
 
 import numpy as np
 from payload_common import so3
+from payload_common.validate import positive
 
 GRAVITY = 9.81  # [m/s^2] the paper's g_e, G = [0, 0, g_e] in world_ned
 N_LINKS = 4
 _MIN_FORCE = 1e-9  # [N] below this a link direction is undefined (nominal one is used)
-
-
-def _positive(name: str, value) -> float:
-    try:
-        val = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a positive finite float, got {value!r}') from None
-    if not math.isfinite(val) or val <= 0.0:
-        raise ValueError(f'{name} must be a positive finite float, got {value!r}')
-    return val
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,7 +95,7 @@ class PinvConfig:
             raise ValueError(f"formation_mode must be 'paper' or 'exact', "
                              f'got {self.formation_mode!r}')
         for name in ('mass', 'd1', 'd2', 'link_length', 'gravity'):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
         inertia = np.array(self.inertia, dtype=float)
         if inertia.shape == (3,):
             inertia = np.diag(inertia)
