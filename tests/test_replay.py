@@ -24,7 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-import yaml
 
 from payload_bringup.processes import ros_args
 from payload_common import params, wire
@@ -70,16 +69,6 @@ class Recording:
         return _codec(topic).decode(self.raw[topic][ns])
 
 
-def _flatten(tree: dict, prefix: str = '') -> dict:
-    out = {}
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            out.update(_flatten(value, f'{prefix}{key}.'))
-        else:
-            out[f'{prefix}{key}'] = value
-    return out
-
-
 @functools.lru_cache(maxsize=None)
 def load_reference(bag: pathlib.Path = REFERENCE) -> Recording:
     """Read the bag with rosbags (first message of each stamp: a repeat is a re-request)."""
@@ -98,9 +87,7 @@ def load_reference(bag: pathlib.Path = REFERENCE) -> Recording:
                 store = get_typestore(Stores.ROS2_JAZZY)
                 sim_text = store.deserialize_cdr(bytes(data), conn.msgtype).data
     assert sim_text is not None, f'{bag}: no /sim/params'
-    sim = {}
-    for body in (yaml.safe_load(sim_text) or {}).values():
-        sim.update(_flatten(body['ros__parameters']))
+    sim = params.parse_param_text(sim_text, None, '/sim/params')
     # Parameters the schema no longer has are dropped; new ones take their defaults.
     flat = params.resolve(params.read_param_file(bag / 'params.yaml'), strict=False)
     return Recording(flat=flat, sim_params=sim, raw=raw,

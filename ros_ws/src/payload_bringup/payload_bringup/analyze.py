@@ -38,7 +38,6 @@ import sys
 import numpy as np
 from payload_common import params as pparams
 from payload_common import so3
-import yaml
 
 from payload_bringup import bagio, bagwrite, metrics
 
@@ -229,23 +228,9 @@ def _decode_fast(store, spec, datas: list) -> dict:
 
 # --- series -------------------------------------------------------------------------------
 
-def _flatten(tree: dict, prefix: str = '') -> dict:
-    flat = {}
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            flat.update(_flatten(value, f'{prefix}{key}.'))
-        else:
-            flat[f'{prefix}{key}'] = value
-    return flat
-
-
 def parse_params(text: str) -> dict:
     """Resolved parameters from the /sim/params YAML (a ``/**`` ROS 2 parameter file)."""
-    doc = yaml.safe_load(text) or {}
-    values = {}
-    for section, body in doc.items():
-        if isinstance(body, dict) and 'ros__parameters' in body:
-            values.update(_flatten(body['ros__parameters']))
+    values = pparams.parse_param_text(text, None, '/sim/params')
     if not values:
         raise ValueError('no ros__parameters section')
     return pparams.resolve(values, strict=False)

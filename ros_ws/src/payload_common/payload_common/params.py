@@ -309,20 +309,32 @@ def _flatten(tree: dict, prefix: str = '') -> dict:
     return flat
 
 
+def parse_param_text(text: str, node_names=('/**',), source: str = 'parameters') -> dict:
+    """Flat ``{dotted name: value}`` of the matching sections of a ROS 2 parameter file's
+    text (``node_names=None``: every section), unchecked."""
+    try:
+        doc = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f'cannot parse {source}: {exc}') from None
+    if not isinstance(doc, dict):
+        raise ValueError(f'{source}: not a ROS 2 parameter file')
+    flat = {}
+    for section, body in doc.items():
+        if node_names is None or section in node_names or section.lstrip('/') in node_names:
+            if not isinstance(body, dict) or 'ros__parameters' not in body:
+                raise ValueError(f'{source}: section {section!r} has no ros__parameters')
+            flat.update(_flatten(body['ros__parameters']))
+    return flat
+
+
 def read_param_file(path: str | pathlib.Path, node_names=('/**',)) -> dict:
     """Flat ``{dotted name: value}`` of a ROS 2 parameter file's matching sections."""
     path = pathlib.Path(path)
     try:
-        doc = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
+        text = path.read_text()
+    except OSError as exc:
         raise ValueError(f'cannot read parameter file {path}: {exc}') from None
-    flat = {}
-    for section, body in doc.items():
-        if section in node_names or section.lstrip('/') in node_names:
-            if not isinstance(body, dict) or 'ros__parameters' not in body:
-                raise ValueError(f'{path}: section {section!r} has no ros__parameters')
-            flat.update(_flatten(body['ros__parameters']))
-    return flat
+    return parse_param_text(text, node_names, str(path))
 
 
 def resolve(values: dict, role: str | None = None, strict: bool = True) -> dict:
