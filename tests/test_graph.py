@@ -78,54 +78,53 @@ def _wait_for_flight(bag: pathlib.Path, timeout_s: float, min_bytes: int = 1_000
         time.sleep(0.2)
 
 
-def test_killed_agent_is_reported_and_bag_stays_readable(ros_domain_id, tmp_path):
-    """SIGKILL drone 3 mid-run: the simulator reports its missing commands, ./fly exits
-    non-zero with that reason, and the bag is closed and readable."""
-    proc = _fly_cli(tmp_path, '--duration', '60', '--set', 'sim.command_timeout_s=1.0',
-                    '--set', 'sim.max_timeouts=2')
+def _interrupt_flight(tmp_path, pick, sig, fly_args=()):
+    """Start ./fly (60 s), wait for about 1 s of recorded flight, send ``sig`` to the PID
+    that ``pick(pids, fly_pid)`` returns; return (exit code, output, PIDs of the graph)."""
+    proc = _fly_cli(tmp_path, '--duration', '60', *fly_args)
     try:
         pids_file = tmp_path / 'bag_run' / 'pids.yaml'
         _wait_for(pids_file, 60)
         pids = yaml.safe_load(pids_file.read_text())
         _wait_for(tmp_path / 'bag', 60)
         _wait_for_flight(tmp_path / 'bag', 60)
-        os.kill(pids['drone_3'], signal.SIGKILL)
+        os.kill(pick(pids, proc.pid), sig)
         out, _ = proc.communicate(timeout=90)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert proc.returncode == 1, out
+    return proc.returncode, out, pids
+
+
+def _assert_all_ended(pids: dict) -> None:
+    for pid in pids.values():
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+
+
+def test_killed_agent_is_reported_and_bag_stays_readable(ros_domain_id, tmp_path):
+    """SIGKILL drone 3 mid-run: the simulator reports its missing commands, ./fly exits
+    non-zero with that reason, and the bag is closed and readable."""
+    code, out, pids = _interrupt_flight(
+        tmp_path, lambda pids, _fly: pids['drone_3'], signal.SIGKILL,
+        ('--set', 'sim.command_timeout_s=1.0', '--set', 'sim.max_timeouts=2'))
+    assert code == 1, out
     assert 'drone_3 exited with code -9' in out, out
     assert 'no command from drone(s) [3]' in out, out
     series, info = analyze.load_series(tmp_path / 'bag')
     assert info['reader'] == 'rosbag2'  # closed properly (metadata.yaml written)
     assert series.t[-1] > 0.3
     assert info['status']['finished'] and 'drone(s) [3]' in info['status']['reason']
-    for pid in pids.values():
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
+    _assert_all_ended(pids)
 
 
 def test_sigint_closes_the_bag(ros_domain_id, tmp_path):
     """Ctrl-C on ./fly: every process ends, the bag is complete and readable, exit 130."""
-    proc = _fly_cli(tmp_path, '--duration', '60')
-    try:
-        pids_file = tmp_path / 'bag_run' / 'pids.yaml'
-        _wait_for(pids_file, 60)
-        pids = yaml.safe_load(pids_file.read_text())
-        _wait_for(tmp_path / 'bag', 60)
-        _wait_for_flight(tmp_path / 'bag', 60)
-        os.kill(proc.pid, signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    assert proc.returncode == 130, out
+    code, out, pids = _interrupt_flight(tmp_path, lambda _pids, fly_pid: fly_pid,
+                                        signal.SIGINT)
+    assert code == 130, out
     series, info = analyze.load_series(tmp_path / 'bag')
     assert info['reader'] == 'rosbag2'
     assert series.t[-1] > 0.3
-    for pid in pids.values():
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
+    _assert_all_ended(pids)
