@@ -180,7 +180,8 @@ def test_sigkill_of_the_recorder_loses_little(processes, rclpy_context, tmp_path
     measured 0.015-0.135 s (0.1 s flush period x real-time factor 1.1-1.4, plus what the
     recorder had not yet taken); the bound leaves room for a loaded machine."""
     result = _kill_and_measure(processes, rclpy_context, tmp_path, None, 2.5)
-    assert 0.0 <= result['loss_sim_s'] < 0.4, result
+    # Slightly negative when the recorder is ahead of this test's own view of /clock.
+    assert -0.1 <= result['loss_sim_s'] < 0.4, result
 
 
 @pytest.mark.slow

@@ -237,9 +237,8 @@ class _Player:
             return getattr(importlib.import_module(f'{pkg}.msg'), name)
         self.pubs = {t: self.node.create_publisher(cls(t), t, LOCKSTEP_QOS) for t in inputs}
         self.got: dict = {t: {} for t in outputs}
-        for t in outputs:
-            self.node.create_subscription(cls(t), t, lambda d, t=t: self._on(t, d),
-                                          LOCKSTEP_QOS, raw=True)
+        self.subs = [self.node.create_subscription(cls(t), t, lambda d, t=t: self._on(t, d),
+                                                   LOCKSTEP_QOS, raw=True) for t in outputs]
 
     def _on(self, topic: str, data: bytes) -> None:
         self.got[topic].setdefault(wire.stamp_ns(_codec(topic).decode(data)), bytes(data))
@@ -253,9 +252,11 @@ class _Player:
         return True
 
     def wait_connected(self, timeout_s: float = 30.0) -> bool:
+        """Until every publisher and subscription of the player is matched (the
+        endpoints' own match counts, not the graph's: a graph count can run ahead)."""
         return self.spin_until(
             lambda: all(p.get_subscription_count() > 0 for p in self.pubs.values())
-            and all(self.node.count_publishers(t) > 0 for t in self.got), timeout_s)
+            and all(s.get_publisher_count() > 0 for s in self.subs), timeout_s)
 
     def play(self, rec: Recording, n_steps: int, timeout_s: float = 10.0) -> int:
         """Lockstep: publish step k's inputs, wait for all of step k's outputs, go on."""
@@ -264,9 +265,14 @@ class _Player:
             if not all(ns in rec.raw[t] for t in self.pubs) or \
                     not all(ns in rec.raw[t] for t in self.got):
                 break
-            for topic, pub in self.pubs.items():
-                pub.publish(rec.raw[topic][ns])
-            ok = self.spin_until(lambda: all(ns in g for g in self.got.values()), timeout_s)
+            # As the simulator does: a step whose outputs do not come is re-requested (the
+            # nodes answer a repeated step from their cache), at most timeout_s long.
+            deadline = time.monotonic() + timeout_s
+            ok = False
+            while not ok and time.monotonic() < deadline:
+                for topic, pub in self.pubs.items():
+                    pub.publish(rec.raw[topic][ns])
+                ok = self.spin_until(lambda: all(ns in g for g in self.got.values()), 1.0)
             assert ok, f'no output for step {ns * 1e-9:.3f} s within {timeout_s} s'
             played += 1
         return played
