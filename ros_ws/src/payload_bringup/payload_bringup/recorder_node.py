@@ -9,11 +9,8 @@ Durability of the bag: the MCAP chunk is closed and the file flushed every
 ``flush_period_s`` of wall time (its own steady timer), so a SIGKILL loses about that much
 wall time of messages (times the real-time factor in sim time; 0.1 s lost 0.015-0.135 s of
 sim time, tests/test_bag_robustness.py and bags/README.md); SIGINT/SIGTERM close the bag
-properly (metadata.yaml written), after taking what DDS still holds for the recorder: it
-keeps spinning until a 0.2 s tick saw no message (at most 1 s: a graph that still runs
-never goes idle), then closes. A flush
-costs well under 1 ms (one chunk record, its message indexes and a write(2); about 1 kB of
-index per chunk). With ``stop_on_finish``
+properly (metadata.yaml written). A flush costs well under 1 ms (one chunk record, its
+message indexes and a write(2); about 1 kB of index per chunk). With ``stop_on_finish``
 the recorder ends by itself ``drain_s`` after the simulator reports ``finished`` on /sim/status.
 
 Start-up handshake: once every topic of ``topics`` has a matched publisher (the reader's
@@ -79,9 +76,6 @@ class RecorderNode(Node):
         self.count = 0
         self.finished_at = None
         self.done = False
-        self.stopping = False
-        self._stop_requested_at = None
-        self._count_at_tick = 0
         for entry in topics:
             name, _, type_name = entry.partition(':')
             self._add_topic(name, type_name)
@@ -124,22 +118,10 @@ class RecorderNode(Node):
                 if name not in self._subs and types:
                     self._add_topic(name, types[0])
         now = time.monotonic()
-        idle = self.count == self._count_at_tick
-        self._count_at_tick = self.count
         if (self.finished_at is not None and now - self.finished_at >= self._drain_s
                 and not self.done):
             self.get_logger().info(f'simulation finished; {self.count} messages recorded')
             self.done = True
-        if self.stopping and not self.done and (
-                idle or now - self._stop_requested_at > 1.0):
-            self.get_logger().info(f'stopped by signal; {self.count} messages recorded')
-            self.done = True
-
-    def request_stop(self) -> None:
-        """SIGINT/SIGTERM: drain what is queued (until a 0.2 s tick sees nothing, at most
-        1 s), then stop (node_runtime.run closes the bag)."""
-        self.stopping = True
-        self._stop_requested_at = time.monotonic()
 
     def flush(self) -> None:
         """Close the pending MCAP chunk and flush the file (bounded loss on SIGKILL)."""
@@ -162,4 +144,4 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run(RecorderNode, 'recorder', args, drain_on_signal=True))
+    raise SystemExit(run(RecorderNode, 'recorder', args))

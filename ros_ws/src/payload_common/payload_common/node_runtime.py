@@ -9,19 +9,13 @@ it). Nodes call :func:`run` from their ``main``:
   SingleThreadedExecutor) in a ``spin_once`` loop (its ``spin()`` busy-waits in rclpy
   7.1.6), until shutdown or until the node's ``done`` attribute becomes true;
 - SIGINT/SIGTERM (ExternalShutdownException in Jazzy) and KeyboardInterrupt end it cleanly;
-  the exit code is the node's ``exit_code`` attribute (0 by default);
-- with ``drain_on_signal`` (the recorder) rclpy's signal handlers are not installed: a
-  SIGINT/SIGTERM calls the node's ``request_stop()`` and the loop keeps spinning until the
-  node sets ``done`` (it takes what is still queued for it, then closes).
+  the exit code is the node's ``exit_code`` attribute (0 by default).
 """
-import signal
-
 from payload_msgs.msg import RejectCount
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from payload_common.ros_params import ParameterError
 
@@ -53,15 +47,9 @@ class RejectCounter:
         self._pub.publish(msg)
 
 
-def run(node_factory, name: str, args=None, drain_on_signal: bool = False) -> int:
+def run(node_factory, name: str, args=None) -> int:
     """Init, construct, spin and shut down one node; return its exit code (module doc)."""
-    stop = []
-    if drain_on_signal:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda signum, _frame: stop.append(signum))
-    else:
-        rclpy.init(args=args)
+    rclpy.init(args=args)
     try:
         node = node_factory()
     except (ParameterError, ValueError) as exc:
@@ -73,8 +61,6 @@ def run(node_factory, name: str, args=None, drain_on_signal: bool = False) -> in
     try:
         while rclpy.ok(context=node.context) and not getattr(node, 'done', False):
             executor.spin_once(timeout_sec=0.1)
-            if stop and not getattr(node, 'stopping', False):
-                node.request_stop()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
