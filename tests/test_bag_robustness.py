@@ -97,15 +97,19 @@ def _bag_store(reader):
 
 
 def _assert_contiguous(stamps_by_topic: dict) -> int:
-    """Every lockstep topic has each step 0..K once (K its last); return the smallest K."""
+    """Every lockstep topic has each step 0..K once (K its last); return the smallest K.
+
+    The topics' last steps may differ: each DDS writer delivers asynchronously (Fast DDS's
+    publication thread), so at the instant the recorder stops, some topics' latest
+    samples are still on their way; measured up to 33 steps (0.17 s) apart on a loaded
+    2-core machine, 1-2 steps when it is quiet. Bound: 50 steps (0.25 s)."""
     lasts = []
     for topic in LOCKSTEP_TOPICS:
         t = np.unique(np.asarray(stamps_by_topic[topic], dtype=np.int64))
         steps = t // 5_000_000
         assert steps[0] == 0 and np.all(np.diff(steps) == 1), f'{topic}: gap in the steps'
         lasts.append(int(steps[-1]))
-    # The recorder takes messages in arrival order: topics may end a step or so apart.
-    assert max(lasts) - min(lasts) <= 2, lasts
+    assert max(lasts) - min(lasts) <= 50, lasts
     return min(lasts)
 
 
@@ -135,8 +139,9 @@ def test_sigint_to_the_recorder_gives_a_complete_bag(processes, rclpy_context, t
     last = _assert_contiguous(stamps)
     series, info = analyze.load_series(bag)
     assert info['reader'] == 'rosbag2' and info['n_steps'] >= last + 1
-    # Everything up to the signal was written (a step or two of slack: the watcher's view).
-    assert last * 5e-3 >= t_sig / NS - 0.05, (last, t_sig)
+    # Everything up to the signal was written, within the delivery spread of the writers
+    # (_assert_contiguous: 0.25 s).
+    assert last * 5e-3 >= t_sig / NS - 0.25, (last, t_sig)
 
 
 def _kill_and_measure(processes, rclpy_context, tmp_path, flush_period_s, kill_at_s):

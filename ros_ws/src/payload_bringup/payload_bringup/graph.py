@@ -187,12 +187,20 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
         bar.close()
         code, reason = EXIT_INTERRUPTED, 'interrupted (Ctrl-C)'
     finally:
-        exit_codes = group.stop_all(last=('recorder',))
+        exit_codes = group.stop_all(timeout_s=10.0, last=('recorder',))
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     bad = {k: v for k, v in exit_codes.items() if v not in (0, None)}
-    if code == EXIT_OK and bad:
-        code, reason = EXIT_FLIGHT_FAILED, f'processes exited with errors: {bad}'
+    # A node that had to be killed at the end (it did not stop on SIGINT within the
+    # timeout: negative code) does not undo a flight that finished: warn. A node that
+    # failed by itself (positive code) does.
+    killed = {k: v for k, v in bad.items() if v < 0}
+    if killed:
+        print(f'fly: warning: did not stop on SIGINT and were killed: {killed}',
+              file=sys.stderr)
+    failed = {k: v for k, v in bad.items() if v > 0}
+    if code == EXIT_OK and failed:
+        code, reason = EXIT_FLIGHT_FAILED, f'processes exited with errors: {failed}'
     if reason:
         print(f'fly: {reason}', file=sys.stderr)
     return code

@@ -100,6 +100,21 @@ class RecorderNode(Node):
         self._subs[name] = self.create_subscription(
             cls, name, lambda data, c=conn, n=name: self._on_message(c, n, data), qos, raw=True)
 
+    def poll(self) -> None:
+        """Take every message already delivered to every subscription, in one batch per
+        subscription (one executor callback per message is too slow for ~6000 messages/s
+        spread over 30 topics: some topics fell seconds behind)."""
+        for name, sub in self._subs.items():
+            if sub is None:
+                continue
+            conn = self._connections[name]
+            for _ in range(10000):
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                if taken is None:
+                    break
+                self._on_message(conn, name, taken[0])
+
     def _on_message(self, conn, name: str, data: bytes) -> None:
         self._writer.write(conn, self.get_clock().now().nanoseconds, data)
         self.count += 1
@@ -144,4 +159,4 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run(RecorderNode, 'recorder', args))
+    raise SystemExit(run(RecorderNode, 'recorder', args, fair=True))
