@@ -98,22 +98,20 @@ class RecorderNode(Node):
         qos = LATCHED_QOS if name == '/tf_static' else RECORD_QOS
         self._connections[name] = conn
         self._subs[name] = self.create_subscription(
-            cls, name, lambda data, c=conn, n=name: self._on_message(c, n, data), qos, raw=True)
+            cls, name, lambda data, c=conn, n=name: self._on_batch(c, n, data), qos, raw=True)
 
-    def poll(self) -> None:
-        """Take every message already delivered to every subscription, in one batch per
-        subscription (one executor callback per message is too slow for ~6000 messages/s
-        spread over 30 topics: some topics fell seconds behind)."""
-        for name, sub in self._subs.items():
-            if sub is None:
-                continue
-            conn = self._connections[name]
-            for _ in range(10000):
-                with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, True)
-                if taken is None:
-                    break
-                self._on_message(conn, name, taken[0])
+    def _on_batch(self, conn, name: str, data: bytes) -> None:
+        """One executor callback, then every further message already delivered to the
+        same subscription, taken directly: one executor dispatch per message was too slow
+        for ~6000 messages/s over 30 topics (some topics fell behind)."""
+        self._on_message(conn, name, data)
+        sub = self._subs[name]
+        for _ in range(10000):
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, True)
+            if taken is None:
+                break
+            self._on_message(conn, name, taken[0])
 
     def _on_message(self, conn, name: str, data: bytes) -> None:
         self._writer.write(conn, self.get_clock().now().nanoseconds, data)
@@ -159,4 +157,4 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run(RecorderNode, 'recorder', args, fair=True))
+    raise SystemExit(run(RecorderNode, 'recorder', args))

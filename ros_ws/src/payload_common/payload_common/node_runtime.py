@@ -8,17 +8,12 @@ it). Nodes call :func:`run` from their ``main``:
 - it is spun by rclpy's EventsExecutor (C++ event queue, much cheaper per message than the
   SingleThreadedExecutor) in a ``spin_once`` loop (its ``spin()`` busy-waits in rclpy
   7.1.6), until shutdown or until the node's ``done`` attribute becomes true;
-- ``fair=True`` (the recorder) uses the SingleThreadedExecutor instead: it serves every
-  ready subscription in each wait, where the EventsExecutor was seen to leave some of the
-  recorder's 30 subscriptions seconds behind the others under load;
-- a node with a ``poll()`` method (the recorder) has it called after every ``spin_once``
-  (with a 10 ms wait), to take messages in batches itself;
 - SIGINT/SIGTERM (ExternalShutdownException in Jazzy) and KeyboardInterrupt end it cleanly;
   the exit code is the node's ``exit_code`` attribute (0 by default).
 """
 from payload_msgs.msg import RejectCount
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -52,7 +47,7 @@ class RejectCounter:
         self._pub.publish(msg)
 
 
-def run(node_factory, name: str, args=None, fair: bool = False) -> int:
+def run(node_factory, name: str, args=None) -> int:
     """Init, construct, spin and shut down one node; return its exit code (module doc)."""
     rclpy.init(args=args)
     try:
@@ -61,14 +56,11 @@ def run(node_factory, name: str, args=None, fair: bool = False) -> int:
         rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
         rclpy.try_shutdown()
         return 2
-    executor = (SingleThreadedExecutor if fair else EventsExecutor)(context=node.context)
+    executor = EventsExecutor(context=node.context)
     executor.add_node(node)
     try:
-        poll = getattr(node, 'poll', None)
         while rclpy.ok(context=node.context) and not getattr(node, 'done', False):
-            executor.spin_once(timeout_sec=0.01 if poll else 0.1)
-            if poll is not None:
-                poll()
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
