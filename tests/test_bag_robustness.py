@@ -27,7 +27,7 @@ LOCKSTEP_TOPICS = ['/clock', '/payload/state', '/sim/payload/odom', '/payload/re
 
 
 class _ClockWatch:
-    """Follows /clock (the simulator publishes it once per step, after the step's inputs)."""
+    """Follows /clock (published once per step here: sim.clock_period_steps = 1)."""
 
     def __init__(self, context):
         import rclpy
@@ -72,7 +72,10 @@ class _ClockWatch:
 
 def _fly_with_recorder(processes, tmp_path, flush_period_s=None):
     """Recorder (optional flush period) + the graph of ./fly, 60 s of the paper scenario."""
-    flat = params.load_files([fly.default_params_file()], {'duration_s': 60.0, 'seed': 0})
+    # /clock every step: it is how these tests follow the simulator (_ClockWatch), and the
+    # contiguity checks then cover /clock like every other lockstep topic.
+    flat = params.load_files([fly.default_params_file()], {'duration_s': 60.0, 'seed': 0,
+                                                           'sim.clock_period_steps': 1})
     params_file = graph.write_params_file(flat, tmp_path / 'params.yaml')
     bag = tmp_path / 'bag'
     over = {'use_sim_time': True, 'bag_path': str(bag), 'topics': graph.contract_topics()}
@@ -207,7 +210,7 @@ def test_sigkill_loss_by_flush_period(processes, rclpy_context, tmp_path, flush_
     assert 0.0 <= result['loss_sim_s'] < bound, result
 
 
-def test_flush_period_must_be_positive(node_env):
+def test_flush_period_must_be_in_range(node_env):
     import subprocess
     from payload_bringup.processes import resolve_executable
     bag = pathlib.Path(node_env['ROS_LOG_DIR']).parent / 'never'
@@ -215,5 +218,5 @@ def test_flush_period_must_be_positive(node_env):
                            *ros_args(overrides={'bag_path': str(bag), 'flush_period_s': 0.0})],
                           env=node_env, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2, proc.stdout + proc.stderr
-    assert 'flush_period_s must be positive' in proc.stdout + proc.stderr
+    assert 'flush_period_s must be in (0, 10] s' in proc.stdout + proc.stderr
     assert not bag.exists()

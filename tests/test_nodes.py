@@ -24,6 +24,11 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph]
      ["'payload.mass'", '[1e-06, inf]']),
     ('payload_sim', 'payload_sim_node', {'drones.mass': [1.0, 1.0]},
      ["'drones.mass' must have 4 elements"]),
+    ('payload_sim', 'payload_sim_node', {'sim.clock_period_steps': 0},
+     ["'sim.clock_period_steps'", '[1, 10000]']),
+    ('payload_bringup', 'recorder_node', {'bag_path': '/tmp/never_written_bag',
+                                          'poll_period_s': 0.0},
+     ['poll_period_s must be in (0, 10] s']),
 ])
 def test_invalid_parameter_stops_the_node(node_env, package, exe, args, expected):
     proc = subprocess.run([str(resolve_executable(package, exe, node_env)),
@@ -33,6 +38,36 @@ def test_invalid_parameter_stops_the_node(node_env, package, exe, args, expected
     text = proc.stdout + proc.stderr
     for piece in expected:
         assert piece in text, text
+
+
+def test_invalid_scheduling_policy_stops_the_node(node_env):
+    env = {**node_env, 'PAYLOAD_SCHED_POLICY': 'fifo'}
+    proc = subprocess.run([str(resolve_executable('drone_agent', 'drone_agent_node', env))],
+                          env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert 'PAYLOAD_SCHED_POLICY' in proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize('value,policy', [('batch', 'SCHED_BATCH'), ('other', 'SCHED_OTHER'),
+                                          ('', 'SCHED_OTHER')])
+def test_scheduling_policy_reaches_the_threads_rclpy_starts(node_env, value, policy):
+    """node_runtime applies PAYLOAD_SCHED_POLICY before rclpy.init, so the DDS threads
+    inherit it (every thread of the process is checked)."""
+    import os
+    import sys
+    code = ('import os, rclpy\n'
+            'from payload_common.node_runtime import apply_sched_policy, SCHED_POLICY_ENV\n'
+            'apply_sched_policy(os.environ.get(SCHED_POLICY_ENV))\n'
+            'rclpy.init(); node = rclpy.create_node("policy_probe")\n'
+            'tids = [int(t) for t in os.listdir("/proc/self/task")]\n'
+            'print(len(tids), sorted({os.sched_getscheduler(t) for t in tids}))\n'
+            'node.destroy_node(); rclpy.shutdown()\n')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          env={**node_env, 'PAYLOAD_SCHED_POLICY': value}, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    n_threads, policies = proc.stdout.split(maxsplit=1)
+    assert int(n_threads) > 3  # rclpy and Fast DDS threads exist
+    assert policies.strip() == str([getattr(os, policy)]), proc.stdout
 
 
 class _Probe:

@@ -262,7 +262,8 @@ class _Player:
         """Lockstep: publish step k's inputs, wait for all of step k's outputs, go on."""
         played = 0
         for ns in rec.steps[:n_steps]:
-            if not all(ns in rec.raw[t] for t in self.pubs) or \
+            # /clock is sent every sim.clock_period_steps steps only; the others every step.
+            if not all(ns in rec.raw[t] for t in self.pubs if t != '/clock') or \
                     not all(ns in rec.raw[t] for t in self.got):
                 break
             # As the simulator does: a step whose outputs do not come is re-requested (the
@@ -271,7 +272,8 @@ class _Player:
             ok = False
             while not ok and time.monotonic() < deadline:
                 for topic, pub in self.pubs.items():
-                    pub.publish(rec.raw[topic][ns])
+                    if ns in rec.raw[topic]:
+                        pub.publish(rec.raw[topic][ns])
                 ok = self.spin_until(lambda: all(ns in g for g in self.got.values()), 1.0)
             assert ok, f'no output for step {ns * 1e-9:.3f} s within {timeout_s} s'
             played += 1

@@ -89,6 +89,8 @@
       substeps: 1
       # wall time to wait for the four commands of a step before reporting a timeout [s]; range [0.01, inf]; read by sim
       command_timeout_s: 2.0
+      # publish /clock every this many steps (and at the last step); 10 is 20 Hz of sim time at 200 Hz. Lockstep nodes use the stamps of their inputs, so only ROS time (logs, stamps of side topics, bag times) moves in these increments [steps]; range [1, 10000]; read by sim
+      clock_period_steps: 10
       # consecutive timeouts after which the simulator gives up and finishes with an error [-]; range [1, inf]; read by sim
       max_timeouts: 3
     gains:

@@ -116,6 +116,9 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     params_file = write_params_file(flat, run_dir / 'params.yaml')
     domain = pick_domain_id()
     env = ros_env(domain, log_dir or run_dir / 'ros_log')
+    # SCHED_BATCH for every node (payload_common.node_runtime): fewer context switches per
+    # lockstep step; PAYLOAD_SCHED_POLICY=other in the caller's environment turns it off.
+    env.setdefault('PAYLOAD_SCHED_POLICY', 'batch')
     group = ProcessGroup(env=env, log_dir=run_dir / 'logs')
     print(f'fly: graph on ROS_DOMAIN_ID={domain} (loopback), bag {bag}, logs {run_dir}',
           file=sys.stderr)
@@ -139,14 +142,14 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
             msg = status['msg']
             if msg is not None:
                 t_sim = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-                if first is None:
-                    first = (time.monotonic(), t_sim)
+                if first is None:  # rates are measured from the first status seen
+                    first = (time.monotonic(), t_sim, msg.step)
                     cpu0 = group.cpu_seconds()
                     bar.start = first[0]
                 bar.update(t_sim)
                 if msg.finished:
                     cpu = group.cpu_seconds()
-                    per_step = {k: round((v - cpu0[k]) / max(msg.step, 1) * 1e3, 3)
+                    per_step = {k: round((v - cpu0[k]) / max(msg.step - first[2], 1) * 1e3, 3)
                                 for k, v in cpu.items() if v is not None and cpu0.get(k)}
                     wall = time.monotonic() - first[0]
                     print(f'fly: graph flew {t_sim - first[1]:.2f} s of sim time in '

@@ -2,8 +2,17 @@
 
 Subscribes with ``raw=True`` (the serialized CDR bytes go to the bag untouched) to a fixed
 list of topics (the graph's contract, so nothing is missed at start-up) and, when
-``discover`` is true, to every other topic that appears. Bag timestamps are the node's clock,
-i.e. sim time with ``use_sim_time``.
+``discover`` is true, to every other topic that appears. Bag timestamps are the node's clock
+when the message is taken, i.e. sim time with ``use_sim_time``.
+
+Polling, not one callback per message: the subscriptions belong to a second node that no
+executor spins, and a steady timer takes everything queued on every subscription every
+``poll_period_s`` of wall time (default 0.05 s). DDS still receives each message as it is
+sent (into the reader's history, RELIABLE KEEP_LAST 1000: 5 s at 200 Hz), but the recorder's
+main thread wakes 20 times a second instead of ~25 times per lockstep step, so it no longer
+takes the cores from the lockstep nodes (docs/results.md). The price: bag timestamps come
+in batches (every message taken in one poll has about the same sim time; analysis uses the
+header stamps), and a SIGKILL loses up to ``poll_period_s`` more.
 
 Durability of the bag: the MCAP chunk is closed and the file flushed every
 ``flush_period_s`` of wall time (its own steady timer), so a SIGKILL loses about that much
@@ -19,7 +28,7 @@ publishes its name once on ``/recorder/ready`` (std_msgs/String, TRANSIENT_LOCAL
 simulator waits for ``sim.wait_extra_subscribers`` such messages before step 0.
 
 Parameters: bag_path (string, required), topics (string array, 'name:pkg/msg/Type'),
-discover (bool), flush_period_s, drain_s, stop_on_finish.
+discover (bool), poll_period_s, flush_period_s, drain_s, stop_on_finish.
 QoS: RELIABLE, KEEP_LAST 1000 (TRANSIENT_LOCAL for /tf_static).
 """
 import importlib
@@ -27,6 +36,7 @@ import pathlib
 import signal
 import time
 
+import rclpy
 from payload_bringup import bagio
 from payload_common.node_runtime import run
 from rclpy.clock import Clock, ClockType
@@ -59,8 +69,11 @@ class RecorderNode(Node):
         self._flush_period_s = self.declare_parameter('flush_period_s', 0.1).value
         self._drain_s = self.declare_parameter('drain_s', 1.0).value
         self._stop_on_finish = self.declare_parameter('stop_on_finish', True).value
-        if not self._flush_period_s > 0.0:
-            raise ValueError(f'flush_period_s must be positive, got {self._flush_period_s}')
+        self._poll_period_s = self.declare_parameter('poll_period_s', 0.05).value
+        for pname, value in (('flush_period_s', self._flush_period_s),
+                             ('poll_period_s', self._poll_period_s)):
+            if not 0.0 < value <= 10.0:
+                raise ValueError(f'{pname} must be in (0, 10] s, got {value}')
         if not bag_path:
             raise ValueError('parameter bag_path is required (a directory that does not exist)')
         if pathlib.Path(bag_path).exists():
@@ -70,6 +83,9 @@ class RecorderNode(Node):
         self._writer.open()
         self._connections = {}
         self._subs = {}
+        self._polled = []   # (subscription, connection, topic), taken by _poll
+        self._sub_node = rclpy.create_node('recorder_subscriptions', context=self.context,
+                                           namespace=self.get_namespace())
         self._required = []
         self._ready_sent = False
         self._pub_ready = self.create_publisher(String, '/recorder/ready', LATCHED_QOS)
@@ -84,6 +100,7 @@ class RecorderNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.2, self._on_timer, clock=steady)
         self.create_timer(self._flush_period_s, self.flush, clock=steady)
+        self.create_timer(self._poll_period_s, self._poll, clock=steady)
 
     def _add_topic(self, name: str, type_name: str) -> None:
         if name in self._subs:
@@ -97,21 +114,20 @@ class RecorderNode(Node):
             return
         qos = LATCHED_QOS if name == '/tf_static' else RECORD_QOS
         self._connections[name] = conn
-        self._subs[name] = self.create_subscription(
-            cls, name, lambda data, c=conn, n=name: self._on_batch(c, n, data), qos, raw=True)
+        # The callback is never called: no executor spins _sub_node (module doc).
+        sub = self._sub_node.create_subscription(cls, name, lambda _data: None, qos, raw=True)
+        self._subs[name] = sub
+        self._polled.append((sub, conn, name))
 
-    def _on_batch(self, conn, name: str, data: bytes) -> None:
-        """One executor callback, then every further message already delivered to the
-        same subscription, taken directly: one executor dispatch per message was too slow
-        for ~6000 messages/s over 30 topics (some topics fell behind)."""
-        self._on_message(conn, name, data)
-        sub = self._subs[name]
-        for _ in range(10000):
+    def _poll(self) -> None:
+        """Take every message queued on every subscription (module doc)."""
+        for sub, conn, name in self._polled:
             with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, True)
-            if taken is None:
-                break
-            self._on_message(conn, name, taken[0])
+                while True:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    self._on_message(conn, name, taken[0])
 
     def _on_message(self, conn, name: str, data: bytes) -> None:
         self._writer.write(conn, self.get_clock().now().nanoseconds, data)
@@ -152,6 +168,10 @@ class RecorderNode(Node):
         if self._writer is not None:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            try:
+                self._poll()  # what arrived since the last poll
+            except Exception as exc:  # noqa: BLE001 - a context shut down by the signal
+                self.get_logger().warning(f'last poll before closing the bag failed: {exc}')
             self._writer.close()
             self._writer = None
 

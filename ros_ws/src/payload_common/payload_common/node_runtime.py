@@ -10,7 +10,21 @@ it). Nodes call :func:`run` from their ``main``:
   7.1.6), until shutdown or until the node's ``done`` attribute becomes true;
 - SIGINT/SIGTERM (ExternalShutdownException in Jazzy) and KeyboardInterrupt end it cleanly;
   the exit code is the node's ``exit_code`` attribute (0 by default).
+
+Environment (process-level settings, so not ROS parameters):
+
+- ``PAYLOAD_SCHED_POLICY=batch`` runs the process (and every DDS thread it starts) under
+  Linux ``SCHED_BATCH``: no wake-up preemption. In lockstep a publisher hands work to
+  several receivers at once; with the default policy each woken receiver preempts the
+  publisher in the middle of its burst of messages, so a step costs extra context switches.
+  ``./fly`` sets it for every node it starts (about a quarter less CPU per step, see
+  docs/results.md). Any user may select it (no privilege); ``other`` or unset leaves the
+  default policy. Any other value is an error (exit code 2).
+- ``PAYLOAD_PROFILE_DIR=DIR`` writes a cProfile of the spin loop to
+  ``DIR/<node>-<pid>.prof`` at exit (a debugging aid; read it with ``python -m pstats``).
 """
+import os
+
 from payload_msgs.msg import RejectCount
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -47,8 +61,50 @@ class RejectCounter:
         self._pub.publish(msg)
 
 
+SCHED_POLICY_ENV = 'PAYLOAD_SCHED_POLICY'
+
+
+def apply_sched_policy(value: str | None) -> str:
+    """Apply ``PAYLOAD_SCHED_POLICY`` (module doc) to every thread of the process, before
+    rclpy starts its own (they inherit it); return the policy in effect."""
+    value = (value or 'other').strip().lower()
+    if value == 'other':
+        return value
+    if value != 'batch':
+        raise ValueError(f'{SCHED_POLICY_ENV}={value!r}: expected "batch" or "other"')
+    if not hasattr(os, 'SCHED_BATCH'):
+        return 'other'  # not Linux: nothing to do
+    # Every thread that exists already (numpy's BLAS pool, ...); threads started later
+    # (rclpy, Fast DDS) inherit the policy of the thread that starts them.
+    tids = [int(t) for t in os.listdir('/proc/self/task')] if os.path.isdir(
+        '/proc/self/task') else [0]
+    for tid in tids:
+        try:
+            os.sched_setscheduler(tid, os.SCHED_BATCH, os.sched_param(0))
+        except ProcessLookupError:
+            pass  # a thread that ended meanwhile
+    return value
+
+
+def _profiler(name: str):
+    """A running cProfile when ``PAYLOAD_PROFILE_DIR`` is set (module doc), else None."""
+    out = os.environ.get('PAYLOAD_PROFILE_DIR')
+    if not out:
+        return None
+    import cProfile
+    profile = cProfile.Profile()
+    profile.path = os.path.join(out, f'{name}-{os.getpid()}.prof')
+    profile.enable()
+    return profile
+
+
 def run(node_factory, name: str, args=None) -> int:
     """Init, construct, spin and shut down one node; return its exit code (module doc)."""
+    try:
+        apply_sched_policy(os.environ.get(SCHED_POLICY_ENV))
+    except ValueError as exc:
+        rclpy.logging.get_logger(name).fatal(f'invalid environment: {exc}')
+        return 2
     rclpy.init(args=args)
     try:
         node = node_factory()
@@ -58,12 +114,16 @@ def run(node_factory, name: str, args=None) -> int:
         return 2
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
+    profile = _profiler(name)
     try:
         while rclpy.ok(context=node.context) and not getattr(node, 'done', False):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if profile is not None:
+            profile.disable()
+            profile.dump_stats(profile.path)
         code = int(getattr(node, 'exit_code', 0) or 0)
         if hasattr(node, 'close'):
             node.close()

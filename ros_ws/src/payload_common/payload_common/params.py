@@ -278,6 +278,10 @@ SCHEMA_LIST = [
               roles=(SIM,)),
     ParamSpec('sim.command_timeout_s', 2.0, 'wall time to wait for the four commands of a '
               'step before reporting a timeout [s]', 0.01, None, roles=(SIM,)),
+    ParamSpec('sim.clock_period_steps', 10, 'publish /clock every this many steps (and at the '
+              'last step); 10 is 20 Hz of sim time at 200 Hz. Lockstep nodes use the stamps '
+              'of their inputs, so only ROS time (logs, stamps of side topics, bag times) '
+              'moves in these increments [steps]', 1, 10000, roles=(SIM,)),
     ParamSpec('sim.max_timeouts', 3, 'consecutive timeouts after which the simulator gives '
               'up and finishes with an error [-]', 1, None, roles=(SIM,)),
 ] + _gains('paper', False) + _gains('tracking', True)

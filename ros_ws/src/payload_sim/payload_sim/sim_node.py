@@ -14,7 +14,8 @@ and ``sim.wait_extra_subscribers`` recorders have said on ``/recorder/ready`` th
 topics are matched (so the bag misses no step).
 
 Publishes (node_runtime.LOCKSTEP_QOS: RELIABLE, KEEP_LAST 1000, unless stated):
-    /clock                         rosgraph_msgs/Clock
+    /clock                         rosgraph_msgs/Clock, every sim.clock_period_steps steps
+                                   (default 10) and at the last step
     /payload/state                 payload_msgs/PayloadState (the payload's sensor module)
     /drone_<i>/relative_measurement payload_msgs/RelativeMeasurement (noisy, world_ned)
     /drone_<i>/imu                 sensor_msgs/Imu (drone attitude, body rates; FRD)
@@ -80,6 +81,7 @@ class PayloadSimNode(Node):
         self._cfg = simulator.build(flat)
         self._run = simulator.start(self._cfg)
         self._timeout_s = flat['sim.command_timeout_s']
+        self._clock_period = flat['sim.clock_period_steps']
         self._max_timeouts = flat['sim.max_timeouts']
         self._sync = lockstep.StepCollector(range(1, N_DRONES + 1))
         self._started = False
@@ -170,7 +172,9 @@ class PayloadSimNode(Node):
             pub_i.publish(m)
         self._pub_state.publish(state)
         self._published_at = time.monotonic()
-        self._pub_clock.publish(clock)
+        k = self._run.k
+        if k % self._clock_period == 0 or k >= self._cfg.n_steps:
+            self._pub_clock.publish(clock)
         self._pub_odom.publish(odom)
         for pub_o, o in zip(self._pub_drone_odom, drone_odoms):
             pub_o.publish(o)
