@@ -16,7 +16,9 @@ Publishes:
 Parameters: drone_index (1..4) and the ``agent`` role of payload_common.params.
 
 Lockstep: step k is computed once the four inputs stamped k are there; a repeat of the last
-step's inputs re-publishes the cached command (the simulator's re-request).
+step's inputs re-publishes the cached command (the simulator's re-request). Each input is
+decoded and checked when it arrives; a bad one is rejected then and never stored, so the
+step waits for a good copy (the simulator's re-request sends one).
 Messages travel as serialized CDR (raw subscriptions, payload_common.wire) for speed; the
 types on the wire are the ones listed above.
 """
@@ -69,23 +71,30 @@ class DroneAgentNode(Node):
                 LOCKSTEP_QOS, raw=True)
 
     def _on_input(self, slot: str, codec: wire.Codec, data: bytes) -> None:
+        """Decode and check one input as it arrives (the simulator's three come before the
+        set-point, so only the set-point's share of the work is left on the critical path);
+        compute the step when its last input is in."""
         try:
             msg = codec.decode(data)
-        except wire.WireError as exc:
+            fields = slot_fields(slot, msg, self._index)
+        except (wire.WireError, cv.BadMessage) as exc:
             self._reject(slot, str(exc))
             return
-        status, inputs = self._sync.add(slot, wire.stamp_ns(msg), msg)
+        status, inputs = self._sync.add(slot, wire.stamp_ns(msg), (msg, fields))
         if status == lockstep.DUPLICATE and self._last_cmd is not None:
             self._pub_cmd.publish(self._last_cmd)
         if inputs is None:
             return
         try:
-            core_inputs = to_inputs(inputs, self._index)
-            self._state, out = core.step(self._cfg, self._state, core_inputs, self._dt)
+            merged = {}
+            for _msg, part in inputs.values():
+                merged.update(part)
+            self._state, out = core.step(self._cfg, self._state, core.AgentInputs(**merged),
+                                         self._dt)
         except ValueError as exc:
             self._reject(slot, str(exc))
             return
-        pay = inputs['payload']
+        pay = inputs['payload'][0]
         self._last_cmd = wire.DRONE_COMMAND.encode({
             'sec': pay['sec'], 'nanosec': pay['nanosec'], 'frame_id': self._frame,
             'step': pay['step'], 'drone_index': self._index, 'thrust': out.thrust,
@@ -95,28 +104,47 @@ class DroneAgentNode(Node):
         self._pub_cmd.publish(self._last_cmd)
 
 
+def slot_fields(slot: str, msg: dict, index: int) -> dict:
+    """One decoded input message -> its share of the core's :class:`AgentInputs` fields.
+
+    Raises BadMessage (non-finite or non-unit values, a message for another drone).
+    """
+    fa = cv.finite_array
+    if slot == 'payload':
+        return {'R_world_payload': so3.quat_to_rot(fa(msg['orientation'],
+                                                      'payload orientation', True)),
+                'omega_payload_frd': fa(msg['angular_velocity_body'], 'angular_velocity'),
+                'domega_payload_frd': fa(msg['angular_acceleration_body'],
+                                         'angular_acceleration')}
+    if slot == 'imu':
+        return {'R_world_drone': so3.quat_to_rot(fa(msg['orientation'], 'imu orientation',
+                                                    True)),
+                'omega_drone_frd': fa(msg['angular_velocity'], 'imu angular_velocity')}
+    if msg['drone_index'] != index:
+        raise cv.BadMessage(f'{slot} message for drone {msg["drone_index"]} on the topics '
+                            f'of drone {index}')
+    if slot == 'relative':
+        return {'rel_pos_world': fa(msg['relative_position_world'], 'relative_position'),
+                'rel_acc_world': fa(msg['relative_acceleration_world'],
+                                    'relative_acceleration')}
+    if slot == 'setpoint':
+        return {'q_des_world': fa(msg['q_des_world'], 'q_des'),
+                'dq_des_world': fa(msg['dq_des_world'], 'dq_des'),
+                'force_des': cv.finite_float(msg['force_des'], 'force_des')}
+    raise KeyError(f'unknown input slot {slot!r}')
+
+
 def to_inputs(msgs: dict, index: int) -> core.AgentInputs:
-    """The four decoded messages of one step -> the core's inputs.
+    """The four decoded messages of one step -> the core's inputs (what the node computes
+    from :func:`slot_fields` as the messages arrive).
 
     Raises BadMessage (non-finite or non-unit values, wrong drone) or ValueError (the core's
     own checks, e.g. a negative force).
     """
-    pay, rel, imu, sp = msgs['payload'], msgs['relative'], msgs['imu'], msgs['setpoint']
-    if rel['drone_index'] != index or sp['drone_index'] != index:
-        raise cv.BadMessage(f'message for drone {rel["drone_index"]}/{sp["drone_index"]} on '
-                            f'the topics of drone {index}')
-    fa = cv.finite_array
-    return core.AgentInputs(
-        rel_pos_world=fa(rel['relative_position_world'], 'relative_position'),
-        rel_acc_world=fa(rel['relative_acceleration_world'], 'relative_acceleration'),
-        R_world_payload=so3.quat_to_rot(fa(pay['orientation'], 'payload orientation', True)),
-        omega_payload_frd=fa(pay['angular_velocity_body'], 'angular_velocity'),
-        domega_payload_frd=fa(pay['angular_acceleration_body'], 'angular_acceleration'),
-        R_world_drone=so3.quat_to_rot(fa(imu['orientation'], 'imu orientation', True)),
-        omega_drone_frd=fa(imu['angular_velocity'], 'imu angular_velocity'),
-        q_des_world=fa(sp['q_des_world'], 'q_des'),
-        dq_des_world=fa(sp['dq_des_world'], 'dq_des'),
-        force_des=cv.finite_float(sp['force_des'], 'force_des'))
+    merged = {}
+    for slot in SLOTS:
+        merged.update(slot_fields(slot, msgs[slot], index))
+    return core.AgentInputs(**merged)
 
 
 def main(args=None) -> None:

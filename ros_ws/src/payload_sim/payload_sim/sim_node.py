@@ -90,6 +90,7 @@ class PayloadSimNode(Node):
         self._finished_at = 0.0
         self._exit_code = 0
         self._step_msgs = []
+        self._truth_msgs = None
         self._published_at = 0.0
         self._timeouts = 0
         self._consecutive = 0
@@ -157,7 +158,8 @@ class PayloadSimNode(Node):
     # -- lockstep ---------------------------------------------------------------------------
     def _publish_step(self) -> None:
         """Measure step k (draws its noise once) and publish; cache for re-requests."""
-        self._step_msgs = step_messages(self._cfg, self._run)
+        self._step_msgs = lockstep_messages(self._cfg, self._run)
+        self._truth_msgs = None
         self._send_step()
         if self._run.k % STATUS_EVERY == 0:
             self._publish_status('')
@@ -165,8 +167,10 @@ class PayloadSimNode(Node):
             self._finish('duration reached', 0)
 
     def _send_step(self) -> None:
-        """Lockstep inputs first (the critical path), then clock and ground truth."""
-        clock, state, rels, imus, odom, drone_odoms = self._step_msgs
+        """Lockstep inputs first (the critical path), then clock and ground truth: the
+        odometries are computed and encoded only after the inputs are out, while the
+        controller and the agents work."""
+        clock, state, rels, imus = self._step_msgs
         for pub_r, r, pub_i, m in zip(self._pub_rel, rels, self._pub_imu, imus):
             pub_r.publish(r)
             pub_i.publish(m)
@@ -175,6 +179,9 @@ class PayloadSimNode(Node):
         k = self._run.k
         if k % self._clock_period == 0 or k >= self._cfg.n_steps:
             self._pub_clock.publish(clock)
+        if self._truth_msgs is None:
+            self._truth_msgs = truth_messages(self._cfg, self._run)
+        odom, drone_odoms = self._truth_msgs
         self._pub_odom.publish(odom)
         for pub_o, o in zip(self._pub_drone_odom, drone_odoms):
             pub_o.publish(o)
@@ -278,20 +285,18 @@ def _odom(stamp: dict, child: str, pos, quat, vel_world, omega_body, r_world_bod
                                  'linear': r_world_body.T @ vel_world, 'angular': omega_body})
 
 
-def step_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
-    """Every message of step ``run.k`` as CDR bytes: clock, payload state, relative, imu,
-    odometries (see the module doc for topics and frames)."""
+def lockstep_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
+    """The lockstep inputs of step ``run.k`` as CDR bytes: clock, payload state, relative
+    measurements, imus (see the module doc for topics and frames). Draws the step's noise."""
     meas = simulator.measure(cfg, run)
-    kin = simulator.truth(cfg, run)
     stamp = wire.stamp_fields(run.t_ns(cfg))
-    st = run.state
     p = meas.payload
     state = wire.PAYLOAD_STATE.encode({
         **stamp, 'frame_id': frames.WORLD_NED, 'step': run.k, 'position': p.pos_world,
         'orientation': p.quat_world_payload, 'velocity_world': p.vel_world,
         'acceleration_world': p.acc_world, 'angular_velocity_body': p.omega_body,
         'angular_acceleration_body': p.domega_body})
-    rels, imus, drone_odoms = [], [], []
+    rels, imus = [], []
     for i in range(N_DRONES):
         rels.append(wire.RELATIVE_MEASUREMENT.encode({
             **stamp, 'frame_id': frames.WORLD_NED, 'step': run.k, 'drone_index': i + 1,
@@ -302,12 +307,21 @@ def step_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
             'orientation': meas.drones.quat_world_drone[i],
             'angular_velocity': meas.drones.omega_body[i],
             'linear_acceleration_covariance': NO_LINEAR_ACCELERATION}))
-        drone_odoms.append(_odom(stamp, frames.drone_frame(i + 1), kin.pos_world[i],
-                                 so3.rot_to_quat(st.R_world_drone[i]), kin.vel_world[i],
-                                 st.omega_drone[i], st.R_world_drone[i]))
+    return wire.CLOCK.encode(stamp), state, rels, imus
+
+
+def truth_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
+    """The ground truth of step ``run.k`` as CDR bytes: payload and drone odometries (no
+    noise drawn: the order relative to :func:`lockstep_messages` does not matter)."""
+    kin = simulator.truth(cfg, run)
+    stamp = wire.stamp_fields(run.t_ns(cfg))
+    st = run.state
+    drone_odoms = [_odom(stamp, frames.drone_frame(i + 1), kin.pos_world[i],
+                         so3.rot_to_quat(st.R_world_drone[i]), kin.vel_world[i],
+                         st.omega_drone[i], st.R_world_drone[i]) for i in range(N_DRONES)]
     odom = _odom(stamp, frames.PAYLOAD_FRD, st.pos_world, so3.rot_to_quat(st.R_world_payload),
                  st.vel_world, st.omega_payload, st.R_world_payload)
-    return wire.CLOCK.encode(stamp), state, rels, imus, odom, drone_odoms
+    return odom, drone_odoms
 
 
 def main(args=None) -> None:
