@@ -16,8 +16,9 @@ header stamps), and a SIGKILL loses up to ``poll_period_s`` more.
 
 Durability of the bag: the MCAP chunk is closed and the file flushed every
 ``flush_period_s`` of wall time (its own steady timer), so a SIGKILL loses about that much
-wall time of messages (times the real-time factor in sim time; 0.1 s lost 0.015-0.135 s of
-sim time, tests/test_bag_robustness.py and bags/README.md); SIGINT/SIGTERM close the bag
+wall time of messages plus up to one ``poll_period_s`` (times the real-time factor in sim
+time; 0.1 s with 0.05 s polls lost 0.035-0.165 s of sim time, tests/test_bag_robustness.py
+and bags/README.md); SIGINT/SIGTERM close the bag
 properly (metadata.yaml written). A flush costs well under 1 ms (one chunk record, its
 message indexes and a write(2); about 1 kB of index per chunk). With ``stop_on_finish``
 the recorder ends by itself ``drain_s`` after the simulator reports ``finished`` on /sim/status.
