@@ -86,11 +86,8 @@ class DroneAgentNode(Node):
         if inputs is None:
             return
         try:
-            merged = {}
-            for _msg, part in inputs.values():
-                merged.update(part)
-            self._state, out = core.step(self._cfg, self._state, core.AgentInputs(**merged),
-                                         self._dt)
+            core_inputs = agent_inputs(part for _msg, part in inputs.values())
+            self._state, out = core.step(self._cfg, self._state, core_inputs, self._dt)
         except ValueError as exc:
             self._reject(slot, str(exc))
             return
@@ -134,6 +131,15 @@ def slot_fields(slot: str, msg: dict, index: int) -> dict:
     raise KeyError(f'unknown input slot {slot!r}')
 
 
+def agent_inputs(parts) -> core.AgentInputs:
+    """The :func:`slot_fields` of the four inputs of one step -> the core's inputs (raises
+    ValueError from the core's own checks, e.g. a negative force)."""
+    merged = {}
+    for part in parts:
+        merged.update(part)
+    return core.AgentInputs(**merged)
+
+
 def to_inputs(msgs: dict, index: int) -> core.AgentInputs:
     """The four decoded messages of one step -> the core's inputs (what the node computes
     from :func:`slot_fields` as the messages arrive).
@@ -141,10 +147,7 @@ def to_inputs(msgs: dict, index: int) -> core.AgentInputs:
     Raises BadMessage (non-finite or non-unit values, wrong drone) or ValueError (the core's
     own checks, e.g. a negative force).
     """
-    merged = {}
-    for slot in SLOTS:
-        merged.update(slot_fields(slot, msgs[slot], index))
-    return core.AgentInputs(**merged)
+    return agent_inputs(slot_fields(slot, msgs[slot], index) for slot in SLOTS)
 
 
 def main(args=None) -> None:

@@ -83,8 +83,7 @@ class RecorderNode(Node):
         self._writer = Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
         self._connections = {}
-        self._subs = {}
-        self._polled = []   # (subscription, connection, topic), taken by _poll
+        self._subs = {}     # topic -> subscription (None: a type that cannot be recorded)
         self._sub_node = rclpy.create_node('recorder_subscriptions', context=self.context,
                                            namespace=self.get_namespace())
         self._required = []
@@ -118,11 +117,13 @@ class RecorderNode(Node):
         # The callback is never called: no executor spins _sub_node (module doc).
         sub = self._sub_node.create_subscription(cls, name, lambda _data: None, qos, raw=True)
         self._subs[name] = sub
-        self._polled.append((sub, conn, name))
 
     def _poll(self) -> None:
         """Take every message queued on every subscription (module doc)."""
-        for sub, conn, name in self._polled:
+        for name, sub in self._subs.items():
+            if sub is None:
+                continue
+            conn = self._connections[name]
             with sub.handle:
                 while True:
                     taken = sub.handle.take_message(sub.msg_type, True)

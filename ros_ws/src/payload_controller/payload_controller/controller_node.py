@@ -64,18 +64,15 @@ class PayloadControllerNode(Node):
             self._reject('/payload/state', str(exc))
             return
         stamp = {'sec': msg['sec'], 'nanosec': msg['nanosec'], 'frame_id': 'world_ned'}
-        setpoints = []
-        for pub, (i, link) in zip(self._pubs, enumerate(out.links, start=1)):
-            setpoints.append(wire.LINK_SETPOINT.encode({
-                **stamp, 'step': msg['step'], 'drone_index': i,
-                'q_des_world': link.q_des_world, 'dq_des_world': link.dq_des_world,
-                'force_des': link.force_des}))
-            pub.publish(setpoints[-1])  # the agents wait for it: out first
+        setpoints = [wire.LINK_SETPOINT.encode({
+            **stamp, 'step': msg['step'], 'drone_index': i, 'q_des_world': link.q_des_world,
+            'dq_des_world': link.dq_des_world, 'force_des': link.force_des})
+            for i, link in enumerate(out.links, start=1)]
         ref = wire.POSE_STAMPED.encode({
             **stamp, 'position': out.ref.pos_world,
             'orientation': so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des))})
-        self._pub_ref.publish(ref)
         self._last = (setpoints, ref)
+        self._publish(setpoints, ref)
 
     def _publish(self, setpoints, ref) -> None:
         for pub, sp in zip(self._pubs, setpoints):
