@@ -6,18 +6,15 @@ configured the same way in every mode.
 from drone_agent import agent_control as core
 from drone_agent import link_kf
 import numpy as np
-from payload_common import amfc
+from payload_common import amfc, geometry
 from payload_common import params as schema
 from payload_common.lockstep import dt_ns_from_rate
 
 
 def joint_offset(flat: dict, index: int) -> np.ndarray:
-    """rho_i of drone ``index`` (1..4) in payload_frd [m] (Assumption-1)."""
-    d1, d2 = flat['payload.joint_offset_x'], flat['payload.joint_offset_y']
-    table = {1: (d1, 0.0, 0.0), 2: (-d1, 0.0, 0.0), 3: (0.0, d2, 0.0), 4: (0.0, -d2, 0.0)}
-    if index not in table:
-        raise ValueError(f'drone_index must be in 1..4, got {index!r}')
-    return np.array(table[index])
+    """rho_i of drone ``index`` (1..4) in payload_frd [m] (Assumption-1, geometry)."""
+    return geometry.joint_offset(flat['payload.joint_offset_x'], flat['payload.joint_offset_y'],
+                                 index)
 
 
 def amfc_config(gains: dict, name: str, n: int) -> amfc.AmfcConfig:

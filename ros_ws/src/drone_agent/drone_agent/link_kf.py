@@ -57,6 +57,7 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
+from payload_common import geometry
 from payload_common.so3 import skew
 from payload_common.validate import check_dt
 from scipy.linalg import expm
@@ -207,7 +208,8 @@ def measurement_eq26(cfg: LinkKfConfig, rel_pos_world: np.ndarray,
     (3,) array
         ``(p_o - p_i + R_o rho_i) / l`` [-].
     """
-    return (R_world_payload @ cfg.rho_payload - rel_pos_world) / cfg.link_length
+    return geometry.link_direction_from_relative(rel_pos_world, R_world_payload,
+                                                 cfg.rho_payload, cfg.link_length)
 
 
 def input_eq28(cfg: LinkKfConfig, rel_acc_world: np.ndarray, R_world_payload: np.ndarray,

@@ -36,6 +36,7 @@ import pathlib
 import sys
 
 import numpy as np
+from payload_common import geometry
 from payload_common import params as pparams
 from payload_common import so3
 
@@ -384,10 +385,11 @@ def load_series(bag) -> tuple:
     rows = {}
     if drone_odom(1) in dec:
         length = float(flat['link.length'])
-        rho1 = np.array([float(flat['payload.joint_offset_x']), 0.0, 0.0])
-        data['q1_world'] = (pos + rot_o @ rho1 - drones[:, 0]) / length
-        data['dq1_world'] = (vel_o + np.einsum('nij,nj->ni', rot_o, np.cross(omega_o, rho1))
-                             - drone_vel[:, 0]) / length
+        rho1 = geometry.joint_offset(flat['payload.joint_offset_x'],
+                                     flat['payload.joint_offset_y'], 1)
+        data['q1_world'] = geometry.link_directions(pos, rot_o, rho1, length, drones[:, 0])
+        data['dq1_world'] = geometry.link_rates(vel_o, rot_o, omega_o, rho1, length,
+                                                drone_vel[:, 0])
     else:
         warnings.append(f'no {drone_odom(1)}: true q_1, dq_1 and the KF metrics skipped')
     cmd1 = drone_cmd(1)

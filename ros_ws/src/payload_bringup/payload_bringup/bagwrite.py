@@ -46,7 +46,7 @@ import pathlib
 from dataclasses import dataclass, field
 
 import numpy as np
-from payload_common import frames, params, so3
+from payload_common import frames, geometry, params, so3
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from payload_bringup import bagio
@@ -530,9 +530,8 @@ def synthetic_log(n: int = 400, rate_hz: float = 200.0, flat: dict | None = None
     """
     from payload_bringup.inprocess import FlightLog
     flat = params.defaults() if flat is None else flat
-    d1, d2 = flat['payload.joint_offset_x'], flat['payload.joint_offset_y']
     length = flat['link.length']
-    rho = np.array([[d1, 0.0, 0.0], [-d1, 0.0, 0.0], [0.0, d2, 0.0], [0.0, -d2, 0.0]])
+    rho = geometry.joint_offsets(flat['payload.joint_offset_x'], flat['payload.joint_offset_y'])
     log = FlightLog(n=n)
     a = log.arrays
     k = np.arange(n)
@@ -561,10 +560,9 @@ def synthetic_log(n: int = 400, rate_hz: float = 200.0, flat: dict | None = None
                        -np.sin(theta) * dtheta], axis=1)
         a['q'][:, i] = q
         a['dq'][:, i] = dq
-        w_x_rho = np.cross(a['omega_body'], rho[i])
-        a['drone_pos'][:, i] = a['pos'] + rot @ rho[i] - length * q
-        a['drone_vel'][:, i] = (a['vel'] + np.einsum('nij,nj->ni', rot, w_x_rho)
-                                - length * dq)
+        a['drone_pos'][:, i] = geometry.drone_positions(a['pos'], rot, rho[i], length, q)
+        a['drone_vel'][:, i] = geometry.drone_velocities(a['vel'], rot, a['omega_body'], rho[i],
+                                                         length, dq)
         e_i = np.stack([0.1 * np.sin(t + i), 0.1 * np.cos(t + 2 * i), 0.2 * t], axis=1)
         a['drone_quat'][:, i] = np.stack([so3.rot_to_quat(so3.euler_zyx_to_rot(e))
                                           for e in e_i])

@@ -47,6 +47,26 @@ def skew(a: np.ndarray) -> np.ndarray:
     return out
 
 
+# Levi-Civita symbol: cross(a, b)_i = eps_ijk a_j b_k (a constant).
+LEVI_CIVITA = np.zeros((3, 3, 3))
+LEVI_CIVITA[0, 1, 2] = LEVI_CIVITA[1, 2, 0] = LEVI_CIVITA[2, 0, 1] = 1.0
+LEVI_CIVITA[0, 2, 1] = LEVI_CIVITA[2, 1, 0] = LEVI_CIVITA[1, 0, 2] = -1.0
+LEVI_CIVITA.flags.writeable = False
+# ``skew(a) == (a @ SKEW_MAP).reshape(..., 3, 3)`` for ``a`` (..., 3): the batched route of
+# the hot paths (one matmul instead of six strided assignments).
+SKEW_MAP = -LEVI_CIVITA.reshape(3, 9)
+SKEW_MAP.flags.writeable = False
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product ``a x b`` over the last axis, broadcast (cheaper than np.cross).
+
+    Equal to ``np.cross`` (the same two products and one difference per component; only the
+    sign of a zero result may differ).
+    """
+    return np.einsum('ijk,...j,...k->...i', LEVI_CIVITA, a, b)
+
+
 def vee(m: np.ndarray) -> np.ndarray:
     """Inverse of :func:`skew`: ``(..., 3, 3)`` skew matrix to ``(..., 3)`` vector."""
     m = np.asarray(m, dtype=float)

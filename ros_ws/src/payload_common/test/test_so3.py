@@ -84,3 +84,11 @@ def test_euler_rates_matrix_is_the_kinematics():
         np.testing.assert_allclose(so3.euler_rates_matrix(euler) @ omega, de, atol=1e-4)
         np.testing.assert_array_equal(so3.euler_rates_matrix(euler),
                                       so3.euler_rates_matrix(list(euler)))
+
+
+def test_cross_and_skew_map_equal_numpy():
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=(6, 3)), rng.normal(size=(6, 3))
+    np.testing.assert_array_equal(so3.cross(a, b), np.cross(a, b))
+    np.testing.assert_array_equal(so3.cross(a, b[0]), np.cross(a, b[0]))
+    np.testing.assert_allclose((a @ so3.SKEW_MAP).reshape(6, 3, 3), so3.skew(a), atol=0)

@@ -9,7 +9,7 @@ in ``payload_frd``. ``mu_i`` [N] is the force link i applies to the payload (wor
 Payload dynamics (eq. 8/9): ``X = B mu + D``, ``X = [ddp_o (world); domega_o (body)]``,
 ``D = [G; -J^-1 (omega x J omega)]``, ``B`` of eq. (10); ``Z = X - D`` (eq. 11).
 
-Errata applied (``/work/shared/notes/errata.md``):
+Errata applied (``docs/paper_errata.md``):
 
 * 3: for ``r_x > 2 d1`` the force component is ``mu_1^o(1) = +f1 h1``, so ``k1, k2 > 0``.
   The sign-general form used here is ``k = h sqrt(S / (1 - h^2))`` (eq. 20 with ``k = h f``),
@@ -41,7 +41,7 @@ import functools
 import math
 
 import numpy as np
-from payload_common import so3
+from payload_common import geometry, so3
 from payload_common.validate import positive
 
 GRAVITY = 9.81  # [m/s^2] the paper's g_e, G = [0, 0, g_e] in world_ned
@@ -119,8 +119,8 @@ class PinvConfig:
     @functools.cached_property
     def h(self) -> tuple:
         """``(h1, h2)`` of eq. (18) with erratum 4 (dimensionless, ``|h| < 1``)."""
-        return ((self.r_x_des - 2.0 * self.d1) / (2.0 * self.link_length),
-                (self.r_y_des - 2.0 * self.d2) / (2.0 * self.link_length))
+        return geometry.formation_h(self.rho_body, self.link_length, self.r_x_des,
+                                    self.r_y_des)
 
     @functools.cached_property
     def inertia_rows(self) -> tuple:
@@ -130,8 +130,7 @@ class PinvConfig:
     @functools.cached_property
     def rho_body(self) -> np.ndarray:
         """(4, 3) joint offsets rho_i in payload_frd [m] (Assumption-1)."""
-        rho = np.array([[self.d1, 0.0, 0.0], [-self.d1, 0.0, 0.0],
-                        [0.0, self.d2, 0.0], [0.0, -self.d2, 0.0]])
+        rho = geometry.joint_offsets(self.d1, self.d2)
         rho.setflags(write=False)
         return rho
 
@@ -153,9 +152,8 @@ class PinvConfig:
     @functools.cached_property
     def q_nominal_body(self) -> np.ndarray:
         """(4, 3) hover link directions in payload_frd that realise eq. (16) exactly."""
-        h1, h2 = self.h
-        c1, c2 = math.sqrt(1.0 - h1 * h1), math.sqrt(1.0 - h2 * h2)
-        q = np.array([[-h1, 0.0, c1], [h1, 0.0, c1], [0.0, -h2, c2], [0.0, h2, c2]])
+        q = geometry.formation_link_directions(self.rho_body, self.link_length, self.r_x_des,
+                                               self.r_y_des)
         q.setflags(write=False)
         return q
 
@@ -392,7 +390,5 @@ def formation_distances(cfg: PinvConfig, r_world_payload: np.ndarray,
     q_world : (4, 3) array
         Unit link vectors in world_ned (drone to joint).
     """
-    q_body = np.asarray(q_world, dtype=float) @ np.asarray(r_world_payload, dtype=float)
-    rho = cfg.rho_body
-    rel = (rho - cfg.link_length * q_body)
-    return float(rel[0, 0] - rel[1, 0]), float(rel[2, 1] - rel[3, 1])
+    return geometry.formation_distances(cfg.rho_body, cfg.link_length, r_world_payload,
+                                        q_world)

@@ -76,20 +76,14 @@ ndarrays do not compare to a bool), and the functions :func:`accelerations`, :fu
 from dataclasses import dataclass, field
 
 import numpy as np
-from payload_common import so3
+from payload_common import geometry, so3
 from scipy.linalg import lapack
 
 N_DRONES = 4
 _E3 = np.array([0.0, 0.0, 1.0])
 
-# Levi-Civita symbol: cross(a, b)_i = eps_ijk a_j b_k (a constant, not state).
-_EPS = np.zeros((3, 3, 3))
-_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
-_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
-_EPS.flags.writeable = False
-# skew(a) = (a @ _SKEW_MAP).reshape(3, 3), batched: a cheaper route to so3.skew's result.
-_SKEW_MAP = -_EPS.reshape(3, 9)
-_SKEW_MAP.flags.writeable = False
+# skew(a) = (a @ _SKEW_MAP).reshape(3, 3), batched (so3's route for hot paths).
+_SKEW_MAP = so3.SKEW_MAP
 
 # Packed state layout used by the integrator (flat float64 vector of length 90).
 _SL_POS = slice(0, 3)
@@ -107,11 +101,6 @@ _SL_DOMEGA_D = slice(78, 90)
 _N_PACKED = 90
 _DPOSV = lapack.dposv     # Cholesky solve of the SPD 6x6 system (factor + solve)
 _DPOTRS = lapack.dpotrs   # solve with a kept factor
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis with broadcasting (cheaper than np.cross)."""
-    return np.einsum('ijk,...j,...k->...i', _EPS, a, b)
 
 
 def _readonly(name: str, value, shape: tuple) -> np.ndarray:
@@ -228,7 +217,7 @@ class SystemParams:
         ``rho_1 = [d1, 0, 0]``, ``rho_2 = [-d1, 0, 0]``, ``rho_3 = [0, d2, 0]``,
         ``rho_4 = [0, -d2, 0]`` [m] in ``payload_frd``; all drones share mass and inertia.
         """
-        rho = np.array([[d1, 0.0, 0.0], [-d1, 0.0, 0.0], [0.0, d2, 0.0], [0.0, -d2, 0.0]])
+        rho = geometry.joint_offsets(d1, d2)
         return cls(payload_mass=payload_mass,
                    payload_inertia=np.diag(np.asarray(payload_inertia_diag, dtype=float)),
                    joint_offsets_payload=rho, link_length=link_length,
@@ -677,14 +666,21 @@ def _state_geometry(params: SystemParams, state: SystemState) -> list:
 
 
 def drone_positions(params: SystemParams, state: SystemState) -> np.ndarray:
-    """Drone positions ``p_i = p_o + R_o rho_i - l q_i`` [m], eq. (25), (4, 3) ``world_ned``."""
-    return (state.pos_world + params.joint_offsets_payload @ state.R_world_payload.T
-            - params.link_length * state.q_link_world)
+    """Drone positions ``p_i = p_o + R_o rho_i - l q_i`` [m], eq. (25), (4, 3) ``world_ned``.
+
+    :func:`payload_common.geometry.drone_positions` of the state (:func:`step` computes the
+    same in its fused path; ``test/test_dynamics.py`` holds them equal).
+    """
+    return geometry.drone_positions(state.pos_world, state.R_world_payload,
+                                    params.joint_offsets_payload, params.link_length,
+                                    state.q_link_world)
 
 
 def drone_kinematics(params: SystemParams, state: SystemState,
                      acc: Accelerations = None) -> DroneKinematics:
     """Drone positions (eq. 25), velocities and, given ``acc``, accelerations (eq. 27).
+
+    The functions of :mod:`payload_common.geometry` applied to the state.
 
     Parameters
     ----------
@@ -698,16 +694,14 @@ def drone_kinematics(params: SystemParams, state: SystemState,
     DroneKinematics
         (4, 3) arrays in ``world_ned`` [m], [m/s], [m/s^2].
     """
-    s = params.joint_offsets_payload @ state.R_world_payload.T
-    om_w = state.R_world_payload @ state.omega_payload
-    pos = state.pos_world + s - params.link_length * state.q_link_world
-    vel = (state.vel_world + _cross(om_w, s)
-           - params.link_length * _cross(state.w_link_world, state.q_link_world))
+    rho, l_len, r_o = params.joint_offsets_payload, params.link_length, state.R_world_payload
+    pos = drone_positions(params, state)
+    vel = geometry.drone_velocities(state.vel_world, r_o, state.omega_payload, rho, l_len,
+                                    geometry.link_rate(state.w_link_world, state.q_link_world))
     if acc is None:
         return DroneKinematics(pos, vel, None)
-    alpha_w = state.R_world_payload @ acc.domega_payload
-    acc_d = (acc.acc_payload_world + _cross(alpha_w, s) + _cross(om_w, _cross(om_w, s))
-             - params.link_length * acc.ddq_link_world)
+    acc_d = geometry.drone_accelerations(acc.acc_payload_world, r_o, state.omega_payload,
+                                         acc.domega_payload, rho, l_len, acc.ddq_link_world)
     return DroneKinematics(pos, vel, acc_d)
 
 
@@ -715,24 +709,12 @@ def formation_link_directions(params: SystemParams, r_x: float, r_y: float,
                               R_world_payload=None) -> np.ndarray:
     """Link vectors of the paper's formation (Prop. 6, eq. 16, errata item 3), (4, 3).
 
-    In ``payload_frd``: ``q_1 = [-h1, 0, c1]``, ``q_2 = [h1, 0, c1]``, ``q_3 = [0, -h2, c2]``,
-    ``q_4 = [0, h2, c2]`` with ``h1 = (r_x - (rho_1x - rho_2x)) / (2 l)``,
-    ``h2 = (r_y - (rho_3y - rho_4y)) / (2 l)`` and ``c = sqrt(1 - h^2)`` (drones above the
-    payload), so drones 1-2 are ``r_x`` [m] apart along the payload x axis and 3-4 ``r_y``
-    [m] along y. Rotated to ``world_ned`` by ``R_world_payload`` (identity by default).
+    :func:`payload_common.geometry.formation_link_directions` with this system's joints and
+    link length: drones 1-2 ``r_x`` [m] apart along the payload x axis and 3-4 ``r_y`` [m]
+    along y, rotated to ``world_ned`` by ``R_world_payload`` (identity by default).
     """
-    rho = params.joint_offsets_payload
-    l_len = params.link_length
-    h1 = (float(r_x) - (rho[0, 0] - rho[1, 0])) / (2.0 * l_len)
-    h2 = (float(r_y) - (rho[2, 1] - rho[3, 1])) / (2.0 * l_len)
-    if not (abs(h1) < 1.0 and abs(h2) < 1.0):
-        raise ValueError(f'r_x, r_y: unreachable formation (h1={h1:.3f}, h2={h2:.3f})')
-    c1 = np.sqrt(1.0 - h1 * h1)
-    c2 = np.sqrt(1.0 - h2 * h2)
-    q_b = np.array([[-h1, 0.0, c1], [h1, 0.0, c1], [0.0, -h2, c2], [0.0, h2, c2]])
-    if R_world_payload is None:
-        return q_b
-    return q_b @ np.asarray(R_world_payload, dtype=float).T
+    return geometry.formation_link_directions(params.joint_offsets_payload,
+                                              params.link_length, r_x, r_y, R_world_payload)
 
 
 def initial_state(params: SystemParams, pos_world, q_link_world, R_world_payload=None,
@@ -785,7 +767,7 @@ def hover_inputs(params: SystemParams, state: SystemState) -> HoverInputs:
     r_o = state.R_world_payload
     grav = params._c['G']
     a_mat = np.concatenate(
-        (q.T, _cross(params.joint_offsets_payload, q @ r_o).T), axis=0)   # (6, 4)
+        (q.T, so3.cross(params.joint_offsets_payload, q @ r_o).T), axis=0)   # (6, 4)
     rhs = np.concatenate((params.payload_mass * grav, np.zeros(3)))
     tension, *_ = np.linalg.lstsq(a_mat, rhs, rcond=None)
     resid = np.abs(a_mat @ tension - rhs).max()
@@ -805,7 +787,7 @@ def hover_inputs(params: SystemParams, state: SystemState) -> HoverInputs:
         x_b[bad] = alt - (z_b[bad] @ alt)[:, None] * z_b[bad]
         x_norm = np.linalg.norm(x_b, axis=1)
     x_b /= x_norm[:, None]
-    y_b = _cross(z_b, x_b)
+    y_b = so3.cross(z_b, x_b)
     r_d = np.stack((x_b, y_b, z_b), axis=2)
     new_state = SystemState(state.pos_world, state.vel_world, state.R_world_payload,
                             state.omega_payload, state.q_link_world, state.w_link_world,

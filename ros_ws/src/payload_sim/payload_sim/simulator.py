@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from payload_common import geometry
 from payload_common import params as schema
 from payload_common.lockstep import dt_ns_from_rate
 
@@ -84,8 +85,7 @@ class SimRun:
 def build(flat: dict) -> SimConfig:
     """Resolved parameters (role ``sim``) -> :class:`SimConfig`."""
     flat = schema.resolve(flat, schema.SIM, strict=False)
-    d1, d2 = flat['payload.joint_offset_x'], flat['payload.joint_offset_y']
-    rho = np.array([[d1, 0.0, 0.0], [-d1, 0.0, 0.0], [0.0, d2, 0.0], [0.0, -d2, 0.0]])
+    rho = geometry.joint_offsets(flat['payload.joint_offset_x'], flat['payload.joint_offset_y'])
     j_drone = np.array([np.diag(np.asarray(flat['drones.inertia_diag']) * s)
                         for s in flat['drones.inertia_scale']])
     system = dynamics.SystemParams(

@@ -1,6 +1,6 @@
 """Tests of payload_sim.dynamics: eq. (1) vs free-body Newton-Euler, energy, statics."""
 import numpy as np
-from payload_common import so3
+from payload_common import geometry, so3
 from payload_sim import dynamics as dyn
 import pytest
 
@@ -450,3 +450,30 @@ def test_cholesky_solve_matches_lu():
         np.testing.assert_allclose(dyn._solve_spd(geo, rhs), np.linalg.solve(geo[13], rhs),
                                    rtol=1e-12, atol=1e-12)
     assert geo[14] is not None     # factor kept after the first solve
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_fused_kinematics_equal_payload_common_geometry(seed):
+    """The fused eq. (25)/(27) path inside the integrator equals payload_common.geometry."""
+    rng = np.random.default_rng(100 + seed)
+    params = random_params(rng)
+    state = random_state(rng)
+    acc = dyn.accelerations(params, state, rng.uniform(5, 30, 4), rng.normal(size=(4, 3)))
+    rho, l_len, r_o = params.joint_offsets_payload, params.link_length, state.R_world_payload
+    q, w = state.q_link_world, state.w_link_world
+    np.testing.assert_allclose(acc.dq_link_world, geometry.link_rate(w, q), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(acc.ddq_link_world,
+                               geometry.link_acceleration(q, w, acc.dw_link_world),
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        acc.pos_drone_world, geometry.drone_positions(state.pos_world, r_o, rho, l_len, q),
+        rtol=0, atol=1e-14)
+    np.testing.assert_allclose(
+        acc.vel_drone_world,
+        geometry.drone_velocities(state.vel_world, r_o, state.omega_payload, rho, l_len,
+                                  geometry.link_rate(w, q)), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(
+        acc.acc_drone_world,
+        geometry.drone_accelerations(acc.acc_payload_world, r_o, state.omega_payload,
+                                     acc.domega_payload, rho, l_len, acc.ddq_link_world),
+        rtol=0, atol=1e-11)

@@ -1,0 +1,101 @@
+"""One home for each geometric quantity, checked on the syntax tree of every module.
+
+- ``payload_common.geometry`` is the only module that builds the Assumption-1 joint table
+  or the eq. (16) formation directions (a literal table of four 3-rows with negated
+  entries), and the joint-offset parameters are read only to be handed to it.
+- ``payload_common.so3`` is the only module that writes a cross product or a skew matrix
+  (``np.cross``, a Levi-Civita ``einsum``, a function named ``*skew*`` / ``*cross*``).
+
+Package modules and ``tools/`` are checked (tests may compute things independently).
+"""
+import ast
+import pathlib
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SRC = ROOT / 'ros_ws' / 'src'
+GEOMETRY = SRC / 'payload_common' / 'payload_common' / 'geometry.py'
+SO3 = SRC / 'payload_common' / 'payload_common' / 'so3.py'
+JOINT_KEYS = {'payload.joint_offset_x', 'payload.joint_offset_y'}
+
+
+def _modules():
+    paths = [p for p in sorted(SRC.glob('*/*/*.py')) if p.parent.name == p.parents[1].name]
+    paths += sorted((ROOT / 'tools').glob('*.py'))
+    assert len(paths) > 30, paths
+    return [(p, ast.parse(p.read_text(), str(p))) for p in paths]
+
+
+def _rel(path):
+    return str(path.relative_to(ROOT))
+
+
+def _negated_table(node) -> bool:
+    """A literal [[..3..] x4] (list or tuple) with a negated name/attribute in a row."""
+    if not isinstance(node, (ast.List, ast.Tuple)) or len(node.elts) != 4:
+        return False
+    rows = node.elts
+    if not all(isinstance(r, (ast.List, ast.Tuple)) and len(r.elts) == 3 for r in rows):
+        return False
+    return any(isinstance(e, ast.UnaryOp) and isinstance(e.op, ast.USub)
+               and isinstance(e.operand, (ast.Name, ast.Attribute)) for r in rows for e in r.elts)
+
+
+def test_joint_and_formation_tables_only_in_geometry():
+    bad = []
+    for path, tree in _modules():
+        if path == GEOMETRY:
+            continue
+        bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _negated_table(n)]
+    assert not bad, f'joint offsets / formation directions written outside geometry: {bad}'
+
+
+def test_the_detector_finds_a_table():
+    tree = ast.parse('rho = np.array([[d1, 0.0, 0.0], [-d1, 0.0, 0.0], [0.0, d2, 0.0], '
+                     '[0.0, -d2, 0.0]])')
+    assert any(_negated_table(n) for n in ast.walk(tree))
+    tree = ast.parse('q = [[-h1, 0.0, c1], [h1, 0.0, c1], [0.0, -h2, c2], [0.0, h2, c2]]')
+    assert any(_negated_table(n) for n in ast.walk(tree))
+
+
+def _is_joint_call(call) -> bool:
+    func = call.func
+    name = func.attr if isinstance(func, ast.Attribute) else getattr(func, 'id', '')
+    return name in ('joint_offset', 'joint_offsets')
+
+
+def test_joint_offset_parameters_go_straight_to_geometry():
+    """``flat['payload.joint_offset_x']`` only goes to geometry.joint_offset(s) (or ``d1=``)."""
+    bad = []
+    for path, tree in _modules():
+        allowed = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call) and _is_joint_call(node):
+                allowed.update(id(a) for a in node.args)
+            if isinstance(node, ast.keyword) and node.arg in ('d1', 'd2'):
+                allowed.add(id(node.value))      # a config's scalars d1, d2 (PinvConfig)
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant)
+                    and node.slice.value in JOINT_KEYS and id(node) not in allowed):
+                bad.append(f'{_rel(path)}:{node.lineno}')
+    assert not bad, f'joint offsets read without geometry.joint_offset(s): {bad}'
+
+
+def _cross_or_skew(node) -> bool:
+    if isinstance(node, (ast.FunctionDef, ast.Lambda)):
+        name = getattr(node, 'name', '')
+        return 'skew' in name.lower() or 'cross' in name.lower()
+    if isinstance(node, ast.Attribute) and node.attr == 'cross':
+        return isinstance(node.value, ast.Name) and node.value.id in ('np', 'numpy')
+    if isinstance(node, ast.Call) and getattr(node.func, 'attr', '') == 'einsum':
+        spec = node.args[0] if node.args else None
+        return isinstance(spec, ast.Constant) and str(spec.value).startswith('ijk,')
+    return False
+
+
+def test_cross_products_and_skew_matrices_only_in_so3():
+    bad = []
+    for path, tree in _modules():
+        if path == SO3:
+            continue
+        bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _cross_or_skew(n)]
+    assert not bad, f'cross product / skew matrix written outside so3: {bad}'
