@@ -1,15 +1,26 @@
-"""Architecture rules, checked on the sources (as nav2 checks its layering in CI).
+"""Architecture rules, checked on the syntax tree of every module of every package.
 
-- rclpy is imported only by node files (``*_node.py``) and the bring-up tools that start
-  or watch a graph (payload_bringup/graph.py).
-- Message packages are imported only by node files, ``conversions.py`` and
-  ``ros_params.py`` (cores never see a message).
-- Dependencies point one way: payload_common imports no node package; no node package
-  imports another one (shared code lives in payload_common); payload_bringup may import all.
+Every ``.py`` file of ``ros_ws/src/<package>/<package>/`` (subpackages included) is parsed
+and all its imports are collected, at any depth (a lazy import inside a function counts as
+much as one at the top):
+
+- ROS is imported only at the edge: ``rclpy`` and the interface packages (``*_msgs``,
+  ``rcl_interfaces``, ``builtin_interfaces``) only in node files (``*_node.py``), the ROS-side
+  layer (the ``payload_common.ros`` package and, until it has moved there, the modules of
+  :data:`ROS_LAYER_TRANSITIONAL`) and the bring-up modules that run a ROS process
+  themselves (:data:`ROS_BRINGUP`).
+- Dependencies point one way: ``payload_msgs <- payload_common <- {payload_sim,
+  payload_controller, drone_agent} <- payload_bringup``. payload_common imports none of the
+  others; the three node packages import neither each other nor payload_bringup.
+- Cores (every module of payload_common, payload_sim, payload_controller and drone_agent
+  that is neither a node file nor ROS layer) import only the standard library, the
+  numerical libraries (numpy, scipy, filterpy's Kalman predict/update), yaml (the parameter
+  file format of payload_common.params) and other cores.
+- No import cycle among the project's modules (lazy imports included).
 - The code is flake8-clean (99 columns).
 """
+import ast
 import pathlib
-import re
 import subprocess
 import sys
 
@@ -17,62 +28,223 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SRC = ROOT / 'ros_ws' / 'src'
+COMMON = 'payload_common'
 NODE_PACKAGES = ('payload_sim', 'payload_controller', 'drone_agent')
-MSG_PACKAGES = ('payload_msgs', 'geometry_msgs', 'nav_msgs', 'sensor_msgs', 'std_msgs',
-                'rosgraph_msgs', 'tf2_msgs', 'builtin_interfaces', 'rcl_interfaces')
-RCLPY_ALLOWED = {'graph.py', 'node_runtime.py'}  # node_runtime: the shared ROS layer of nodes
-MSGS_ALLOWED = {'conversions.py', 'ros_params.py', 'graph.py', 'node_runtime.py'}
+BRINGUP = 'payload_bringup'
+PACKAGES = (COMMON, *NODE_PACKAGES, BRINGUP)
+ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py',
+             'rosgraph_msgs', 'tf2_msgs'}
+CORE_THIRD_PARTY = {'numpy', 'scipy', 'filterpy', 'yaml'}
+ROS_LAYER_PACKAGE = 'payload_common.ros'
+# The ROS-side helpers of payload_common that are due to move into payload_common.ros.
+ROS_LAYER_TRANSITIONAL = {'payload_common.node_runtime', 'payload_common.ros_params',
+                          'payload_common.conversions'}
+# Bring-up modules that are ROS processes themselves: the launcher watches /sim/status.
+ROS_BRINGUP = {'payload_bringup.graph'}
 
 
-def _sources():
-    for path in sorted(SRC.glob('*/*/*.py')):
-        if path.parent.name == path.parents[1].name:  # package module, not test/ or setup
-            yield path
+class Module:
+    """One module of the workspace: dotted name, file, and the imports it makes."""
+
+    def __init__(self, name: str, path: pathlib.Path) -> None:
+        self.name = name
+        self.path = path
+        self.package = name.split('.')[0]
+        self.imports = imported_names(path, name)
+
+    @property
+    def tops(self) -> set:
+        return {n.split('.')[0] for n in self.imports}
+
+    @property
+    def is_node(self) -> bool:
+        return self.path.name.endswith('_node.py')
+
+    @property
+    def is_ros_layer(self) -> bool:
+        return (self.name == ROS_LAYER_PACKAGE or self.name.startswith(ROS_LAYER_PACKAGE + '.')
+                or self.name in ROS_LAYER_TRANSITIONAL)
+
+    @property
+    def is_core(self) -> bool:
+        return self.package != BRINGUP and not self.is_node and not self.is_ros_layer
 
 
-def _imports(path: pathlib.Path) -> set:
+def imported_names(path: pathlib.Path, module: str) -> set:
+    """Dotted names imported by ``path`` (any depth; relative imports resolved).
+
+    ``from a.b import c`` gives ``a.b`` and ``a.b.c`` (c may be a module or an attribute;
+    :func:`resolve` keeps what exists).
+    """
+    is_pkg = path.name == '__init__.py'
+    parts = module.split('.')
     names = set()
-    for line in path.read_text().splitlines():
-        m = re.match(r'\s*(?:from\s+([\w.]+)\s+import|import\s+([\w.]+))', line)
-        if m:
-            names.add((m.group(1) or m.group(2)).split('.')[0])
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = parts if is_pkg else parts[:-1]
+                base = base[:len(base) - (node.level - 1)]
+                mod = '.'.join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module
+            names.add(mod)
+            names.update(f'{mod}.{a.name}' for a in node.names if a.name != '*')
     return names
 
 
-def test_rclpy_only_in_nodes():
-    bad = [str(p.relative_to(SRC)) for p in _sources()
-           if 'rclpy' in _imports(p) and not p.name.endswith('_node.py')
-           and p.name not in RCLPY_ALLOWED]
-    assert not bad, f'rclpy imported outside node files: {bad}'
+def modules(src: pathlib.Path = SRC, packages=PACKAGES) -> dict:
+    """``{dotted name: Module}`` of every module of ``packages`` under ``src``."""
+    out = {}
+    for pkg in packages:
+        top = src / pkg / pkg
+        for path in sorted(top.rglob('*.py')):
+            rel = path.relative_to(top.parent).with_suffix('')
+            parts = list(rel.parts)
+            if parts[-1] == '__init__':
+                parts = parts[:-1]
+            name = '.'.join(parts)
+            out[name] = Module(name, path)
+    return out
 
 
-def test_messages_only_at_the_boundary():
-    bad = [str(p.relative_to(SRC)) for p in _sources()
-           if _imports(p) & set(MSG_PACKAGES) and not p.name.endswith('_node.py')
-           and p.name not in MSGS_ALLOWED]
-    assert not bad, f'message packages imported by cores: {bad}'
+MODULES = modules()
+
+
+def resolve(name: str, known) -> str | None:
+    """The project module that import ``name`` loads (longest existing prefix), or None."""
+    parts = name.split('.')
+    for k in range(len(parts), 0, -1):
+        cand = '.'.join(parts[:k])
+        if cand in known:
+            return cand
+    return None
+
+
+def ros_imports(mod: Module) -> set:
+    return {t for t in mod.tops if t in ROS_NAMES or t.endswith('_msgs')}
+
+
+def test_every_module_is_walked():
+    """The walk finds every package module (not a hand-kept list)."""
+    files = {p for pkg in PACKAGES for p in (SRC / pkg / pkg).rglob('*.py')}
+    assert {m.path for m in MODULES.values()} == files
+    assert len([m for m in MODULES.values() if m.package == COMMON]) >= 11
+    for name in ('payload_common.so3', 'payload_sim.sim_node', 'payload_bringup.analyze'):
+        assert name in MODULES
+
+
+def test_ros_only_in_nodes_and_the_ros_layer():
+    bad = {m.name: sorted(ros_imports(m)) for m in MODULES.values()
+           if ros_imports(m) and not (m.is_node or m.is_ros_layer or m.name in ROS_BRINGUP)}
+    assert not bad, f'rclpy or message packages imported outside the ROS edge: {bad}'
+
+
+def _project_deps(mod: Module) -> set:
+    return {t for t in mod.tops if t in PACKAGES} - {mod.package}
 
 
 def test_dependencies_point_one_way():
-    bad = []
-    for p in _sources():
-        pkg = p.parents[1].name
-        deps = _imports(p) & (set(NODE_PACKAGES) | {'payload_bringup'})
-        if pkg == 'payload_common' and deps:
-            bad.append((str(p.relative_to(SRC)), deps))
-        if pkg in NODE_PACKAGES and deps - {pkg}:
-            bad.append((str(p.relative_to(SRC)), deps - {pkg}))
+    allowed = {COMMON: set(), BRINGUP: set(PACKAGES)}
+    allowed.update({p: {COMMON} for p in NODE_PACKAGES})
+    bad = {m.name: sorted(_project_deps(m) - allowed[m.package]) for m in MODULES.values()
+           if _project_deps(m) - allowed[m.package]}
     assert not bad, f'sideways or backwards imports: {bad}'
 
 
-def test_importing_payload_common_imports_no_ros():
-    code = ('import sys; import payload_common.so3, payload_common.amfc, '
-            'payload_common.params, payload_common.reference, payload_common.wire, '
-            'payload_common.lockstep, payload_common.frames; '
-            'assert "rclpy" not in sys.modules, "rclpy imported"')
-    env_path = str(SRC / 'payload_common')
+def test_cores_import_only_numerics_and_other_cores():
+    bad = {}
+    for m in MODULES.values():
+        if not m.is_core:
+            continue
+        wrong = set()
+        for name in m.imports:
+            top = name.split('.')[0]
+            if top in sys.stdlib_module_names or top in CORE_THIRD_PARTY or top == '__future__':
+                continue
+            target = resolve(name, MODULES)
+            if target is None or not MODULES[target].is_core:
+                wrong.add(name)
+        if wrong:
+            bad[m.name] = sorted(wrong)
+    assert not bad, f'cores importing more than numerics and other cores: {bad}'
+
+
+def import_cycles(mods: dict) -> list:
+    """Strongly connected components (size > 1, or a self-import) of the import graph."""
+    graph = {n: {t for t in (resolve(i, mods) for i in m.imports) if t and t != n}
+             for n, m in mods.items()}
+    # a package's __init__ is imported by its submodules' import statements only when it is
+    # named; 'from pkg import mod' resolves to pkg.mod above, so no false package edges
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+    counter = [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_cycle():
+    assert import_cycles(MODULES) == []
+
+
+def _tree(tmp_path, files: dict) -> dict:
+    for rel, text in files.items():
+        path = tmp_path / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    return modules(tmp_path, ('pkg',))
+
+
+def test_walker_finds_lazy_relative_and_nested_imports(tmp_path):
+    mods = _tree(tmp_path, {
+        'pkg/pkg/__init__.py': '',
+        'pkg/pkg/a.py': 'def f():\n    from pkg import b\n    return b\n',
+        'pkg/pkg/b.py': 'from . import c\n',
+        'pkg/pkg/c.py': 'import numpy\n\nclass K:\n    def g(self):\n'
+                        '        import rclpy.node\n        from .sub import d\n',
+        'pkg/pkg/sub/__init__.py': '',
+        'pkg/pkg/sub/d.py': 'from .. import a\n',
+    })
+    assert 'rclpy.node' in mods['pkg.c'].imports and 'numpy' in mods['pkg.c'].tops
+    assert resolve('pkg.sub.d', mods) == 'pkg.sub.d'
+    assert import_cycles(mods) == [['pkg.a', 'pkg.b', 'pkg.c', 'pkg.sub.d']]
+
+
+def test_importing_payload_common_cores_imports_no_ros():
+    """Import every core module of payload_common with only its source on the path."""
+    cores = sorted(m.name for m in MODULES.values() if m.package == COMMON and m.is_core
+                   and m.name != COMMON)
+    assert cores
+    code = (f'import sys, importlib\nfor m in {cores!r}:\n    importlib.import_module(m)\n'
+            'bad = [m for m in sys.modules if m.split(".")[0] == "rclpy" or m.endswith("_msgs")]\n'
+            'assert not bad, bad\n')
     subprocess.run([sys.executable, '-c', code], check=True,
-                   env={'PYTHONPATH': env_path, 'PATH': '/usr/bin:/bin'})
+                   env={'PYTHONPATH': str(SRC / COMMON), 'PATH': '/usr/bin:/bin'})
 
 
 def test_flake8_clean():

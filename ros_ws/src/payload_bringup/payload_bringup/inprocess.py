@@ -6,15 +6,16 @@ for step k are held over [t_k, t_k+1]. Inputs are converted as the nodes convert
 (orientations travel as quaternions and are turned into matrices by the receiver; time is
 integer nanoseconds), so the graph reproduces this run to round-off (a test checks 1e-9).
 
-:func:`run` returns a :class:`FlightLog` of arrays; :func:`fly` also writes the bag (the
-graph's ground-truth contract plus setpoints and commands) and returns an exit code.
+:func:`run` returns a :class:`~payload_bringup.flightlog.FlightLog`; :func:`fly` also writes
+the bag (the graph's ground-truth contract plus setpoints and commands) and returns an exit
+code.
 """
 from __future__ import annotations
 
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from drone_agent import agent_control
 from drone_agent import config as agent_config
@@ -25,51 +26,9 @@ from payload_controller import config as ctrl_config
 from payload_controller import payload_control
 from payload_sim import simulator
 
+from payload_bringup.flightlog import FlightBuffer, FlightLog
+
 N_DRONES = 4
-
-
-@dataclass
-class FlightLog:
-    """Arrays of one flight, one row per control step k = 0..N (world_ned unless stated).
-
-    ``t_ns`` (N+1,) int; payload truth ``pos``, ``vel`` (N+1, 3), ``quat`` (N+1, 4)
-    [x, y, z, w], ``omega_body``; drone truth ``drone_pos``, ``drone_vel`` (N+1, 4, 3),
-    ``drone_quat`` (N+1, 4, 4), ``drone_omega_body``; true links ``q``, ``dq``; reference
-    ``ref_pos`` (N+1, 3), ``ref_quat``; setpoints ``q_des``, ``dq_des`` (N+1, 4, 3),
-    ``force_des`` (N+1, 4); commands ``thrust`` (N+1, 4), ``torque_body`` (N+1, 4, 3) and
-    diagnostics ``u_world``, ``attitude_des``, ``q_hat``, ``dq_hat`` (N+1, 4, 3).
-    ``failure`` is '' or why the flight stopped early (rows after it are not filled).
-    """
-
-    n: int
-    arrays: dict = field(default_factory=dict)
-    steps: int = 0
-    failure: str = ''
-    wall_s: float = 0.0
-
-    SHAPES = {
-        'pos': (3,), 'vel': (3,), 'quat': (4,), 'omega_body': (3,),
-        'drone_pos': (4, 3), 'drone_vel': (4, 3), 'drone_quat': (4, 4),
-        'drone_omega_body': (4, 3), 'q': (4, 3), 'dq': (4, 3),
-        'ref_pos': (3,), 'ref_quat': (4,), 'q_des': (4, 3), 'dq_des': (4, 3),
-        'force_des': (4,), 'thrust': (4,), 'torque_body': (4, 3), 'u_world': (4, 3),
-        'attitude_des': (4, 3), 'q_hat': (4, 3), 'dq_hat': (4, 3),
-    }
-
-    def __post_init__(self) -> None:
-        self.arrays['t_ns'] = np.zeros(self.n, dtype=np.int64)
-        for name, shape in self.SHAPES.items():
-            self.arrays[name] = np.full((self.n, *shape), np.nan)
-
-    def __getattr__(self, name):
-        arrays = self.__dict__.get('arrays', {})
-        if name in arrays:
-            return arrays[name][:self.steps]
-        raise AttributeError(name)
-
-    @property
-    def t(self) -> np.ndarray:
-        return self.arrays['t_ns'][:self.steps] * 1e-9
 
 
 @dataclass(eq=False)
@@ -117,7 +76,7 @@ def agent_inputs(meas, link, i: int) -> agent_control.AgentInputs:
         force_des=float(link.force_des))
 
 
-def _log_step(log: FlightLog, k: int, cores: Cores, meas, ctrl_out, agent_outs) -> None:
+def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_outs) -> None:
     """Fill row ``k`` of ``log`` (truth at step k, the step's setpoints and commands).
 
     Drone kinematics and ``dq = w x q`` come from the simulator's accelerations at this
@@ -161,7 +120,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     cores = build(flat)
     sim_cfg = cores.sim_cfg
     n_steps = sim_cfg.n_steps if max_steps is None else min(max_steps, sim_cfg.n_steps)
-    log = FlightLog(n=n_steps + 1)
+    log = FlightBuffer(n_steps + 1)
     start = time.perf_counter()
     last_print = start
     for k in range(n_steps + 1):
@@ -204,7 +163,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     if progress:
         sys.stderr.write('\n')
     log.wall_s = time.perf_counter() - start
-    return log
+    return log.finish()
 
 
 def _sane(sim_run: simulator.SimRun) -> bool:

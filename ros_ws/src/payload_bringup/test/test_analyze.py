@@ -7,6 +7,7 @@ from payload_bringup import analyze, bagio, bagwrite, metrics
 from payload_common import params
 import pytest
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+import synthetic_flight
 
 N = 400
 
@@ -22,7 +23,7 @@ def flat():
 
 @pytest.fixture(scope='module')
 def log(flat):
-    return bagwrite.synthetic_log(N, flat=flat)
+    return synthetic_flight.synthetic_log(N, flat=flat)
 
 
 @pytest.fixture(scope='module')
@@ -68,7 +69,7 @@ def test_load_series_gives_back_the_log(bag, log, flat):
     assert info['params_from_bag'] and info['params'] == flat
     assert info['n_steps'] == N
     assert_series_close(series, log_series(log))
-    np.testing.assert_array_equal(series.t, log.arrays['t_ns'][:N] * 1e-9)
+    np.testing.assert_array_equal(series.t, log.t_ns[:N] * 1e-9)
 
 
 def test_metrics_from_bag_equal_metrics_from_log(bag, log, flat, tmp_path, capsys):
@@ -252,7 +253,7 @@ def test_bag_of_rclpy_serialized_messages(tmp_path, log, flat):
         c_cmd = writer.add_connection('/drone_1/cmd', 'payload_msgs/msg/DroneCommand',
                                       typestore=store)
         for k in range(50):
-            t_ns = int(log.arrays['t_ns'][k])
+            t_ns = int(log.t_ns[k])
             o = Odometry()
             o.header.stamp.sec, o.header.stamp.nanosec = divmod(t_ns, 10 ** 9)
             o.header.frame_id, o.child_frame_id = 'world_ned', 'payload_frd'

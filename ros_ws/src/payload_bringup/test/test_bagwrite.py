@@ -4,6 +4,7 @@ from payload_bringup import bagio, bagwrite, graph
 from payload_common import frames, params, so3
 import pytest
 from rosbags.rosbag2 import Reader
+import synthetic_flight
 
 SPECS = (bagwrite.ODOMETRY, bagwrite.POSE_STAMPED, bagwrite.LINK_SETPOINT,
          bagwrite.DRONE_COMMAND, bagwrite.CLOCK)
@@ -21,7 +22,7 @@ def flat():
 
 @pytest.fixture(scope='module')
 def log():
-    return bagwrite.synthetic_log(400)
+    return synthetic_flight.synthetic_log(400)
 
 
 def proto(store, spec):
@@ -133,9 +134,8 @@ def test_bag_follows_the_contract(tmp_path, log, flat, store):
     assert (sp.header.frame_id, sp.drone_index) == ('world_ned', 4)
 
 
-def test_partial_log_writes_only_filled_rows(tmp_path, flat):
-    log = bagwrite.synthetic_log(50)
-    log.steps = 17
+def test_log_of_a_short_flight_writes_its_rows(tmp_path, flat):
+    log = synthetic_flight.synthetic_log(50).head(17)
     counts = bagwrite.write_flight(tmp_path / 'bag', log, flat, clock=False)
     assert '/clock' not in counts
     assert counts['/drone_3/cmd'] == 17

@@ -9,7 +9,7 @@ in ``payload_frd``. ``mu_i`` [N] is the force link i applies to the payload (wor
 Payload dynamics (eq. 8/9): ``X = B mu + D``, ``X = [ddp_o (world); domega_o (body)]``,
 ``D = [G; -J^-1 (omega x J omega)]``, ``B`` of eq. (10); ``Z = X - D`` (eq. 11).
 
-Errata applied (``/work/shared/notes/errata.md``):
+Errata applied (numbers of ``docs/paper_errata.md``):
 
 * 3: for ``r_x > 2 d1`` the force component is ``mu_1^o(1) = +f1 h1``, so ``k1, k2 > 0``.
   The sign-general form used here is ``k = h sqrt(S / (1 - h^2))`` (eq. 20 with ``k = h f``),
