@@ -1,5 +1,11 @@
 """Project-wide pytest fixtures: loopback DDS, a unique ROS_DOMAIN_ID per test, and node
-processes that are always ended by PID (also when a test fails or times out)."""
+processes that are always ended by PID (also when a test fails or times out).
+
+The domain of a test is claimed machine-wide (``processes.claim_domain_id``: a lock per
+domain), not derived from the process id: several engineers' test runs share this machine,
+and two runs on one domain see each other's topics (a simulator counting another run's
+agents as its own, a probe receiving another run's messages).
+"""
 import itertools
 import os
 import pathlib
@@ -11,25 +17,24 @@ os.environ.setdefault('ROS_PYTHON_CHECK_FIELDS', '1')
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 ROOT = pathlib.Path(__file__).resolve().parent
-# Domain ids 1..100, starting from a per-run offset so that concurrent runs rarely collide.
-_DOMAINS = itertools.count(int(os.environ.get('PAYLOAD_TEST_DOMAIN_BASE', os.getpid() % 50)))
-
-
-def _next_domain() -> int:
-    return next(_DOMAINS) % 100 + 1
+# Where each test starts looking for a free domain: a per-run offset, then the next one per
+# test (so that consecutive tests do not reuse a domain whose DDS traffic may linger).
+_STARTS = itertools.count(int(os.environ.get('PAYLOAD_TEST_DOMAIN_BASE', os.getpid() % 50)))
 
 
 @pytest.fixture
 def ros_domain_id() -> int:
-    """A fresh ROS_DOMAIN_ID for this test (set in os.environ for in-process rclpy too)."""
-    domain = _next_domain()
-    old = os.environ.get('ROS_DOMAIN_ID')
-    os.environ['ROS_DOMAIN_ID'] = str(domain)
-    yield domain
-    if old is None:
-        os.environ.pop('ROS_DOMAIN_ID', None)
-    else:
-        os.environ['ROS_DOMAIN_ID'] = old
+    """A ROS_DOMAIN_ID that no other run on this machine holds while this test runs (set in
+    os.environ for in-process rclpy too)."""
+    from payload_bringup.processes import claim_domain_id
+    with claim_domain_id(next(_STARTS)) as claim:
+        old = os.environ.get('ROS_DOMAIN_ID')
+        os.environ['ROS_DOMAIN_ID'] = str(claim.domain_id)
+        yield claim.domain_id
+        if old is None:
+            os.environ.pop('ROS_DOMAIN_ID', None)
+        else:
+            os.environ['ROS_DOMAIN_ID'] = old
 
 
 @pytest.fixture

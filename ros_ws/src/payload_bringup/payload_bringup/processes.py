@@ -7,17 +7,76 @@ then SIGKILL), also when the caller fails.
 
 Executables are resolved exactly as ``ros2 run <package> <executable>`` resolves them: the
 first ``<prefix>/lib/<package>/<executable>`` over the prefixes of ``AMENT_PREFIX_PATH``.
+
+A ``ROS_DOMAIN_ID`` is claimed with :func:`claim_domain_id`: an exclusive ``flock`` per
+domain, so that two test runs (or a test run and ``./fly``) on one machine never share a
+domain, whatever their process ids (DDS processes on one domain see each other's topics).
 """
 from __future__ import annotations
 
+import fcntl
 import os
 import pathlib
 import signal
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass, field
 
 LOOPBACK_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+# Domains handed out by claim_domain_id: 0 is everybody's default; above 101 the DDS ports
+# (7400 + 250 x domain + ...) run into Linux's ephemeral port range.
+CLAIMABLE_DOMAINS = range(1, 101)
+DOMAIN_LOCK_DIR_ENV = 'PAYLOAD_DOMAIN_LOCK_DIR'
+
+
+class DomainClaim:
+    """A claimed ``ROS_DOMAIN_ID``: held (an exclusive ``flock``) until :meth:`release`."""
+
+    def __init__(self, domain_id: int, lock_file) -> None:
+        self.domain_id = domain_id
+        self._file = lock_file
+
+    def release(self) -> None:
+        if self._file is not None:
+            self._file.close()  # closing the file drops the lock
+            self._file = None
+
+    def __enter__(self) -> 'DomainClaim':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def claim_domain_id(start: int = 0, lock_dir: str | os.PathLike | None = None) -> DomainClaim:
+    """Claim the first free domain of :data:`CLAIMABLE_DOMAINS`, trying from ``start``.
+
+    A domain is held by an exclusive, non-blocking ``flock`` on
+    ``<lock_dir>/payload_ros_domain_<id>.lock`` (default: ``$PAYLOAD_DOMAIN_LOCK_DIR`` or
+    the temp directory, shared by every user of the machine). The kernel drops the lock when
+    the holder closes it or dies, so a crashed run leaves nothing to clean up; node
+    processes do not inherit it (``subprocess`` closes other file descriptors).
+
+    Raises
+    ------
+    RuntimeError
+        When every domain is held.
+    """
+    lock_dir = pathlib.Path(lock_dir or os.environ.get(DOMAIN_LOCK_DIR_ENV)
+                            or tempfile.gettempdir())
+    ids = list(CLAIMABLE_DOMAINS)
+    first = int(start) % len(ids)
+    for domain in ids[first:] + ids[:first]:
+        lock = open(lock_dir / f'payload_ros_domain_{domain}.lock', 'a')
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            continue
+        return DomainClaim(domain, lock)
+    raise RuntimeError(f'every ROS_DOMAIN_ID in {ids[0]}..{ids[-1]} is held by another run '
+                       f'(locks in {lock_dir})')
 
 
 def resolve_executable(package: str, executable: str, env: dict | None = None) -> pathlib.Path:
