@@ -40,6 +40,48 @@ def test_invalid_parameter_stops_the_node(node_env, package, exe, args, expected
         assert piece in text, text
 
 
+def _params_file(node_env):
+    import pathlib
+    return pathlib.Path(resolve_executable('payload_bringup', 'fly', node_env)).parents[2] / \
+        'share' / 'payload_bringup' / 'config' / 'payload_transport.yaml'
+
+
+@pytest.mark.parametrize('with_file', [False, True], ids=['no-file', 'params-file'])
+@pytest.mark.parametrize('override,expected', [
+    ('duration_s:=abc', ["'duration_s'", '[0, inf]', 'duration_s:=abc']),
+    ('duration_s:=-3', ["'duration_s'", '[0, inf]']),
+    ('payload.inertia_diag:=[1.0, -1.0, 1.0]', ["'payload.inertia_diag'", '[1e-09, inf]']),
+])
+def test_bad_command_line_override_stops_the_node_with_or_without_a_file(
+        node_env, with_file, override, expected):
+    """ROS-way parameters (issue 13, item 6): rcl merges ``-p`` into the file's value and
+    drops an override of another type; the node checks the command line itself."""
+    files = ['--params-file', str(_params_file(node_env))] if with_file else []
+    proc = subprocess.run([str(resolve_executable('payload_sim', 'payload_sim_node', node_env)),
+                           '--ros-args', *files, '-p', override], env=node_env,
+                          capture_output=True, text=True, timeout=60)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode == 2, text
+    for piece in expected:
+        assert piece in text, text
+
+
+@pytest.mark.parametrize('with_file', [False, True], ids=['no-file', 'params-file'])
+def test_integer_for_a_float_parameter_starts_the_node(node_env, processes, with_file):
+    """``-p duration_s:=20`` (an integer, as ROS users type it) is accepted: the simulator
+    comes up and waits for the graph (it would exit 2 within a second otherwise)."""
+    files = [_params_file(node_env)] if with_file else []
+    proc = processes.start_node('payload_sim', 'payload_sim', 'payload_sim_node',
+                                ['--ros-args', *[a for f in files for a in
+                                                 ('--params-file', str(f))],
+                                 '-p', 'duration_s:=20', '-p', 'payload.inertia_diag:=[1, 1, 1]'])
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and 'waiting for the graph' not in proc.log_text():
+        assert proc.popen.poll() is None, proc.log_text()
+        time.sleep(0.2)
+    assert 'waiting for the graph' in proc.log_text(), proc.log_text()
+
+
 def test_invalid_scheduling_policy_stops_the_node(node_env):
     env = {**node_env, 'PAYLOAD_SCHED_POLICY': 'fifo'}
     proc = subprocess.run([str(resolve_executable('drone_agent', 'drone_agent_node', env))],
