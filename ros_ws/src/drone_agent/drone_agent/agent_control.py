@@ -50,6 +50,23 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
    output as the body-rate reference, same step); ``cfg.amfc4`` holds the six-channel gains
    and is split once at construction.
 
+7. Actuator limits (``cfg.rotors``, the flight controller's knowledge of its own rotors:
+   layout, arm, ``f_max``, drag coefficient -- not the vehicle's mass or inertia). The
+   request ``(T, tau)`` goes through the same saturating allocation as the vehicle's mixer
+   (:func:`payload_common.rotors.allocate`: thrust, then roll/pitch, yaw first given up),
+   and the agent commands what the rotors can deliver. Anti-windup (conditional
+   integration, :func:`payload_common.amfc.step` ``hold``) on the axes that were cut:
+
+   * AMFC-4 rate channel ``j`` (body roll, pitch, yaw) holds its integrators when axis
+     ``j`` was cut and its error ``e_j = Omega_ref_j - Omega_j`` has the sign of the cut
+     ``tau_j - tau_applied_j`` (integrating would push further into the limit);
+   * AMFC-4 angle channel ``j`` holds under the same condition on its own error (its
+     output is the rate reference of the saturated loop: the cascade's outer integrator);
+   * AMFC-3 holds all channels while the thrust or roll/pitch is cut (the link loop acts
+     through the thrust vector, whose size or turn is then limited).
+
+   ``cfg.rotors = None``: no limit, no hold (ideal actuators, the former behaviour).
+
 The thrust ``T`` [N] is applied by the vehicle along its *actual* body ``-z`` axis; the
 torque ``tau`` [N m] is in ``drone_<i>/base_link_frd``.
 
@@ -81,6 +98,7 @@ import math
 from drone_agent import link_kf
 import numpy as np
 from payload_common import amfc
+from payload_common.rotors import allocate, RotorGeometry
 from payload_common.so3 import rot_to_euler_zyx
 from payload_common.validate import positive
 
@@ -174,6 +192,8 @@ class AgentConfig:
         ``dx_d`` of AMFC-3, of the AMFC-4 angle channels and of its rate channels.
     u_par_mode : str
         ``'projected'``, ``'along_link'`` or ``'desired'`` (module doc, step 4).
+    rotors : payload_common.rotors.RotorGeometry or None
+        This drone's rotors (module doc, step 7); None: ideal actuators.
     amfc4_angle, amfc4_rate : amfc.AmfcConfig
         Derived (not init arguments): the two diagonal halves of ``amfc4``.
     """
@@ -187,6 +207,7 @@ class AgentConfig:
         default_factory=lambda: FeedForwardConfig(mode='levant'))
     ff4_rate: FeedForwardConfig = field(default_factory=lambda: FeedForwardConfig(mode='none'))
     u_par_mode: str = 'projected'
+    rotors: RotorGeometry = None
     amfc4_angle: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
     amfc4_rate: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
 
@@ -207,6 +228,8 @@ class AgentConfig:
         if self.u_par_mode not in U_PAR_MODES:
             raise ValueError(f'u_par_mode must be one of {U_PAR_MODES}, '
                              f'got {self.u_par_mode!r}')
+        if self.rotors is not None and not isinstance(self.rotors, RotorGeometry):
+            raise ValueError(f'rotors must be a RotorGeometry or None, got {self.rotors!r}')
         object.__setattr__(self, 'amfc4_angle', _sub_amfc(self.amfc4, slice(0, 3)))
         object.__setattr__(self, 'amfc4_rate', _sub_amfc(self.amfc4, slice(3, 6)))
 
@@ -341,6 +364,8 @@ class AgentOutputs:
         ``u_i`` of eq. (4), ``world_ned`` [N].
     Phi_d : (3,) array
         ``[phi_d, theta_d, psi_d]`` of eq. (5) [rad].
+    saturated : tuple of 4 bool
+        The request was cut on (thrust, roll, pitch, yaw) by the rotor limits (step 7).
     """
 
     thrust: float
@@ -349,6 +374,7 @@ class AgentOutputs:
     dq_hat: np.ndarray
     u_world: np.ndarray
     Phi_d: np.ndarray
+    saturated: tuple = (False, False, False, False)
 
 
 def initial_diff_state() -> DiffState:
@@ -579,10 +605,31 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     ff4r_state, domega_ref = differentiate(cfg.ff4_rate, state.ff4_rate, omega_ref, dt)
     amfc4r_state, torque = amfc.step(cfg.amfc4_rate, state.amfc4_rate,
                                      inputs.omega_drone_frd, omega_ref, domega_ref, dt)
+    saturated = (False, False, False, False)
+    if cfg.rotors is not None:                 # step 7: command within the rotor limits
+        alloc = allocate(cfg.rotors, thrust, torque)
+        saturated = alloc.saturated
+        if any(saturated):
+            cut = (torque - alloc.torque).tolist()
+            e_rate = (omega_ref - inputs.omega_drone_frd).tolist()
+            e_ang = (phi_d - phi).tolist()
+            hold_rate = [saturated[j + 1] and e_rate[j] * cut[j] > 0.0 for j in range(3)]
+            hold_ang = [saturated[j + 1] and e_ang[j] * cut[j] > 0.0 for j in range(3)]
+            if any(hold_rate):
+                amfc4r_state, _ = amfc.step(cfg.amfc4_rate, state.amfc4_rate,
+                                            inputs.omega_drone_frd, omega_ref, domega_ref,
+                                            dt, hold=hold_rate)
+            if any(hold_ang):
+                amfc4a_state, _ = amfc.step(cfg.amfc4_angle, state.amfc4_angle, phi, phi_d,
+                                            dphi_d, dt, hold=hold_ang)
+            if saturated[0] or saturated[1] or saturated[2]:
+                amfc3_state, _ = amfc.step(cfg.amfc3, state.amfc3, dq, dq_ref, ddq_ref, dt,
+                                           hold=(True, True, True))
+            thrust, torque = alloc.thrust, alloc.torque
 
     nxt = AgentState(kf=kf_state, amfc3=amfc3_state, amfc4_angle=amfc4a_state,
                      amfc4_rate=amfc4r_state, ff3=ff3_state, ff4_angle=ff4a_state,
                      ff4_rate=ff4r_state)
     out = AgentOutputs(thrust=thrust, torque_body=torque, q_hat=q, dq_hat=dq,
-                       u_world=u_world, Phi_d=phi_d)
+                       u_world=u_world, Phi_d=phi_d, saturated=saturated)
     return nxt, out

@@ -8,6 +8,7 @@ from drone_agent import link_kf
 import numpy as np
 from payload_common import amfc
 from payload_common import params as schema
+from payload_common import rotors
 from payload_common.lockstep import dt_ns_from_rate
 
 
@@ -32,6 +33,17 @@ def _ff(gains: dict, name: str) -> core.FeedForwardConfig:
                                   tau=gains[f'{name}.tau'])
 
 
+def rotor_geometry(flat: dict, index: int):
+    """Drone ``index``'s (1..4) rotors as its flight controller knows them (``actuators.*``),
+    or None when ``actuators.enabled`` is false (ideal actuators)."""
+    if not flat['actuators.enabled']:
+        return None
+    return rotors.RotorGeometry(layout=flat['actuators.layout'],
+                                arm_length=flat['actuators.arm_length'],
+                                yaw_coefficient=flat['actuators.yaw_torque_coefficient'],
+                                thrust_max=flat['actuators.rotor_thrust_max'][index - 1])
+
+
 def build(flat: dict, index: int) -> tuple:
     """Return ``(AgentConfig, dt [s])`` for drone ``index`` from resolved parameters."""
     flat = schema.resolve(flat, schema.AGENT, strict=False)
@@ -45,5 +57,5 @@ def build(flat: dict, index: int) -> tuple:
     cfg = core.AgentConfig(kf=kf, k_q=gains['k_q'], amfc3=amfc_config(gains, 'amfc3', 3),
                            amfc4=amfc_config(gains, 'amfc4', 6), ff3=_ff(gains, 'ff3'),
                            ff4_angle=_ff(gains, 'ff4_angle'), ff4_rate=_ff(gains, 'ff4_rate'),
-                           u_par_mode=gains['u_par_mode'])
+                           u_par_mode=gains['u_par_mode'], rotors=rotor_geometry(flat, index))
     return cfg, dt_ns_from_rate(flat['rate_hz']) * 1e-9

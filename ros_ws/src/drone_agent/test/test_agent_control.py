@@ -377,3 +377,44 @@ def test_parallel_force_desired_mode_pulls_along_q_des():
     assert (-u_perp) @ d < 0.0
     np.testing.assert_allclose(-u_perp / 12.0, -(q - q_des) + ((q - q_des) @ q) * q,
                                atol=1e-3)
+
+
+# --- actuator limits and anti-windup (step 7) ------------------------------------------------
+
+def _rotors():
+    from payload_common.rotors import RotorGeometry
+    return RotorGeometry(layout='x', arm_length=0.45, yaw_coefficient=0.016, thrust_max=12.5)
+
+
+def test_agent_commands_within_its_rotor_limits_and_holds_the_saturated_rate_channel():
+    from payload_common.rotors import allocate
+    cfg_free = _cfg(u_par_mode='desired')
+    cfg_lim = _cfg(u_par_mode='desired', rotors=_rotors())
+    # a large yaw error of the drone: the rate loop asks for far more yaw torque than the
+    # rotors' drag can give
+    inp = _inputs(R_world_drone=euler_zyx_to_rot([0.0, 0.0, 0.8]))
+    s_free, out_free = ac.step(cfg_free, ac.initial_state(cfg_free), inp, 0.005)
+    s_lim, out_lim = ac.step(cfg_lim, ac.initial_state(cfg_lim), inp, 0.005)
+    alloc = allocate(_rotors(), out_free.thrust, out_free.torque_body)
+    assert alloc.saturated[3] and out_lim.saturated[3]
+    assert out_lim.thrust == pytest.approx(alloc.thrust)
+    np.testing.assert_allclose(out_lim.torque_body, alloc.torque)
+    assert abs(out_lim.torque_body[2]) < abs(out_free.torque_body[2])
+    # yaw rate channel held (its integrators stay at the initial zeros), roll/pitch free
+    assert s_lim.amfc4_rate.zeta[2] == 0.0 and s_free.amfc4_rate.zeta[2] != 0.0
+    assert s_lim.amfc4_rate.g_hat[2] == 0.0
+    assert s_lim.amfc4_angle.zeta[2] == 0.0 and s_free.amfc4_angle.zeta[2] != 0.0
+    np.testing.assert_array_equal(s_lim.amfc4_rate.zeta[:2], s_free.amfc4_rate.zeta[:2])
+    np.testing.assert_array_equal(s_lim.amfc3.zeta, s_free.amfc3.zeta)
+
+
+def test_agent_without_saturation_is_unchanged_by_its_limits():
+    cfg_free = _cfg(u_par_mode='desired')
+    cfg_lim = _cfg(u_par_mode='desired', rotors=_rotors())
+    inp = _inputs(R_world_drone=euler_zyx_to_rot([0.01, -0.02, 0.0]))
+    s_free, out_free = ac.step(cfg_free, ac.initial_state(cfg_free), inp, 0.005)
+    s_lim, out_lim = ac.step(cfg_lim, ac.initial_state(cfg_lim), inp, 0.005)
+    assert out_lim.saturated == (False,) * 4
+    assert out_lim.thrust == out_free.thrust
+    np.testing.assert_array_equal(out_lim.torque_body, out_free.torque_body)
+    np.testing.assert_array_equal(s_lim.amfc4_rate.zeta, s_free.amfc4_rate.zeta)

@@ -33,6 +33,19 @@
       inertia_diag: [0.08, 0.08, 0.14]
       # per-drone factor on drones.inertia_diag [-] (sim only); range [1e-06, inf]; read-only; read by sim
       inertia_scale: [1.0, 1.0, 1.0, 1.0]
+    actuators:
+      # rotor model on: mixer with saturation and motor lag (false: ideal actuators, the commands act unchanged, and the agents do not limit them); read-only; read by sim,agent
+      enabled: false
+      # rotor layout: x (rotors at 45 deg) or plus (on the body axes); read-only; read by sim,agent
+      layout: 'x'
+      # distance from the drone centre to each rotor axis [m]; range [0.001, 10]; read-only; read by sim,agent
+      arm_length: 0.45
+      # rotor drag torque per unit thrust k_m [m]; range [1e-06, 1]; read-only; read by sim,agent
+      yaw_torque_coefficient: 0.016
+      # largest thrust of one rotor of drones 1..4 [N] (the smallest is 0); range [0.001, inf]; read-only; read by sim,agent
+      rotor_thrust_max: [12.5, 12.5, 12.5, 12.5]
+      # first-order time constant of the rotor thrust [s] (0: instantaneous); range [0, 1]; read-only; read by sim,agent
+      motor_time_constant: 0.03
     formation:
       # desired x-distance r_x^d of drones 1-2 in payload_frd [m] (the simulator starts in this formation); range [1e-06, inf]; read by sim,controller
       r_x: 3.0

@@ -37,7 +37,12 @@ class FlightLog:
     ``drone_quat`` (N+1, 4, 4), ``drone_omega_body``; true links ``q``, ``dq``; reference
     ``ref_pos`` (N+1, 3), ``ref_quat``; setpoints ``q_des``, ``dq_des`` (N+1, 4, 3),
     ``force_des`` (N+1, 4); commands ``thrust`` (N+1, 4), ``torque_body`` (N+1, 4, 3) and
-    diagnostics ``u_world``, ``attitude_des``, ``q_hat``, ``dq_hat`` (N+1, 4, 3).
+    diagnostics ``u_world``, ``attitude_des``, ``q_hat``, ``dq_hat`` (N+1, 4, 3); what the
+    actuators delivered over ``[t_k, t_k+1]`` for those commands, ``thrust_applied`` (N+1, 4),
+    ``torque_applied`` (N+1, 4, 3) and ``saturated`` (N+1, 4, 4) (1.0 where the mixer cut
+    thrust, roll, pitch, yaw; NaN in the last row, and equal to the commands / 0 with ideal
+    actuators); ``cmd_saturated`` (N+1, 4, 4): 1.0 where the agent cut its own request to
+    its rotor limits (thrust, roll, pitch, yaw).
     ``failure`` is '' or why the flight stopped early (rows after it are not filled).
     """
 
@@ -54,6 +59,8 @@ class FlightLog:
         'ref_pos': (3,), 'ref_quat': (4,), 'q_des': (4, 3), 'dq_des': (4, 3),
         'force_des': (4,), 'thrust': (4,), 'torque_body': (4, 3), 'u_world': (4, 3),
         'attitude_des': (4, 3), 'q_hat': (4, 3), 'dq_hat': (4, 3),
+        'thrust_applied': (4,), 'torque_applied': (4, 3), 'saturated': (4, 4),
+        'cmd_saturated': (4, 4),
     }
 
     def __post_init__(self) -> None:
@@ -154,6 +161,21 @@ def _log_step(log: FlightLog, k: int, cores: Cores, meas, ctrl_out, agent_outs) 
     a['attitude_des'][k] = [out.Phi_d for out in agent_outs]
     a['q_hat'][k] = [out.q_hat for out in agent_outs]
     a['dq_hat'][k] = [out.dq_hat for out in agent_outs]
+    a['cmd_saturated'][k] = [out.saturated for out in agent_outs]
+
+
+def _log_applied(log: FlightLog, k: int, sim_run: simulator.SimRun, thrust, torque) -> None:
+    """Row ``k`` of what the actuators delivered for the commands of step ``k``."""
+    a = log.arrays
+    applied = sim_run.applied
+    if applied is None:                      # ideal actuators
+        a['thrust_applied'][k] = thrust
+        a['torque_applied'][k] = torque
+        a['saturated'][k] = 0.0
+    else:
+        a['thrust_applied'][k] = applied.thrust
+        a['torque_applied'][k] = applied.torque_body
+        a['saturated'][k] = applied.saturated
 
 
 def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> FlightLog:
@@ -190,6 +212,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
         except ValueError as exc:
             log.failure = f'step {k} (t = {t:.3f} s): simulator: {exc}'
             break
+        _log_applied(log, k, cores.sim, thrust, torque)
         if not _sane(cores.sim):
             log.failure = f'step {k + 1}: diverged (payload or link state out of bounds)'
             break

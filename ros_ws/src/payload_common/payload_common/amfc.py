@@ -51,6 +51,16 @@ projection of robust adaptive control); the Riccati equation then sees the bound
 ``A_hat``. Without it (None, default, or all ``inf``) the step is bit-identical to the
 plain law. Used by the ``tracking`` configuration's AMFC-2 yaw channel
 (docs/decisions.md section 8).
+
+Anti-windup (optional, ``hold``)
+--------------------------------
+When the actuator cannot deliver ``u`` on a channel (a rotor at its limit), integrating
+``zeta``, ``g_hat`` and ``A_hat`` there only stores error the loop cannot act on (wind-up),
+released later as an overshoot. :func:`step` takes an optional per-channel ``hold``: a held
+channel keeps ``zeta``, ``g_hat`` and ``nu`` for this step (conditional integration; ``P``
+still evolves, it depends only on ``A_hat``). The caller decides when (the drone agent:
+its rotors saturate on that axis and the error pushes further into the limit). The output
+``u`` of the step is the same either way (it uses the state at the start of the step).
 """
 from dataclasses import dataclass
 import functools
@@ -238,7 +248,7 @@ def riccati_scalar_exact(p0: float, a: float, q: float, r: float, dt: float) -> 
 
 
 def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
-         dx_d: np.ndarray, dt: float) -> tuple:
+         dx_d: np.ndarray, dt: float, hold=None) -> tuple:
     """One sampled step of the diagonal AMFC (Lemma-1, ``B = I``; fast scalar path).
 
     Parameters
@@ -254,6 +264,9 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
         Time derivative of ``x_d`` (units of ``x`` per second).
     dt : float
         Step length [s] (the control period, 5 ms at 200 Hz).
+    hold : sequence of n bool, optional
+        Channels whose ``zeta``, ``g_hat``, ``A_hat`` are kept this step (module doc,
+        "Anti-windup"); None: none.
 
     Returns
     -------
@@ -301,6 +314,13 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     a_max = cfg._a_max
     if a_max is not None:                    # projection (module doc); None: untouched
         a_new = [a if a <= hi else hi for a, hi in zip(a_new, a_max)]
+    if hold is not None:                     # anti-windup (module doc)
+        if len(hold) != n:
+            raise ValueError(f'hold must have {n} elements, got {len(hold)}')
+        old = (state.a_hat.tolist(), state.g_hat.tolist(), state.zeta.tolist())
+        for j, h in enumerate(hold):
+            if h:
+                a_new[j], g_new[j], z_new[j] = old[0][j], old[1][j], old[2][j]
     nxt = object.__new__(AmfcState)          # trusted: shapes hold by construction
     nxt.__dict__.update(p=np.array(p_new), a_hat=np.array(a_new), g_hat=np.array(g_new),
                         zeta=np.array(z_new))

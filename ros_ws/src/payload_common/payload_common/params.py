@@ -232,6 +232,24 @@ SCHEMA_LIST = [
     ParamSpec('drones.inertia_scale', [1.0, 1.0, 1.0, 1.0],
               'per-drone factor on drones.inertia_diag [-] (sim only)', 1e-6, None,
               read_only=True, roles=(SIM,)),
+    # Actuators (payload_sim/actuators.py, payload_common/rotors.py): four rotors per drone.
+    # Known to the simulator (the vehicle) and to each agent (its flight controller knows
+    # its motors; not the mass or inertia). Sizing: docs/decisions.md, "Actuators".
+    ParamSpec('actuators.enabled', False, 'rotor model on: mixer with saturation and motor '
+              'lag (false: ideal actuators, the commands act unchanged, and the agents '
+              'do not limit them)', read_only=True, roles=(SIM, AGENT)),
+    ParamSpec('actuators.layout', 'x', 'rotor layout: x (rotors at 45 deg) or plus (on the '
+              'body axes)', read_only=True, roles=(SIM, AGENT), choices=('x', 'plus')),
+    ParamSpec('actuators.arm_length', 0.45, 'distance from the drone centre to each rotor '
+              'axis [m]', 1e-3, 10.0, read_only=True, roles=(SIM, AGENT)),
+    ParamSpec('actuators.yaw_torque_coefficient', 0.016, 'rotor drag torque per unit '
+              'thrust k_m [m]', 1e-6, 1.0, read_only=True, roles=(SIM, AGENT)),
+    ParamSpec('actuators.rotor_thrust_max', [12.5, 12.5, 12.5, 12.5], 'largest thrust of '
+              'one rotor of drones 1..4 [N] (the smallest is 0)', 1e-3, None,
+              read_only=True, roles=(SIM, AGENT)),
+    ParamSpec('actuators.motor_time_constant', 0.03, 'first-order time constant of the '
+              'rotor thrust [s] (0: instantaneous)', 0.0, 1.0, read_only=True,
+              roles=(SIM, AGENT)),
     # Formation (Lemma-3, Remark 2)
     ParamSpec('formation.r_x', 3.0, 'desired x-distance r_x^d of drones 1-2 in payload_frd [m] '
               '(the simulator starts in this formation)', 1e-6, None, roles=(SIM, CTRL)),

@@ -304,3 +304,27 @@ def test_a_hat_projection_bounds_only_the_chosen_channel_and_matches_matrix_path
 def test_a_hat_projection_validation(bound):
     with pytest.raises(ValueError, match='a_hat_max'):
         amfc.AmfcConfig.uniform(3, a_hat_max=bound)
+
+
+def test_hold_keeps_the_integrators_of_the_held_channels_only():
+    """Anti-windup: held channels keep zeta, g_hat, A_hat; the output is unchanged."""
+    cfg = amfc.AmfcConfig.uniform(3, q=1.0, r=1.0, gamma1=10.0, gamma2=10.0)
+    rng = np.random.default_rng(5)
+    state = amfc.initial_state(cfg)
+    for _ in range(5):
+        state, _ = amfc.step(cfg, state, rng.normal(size=3), rng.normal(size=3),
+                             rng.normal(size=3), 0.005)
+    x, x_d, dx_d = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+    free, u_free = amfc.step(cfg, state, x, x_d, dx_d, 0.005)
+    held, u_held = amfc.step(cfg, state, x, x_d, dx_d, 0.005, hold=(False, True, False))
+    np.testing.assert_array_equal(u_free, u_held)
+    np.testing.assert_array_equal(held.p, free.p)
+    for name in ('zeta', 'g_hat', 'a_hat'):
+        assert getattr(held, name)[1] == getattr(state, name)[1]
+        assert getattr(free, name)[1] != getattr(state, name)[1]
+        assert getattr(held, name)[0] == getattr(free, name)[0]
+        assert getattr(held, name)[2] == getattr(free, name)[2]
+    none, _ = amfc.step(cfg, state, x, x_d, dx_d, 0.005, hold=(False, False, False))
+    np.testing.assert_array_equal(none.zeta, free.zeta)
+    with pytest.raises(ValueError, match='hold'):
+        amfc.step(cfg, state, x, x_d, dx_d, 0.005, hold=(True,))

@@ -10,7 +10,11 @@ Per step (zero-order hold of the commands over ``[t_k, t_k+1]``):
    system is at rest in the exact hover equilibrium, so ``a_0`` are the hover accelerations
    (zero).
 2. The drone agents answer with ``(T_i, tau_i)`` for step ``k``.
-3. :func:`advance` integrates to ``x_k+1`` (RK4, ``substeps``) and returns ``a_k+1``.
+3. :func:`advance` passes the commands through the drones' actuators
+   (:mod:`payload_sim.actuators`: mixer with rotor limits, motor lag; skipped when
+   ``actuators.enabled`` is false), integrates the *applied* thrust and torque to ``x_k+1``
+   (RK4, ``substeps``) and returns ``a_k+1``; what was applied is kept in
+   :attr:`SimRun.applied` (the bag records it next to the commands).
 
 The noise generator (``np.random.Generator``, seeded by ``seed``) is the one piece of
 mutable state; it is carried in :class:`SimRun` and drawn a fixed number of times per step.
@@ -23,7 +27,9 @@ import numpy as np
 from payload_common import params as schema
 from payload_common.lockstep import dt_ns_from_rate
 
-from payload_sim import dynamics, sensors
+from payload_common import rotors
+
+from payload_sim import actuators, dynamics, sensors
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,6 +52,8 @@ class SimConfig:
         Initial payload position, world_ned [m] (at rest, level, in the formation).
     r_x, r_y : float
         Formation distances of the initial state [m].
+    actuators : actuators.ActuatorConfig
+        The drones' rotors and motors.
     """
 
     system: dynamics.SystemParams
@@ -57,6 +65,7 @@ class SimConfig:
     initial_pos_world: np.ndarray
     r_x: float
     r_y: float
+    actuators: actuators.ActuatorConfig
 
     @property
     def dt(self) -> float:
@@ -70,12 +79,19 @@ class SimConfig:
 
 @dataclass(eq=False)
 class SimRun:
-    """Mutable run state: step index, physical state, accelerations, noise generator."""
+    """Mutable run state: step index, physical state, accelerations, noise generator.
+
+    ``rotor_thrust`` (4 drones, 4 rotors) [N] is the motors' state (None with ideal
+    actuators); ``applied`` what the actuators delivered over the last period (None at
+    step 0 and with ideal actuators).
+    """
 
     k: int
     state: dynamics.SystemState
     acc: dynamics.Accelerations
     rng: np.random.Generator
+    rotor_thrust: np.ndarray = None
+    applied: actuators.Applied = None
 
     def t_ns(self, cfg: SimConfig) -> int:
         return self.k * cfg.dt_ns
@@ -102,10 +118,22 @@ def build(flat: dict) -> SimConfig:
         sigma_payload_omega=flat['noise.payload_angular_velocity_std'],
         sigma_payload_domega=flat['noise.payload_angular_acceleration_std'])
     dt_ns = dt_ns_from_rate(flat['rate_hz'])
-    return SimConfig(system=system, sensors=sens, dt_ns=dt_ns, substeps=flat['sim.substeps'],
+    return SimConfig(actuators=actuator_config(flat),
+                     system=system, sensors=sens, dt_ns=dt_ns, substeps=flat['sim.substeps'],
                      duration_ns=int(round(flat['duration_s'] * 1e9)), seed=flat['seed'],
                      initial_pos_world=np.asarray(flat['initial.position'], dtype=float),
                      r_x=flat['formation.r_x'], r_y=flat['formation.r_y'])
+
+
+def actuator_config(flat: dict) -> actuators.ActuatorConfig:
+    """Resolved parameters (``actuators.*``) -> :class:`actuators.ActuatorConfig`."""
+    geo = tuple(rotors.RotorGeometry(layout=flat['actuators.layout'],
+                                     arm_length=flat['actuators.arm_length'],
+                                     yaw_coefficient=flat['actuators.yaw_torque_coefficient'],
+                                     thrust_max=f_max)
+                for f_max in flat['actuators.rotor_thrust_max'])
+    return actuators.ActuatorConfig(enabled=flat['actuators.enabled'], geometry=geo,
+                                    time_constant=flat['actuators.motor_time_constant'])
 
 
 def start(cfg: SimConfig) -> SimRun:
@@ -116,7 +144,12 @@ def start(cfg: SimConfig) -> SimRun:
     state = dynamics.initial_state(cfg.system, cfg.initial_pos_world, q0,
                                    R_world_drone=hover.R_world_drone)
     acc = dynamics.accelerations(cfg.system, state, hover.thrust, hover.torque_body)
-    return SimRun(k=0, state=state, acc=acc, rng=np.random.default_rng(cfg.seed))
+    rotor_thrust = None
+    if cfg.actuators.enabled:
+        rotor_thrust = actuators.initial_rotor_thrust(cfg.actuators, hover.thrust,
+                                                      hover.torque_body)
+    return SimRun(k=0, state=state, acc=acc, rng=np.random.default_rng(cfg.seed),
+                  rotor_thrust=rotor_thrust)
 
 
 def measure(cfg: SimConfig, run: SimRun) -> sensors.Measurements:
@@ -141,8 +174,20 @@ def truth(cfg: SimConfig, run: SimRun) -> dynamics.DroneKinematics:
 def advance(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
     """Integrate one control period with the commands of step ``run.k`` held.
 
+    ``thrust`` (4,) [N] and ``torque_body`` (4, 3) [N m] are the agents' commands; with
+    ``actuators.enabled`` the dynamics get what the rotors deliver (module doc, 3).
     Raises ValueError for non-finite commands (never integrated) or a non-finite state.
     """
+    rotor_thrust, applied = run.rotor_thrust, None
+    if cfg.actuators.enabled:
+        thrust = np.asarray(thrust, dtype=float)
+        torque_body = np.asarray(torque_body, dtype=float)
+        if not (np.isfinite(thrust).all() and np.isfinite(torque_body).all()):
+            raise ValueError('thrust/torque_body: non-finite input')
+        rotor_thrust, applied = actuators.step(cfg.actuators, rotor_thrust, thrust,
+                                               torque_body, cfg.dt)
+        thrust, torque_body = applied.thrust, applied.torque_body
     state, acc = dynamics.step(cfg.system, run.state, thrust, torque_body, cfg.dt,
                                cfg.substeps)
-    return SimRun(k=run.k + 1, state=state, acc=acc, rng=run.rng)
+    return SimRun(k=run.k + 1, state=state, acc=acc, rng=run.rng, rotor_thrust=rotor_thrust,
+                  applied=applied)
