@@ -54,15 +54,21 @@ def test_saturated_command_is_cut_and_flagged():
     assert np.all(applied.torque_body[:, 2] < 0.36)
 
 
-def test_hover_that_does_not_fit_the_rotors_is_a_clear_error():
+def _flat_on():
     flat = schema.defaults(schema.SIM)
+    flat['actuators.enabled'] = True
+    return flat
+
+
+def test_hover_that_does_not_fit_the_rotors_is_a_clear_error():
+    flat = _flat_on()
     flat['actuators.rotor_thrust_max'] = [3.0] * 4
     with pytest.raises(ValueError, match='rotor_thrust_max'):
         simulator.start(simulator.build(flat))
 
 
 def test_simulator_starts_with_hover_rotors_and_integrates_the_applied_wrench():
-    flat = schema.defaults(schema.SIM)
+    flat = _flat_on()
     cfg = simulator.build(flat)
     run = simulator.start(cfg)
     hover = dynamics.hover_inputs(cfg.system, run.state)
@@ -95,7 +101,7 @@ def test_switched_off_is_the_ideal_simulator_bit_for_bit():
 
 
 def test_non_finite_command_is_rejected_before_the_mixer():
-    cfg = simulator.build(schema.defaults(schema.SIM))
+    cfg = simulator.build(_flat_on())
     run = simulator.start(cfg)
     with pytest.raises(ValueError, match='non-finite'):
         simulator.advance(cfg, run, [float('nan'), 1.0, 1.0, 1.0], np.zeros((4, 3)))
