@@ -24,6 +24,8 @@ ROW_SHAPES = {
     'force_des': (N_DRONES,), 'thrust': (N_DRONES,), 'torque_body': (N_DRONES, 3),
     'u_world': (N_DRONES, 3), 'attitude_des': (N_DRONES, 3), 'q_hat': (N_DRONES, 3),
     'dq_hat': (N_DRONES, 3),
+    'thrust_applied': (N_DRONES,), 'torque_applied': (N_DRONES, 3),
+    'saturated': (N_DRONES, 4), 'cmd_saturated': (N_DRONES, 4),
 }
 
 
@@ -39,6 +41,11 @@ class FlightLog:
     (N, 4). Set-points ``q_des``, ``dq_des`` (N, 4, 3), ``force_des`` [N] (N, 4).
     Commands ``thrust`` [N] (N, 4), ``torque_body`` [N m] (N, 4, 3); agent diagnostics
     ``u_world`` [N], ``attitude_des`` [rad] (ZYX Euler), ``q_hat``, ``dq_hat`` (N, 4, 3).
+    What the actuators delivered over ``[t_k, t_k+1]`` for those commands:
+    ``thrust_applied`` [N] (N, 4), ``torque_applied`` [N m] (N, 4, 3) drone FRD and
+    ``saturated`` (N, 4, 4) (1.0 where the mixer cut thrust, roll, pitch, yaw; NaN in the last
+    row; equal to the commands / 0 with ideal actuators); ``cmd_saturated`` (N, 4, 4): 1.0
+    where the agent cut its own request to its rotor limits (thrust, roll, pitch, yaw).
     ``t_ns`` (N,) int64 sim time [ns]. ``failure``: '' or why the flight stopped early;
     ``wall_s``: wall time of the run [s].
     """
@@ -65,6 +72,10 @@ class FlightLog:
     attitude_des: np.ndarray
     q_hat: np.ndarray
     dq_hat: np.ndarray
+    thrust_applied: np.ndarray
+    torque_applied: np.ndarray
+    saturated: np.ndarray
+    cmd_saturated: np.ndarray
     failure: str = ''
     wall_s: float = 0.0
 

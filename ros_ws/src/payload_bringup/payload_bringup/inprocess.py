@@ -113,6 +113,21 @@ def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_out
     a['attitude_des'][k] = [out.Phi_d for out in agent_outs]
     a['q_hat'][k] = [out.q_hat for out in agent_outs]
     a['dq_hat'][k] = [out.dq_hat for out in agent_outs]
+    a['cmd_saturated'][k] = [out.saturated for out in agent_outs]
+
+
+def _log_applied(log: FlightBuffer, k: int, sim_run: simulator.SimRun, thrust, torque) -> None:
+    """Row ``k`` of what the actuators delivered for the commands of step ``k``."""
+    a = log.arrays
+    applied = sim_run.applied
+    if applied is None:                      # ideal actuators
+        a['thrust_applied'][k] = thrust
+        a['torque_applied'][k] = torque
+        a['saturated'][k] = 0.0
+    else:
+        a['thrust_applied'][k] = applied.thrust
+        a['torque_applied'][k] = applied.torque_body
+        a['saturated'][k] = applied.saturated
 
 
 def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> FlightLog:
@@ -149,6 +164,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
         except ValueError as exc:
             log.failure = f'step {k} (t = {t:.3f} s): simulator: {exc}'
             break
+        _log_applied(log, k, cores.sim, thrust, torque)
         if not _sane(cores.sim):
             log.failure = f'step {k + 1}: diverged (payload or link state out of bounds)'
             break
