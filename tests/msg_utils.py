@@ -5,7 +5,7 @@ import importlib
 import numpy as np
 
 CUSTOM_TYPES = ['PayloadState', 'RelativeMeasurement', 'LinkSetpoint', 'DroneCommand',
-                'SimStatus', 'RejectCount']
+                'SimStatus', 'RejectCount', 'PayloadRadio', 'NodeTiming', 'CommandStatus']
 
 _INT_RANGES = {'uint8': (0, 255), 'octet': (0, 255), 'uint16': (0, 65535),
                'uint32': (0, 2 ** 32 - 1), 'uint64': (0, 2 ** 63 - 1), 'int8': (-128, 127),
@@ -38,7 +38,9 @@ def fill(msg, rng: np.random.Generator):
         if base.startswith('sequence') or typ.endswith(']'):
             inner = typ[typ.index('<') + 1:typ.rindex('>')] if base.startswith('sequence') \
                 else typ[:typ.index('[')]
-            values = [_value(inner, rng) for _ in range(int(rng.integers(0, 5)))]
+            size = typ[typ.index('[') + 1:-1] if typ.endswith(']') else ''
+            count = int(size) if size.isdigit() else int(rng.integers(0, 5))  # fixed or not
+            values = [_value(inner, rng) for _ in range(count)]
             setattr(msg, name, values)
         elif _value(base, rng) is not None:
             setattr(msg, name, _value(base, rng))

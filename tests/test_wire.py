@@ -17,7 +17,8 @@ def _cases(rng):
     """(codec, values, rclpy message) triples with the same content."""
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Odometry
-    from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState, RelativeMeasurement
+    from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadRadio, PayloadState
+    from payload_msgs.msg import RelativeMeasurement
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Imu
 
@@ -65,6 +66,21 @@ def _cases(rng):
     v3(m.q_des_world, v['q_des_world'])
     v3(m.dq_des_world, v['dq_des_world'])
     out.append((wire.LINK_SETPOINT, v, m))
+
+    m, v = PayloadRadio(), {}
+    header(m, v, 'world_ned')
+    v.update(seq=int(rng.integers(0, 2 ** 40)), step=int(rng.integers(0, 2 ** 40)),
+             drone_index=3, position=_vec(rng, 3), orientation=_vec(rng, 4),
+             velocity_world=_vec(rng, 3), acceleration_world=_vec(rng, 3),
+             angular_velocity_body=_vec(rng, 3), angular_acceleration_body=_vec(rng, 3),
+             q_des_world=_vec(rng, 3), dq_des_world=_vec(rng, 3), force_des=13.25)
+    m.seq, m.step, m.drone_index, m.force_des = v['seq'], v['step'], 3, 13.25
+    v3(m.pose.position, v['position'])
+    q4(m.pose.orientation, v['orientation'])
+    for name in ('velocity_world', 'acceleration_world', 'angular_velocity_body',
+                 'angular_acceleration_body', 'q_des_world', 'dq_des_world'):
+        v3(getattr(m, name), v[name])
+    out.append((wire.PAYLOAD_RADIO, v, m))
 
     m, v = DroneCommand(), {}
     header(m, v, 'drone_4/base_link_frd')

@@ -13,6 +13,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DroneCommand.msg"
   "msg/SimStatus.msg"
   "msg/RejectCount.msg"
+  "msg/PayloadRadio.msg"
+  "msg/NodeTiming.msg"
+  "msg/CommandStatus.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

@@ -93,6 +93,21 @@
       clock_period_steps: 10
       # consecutive timeouts after which the simulator gives up and finishes with an error [-]; range [1, inf]; read by sim
       max_timeouts: 3
+    # lockstep: every node computes step k once all its inputs stamped k are there (deterministic); realtime: the simulator ticks at the wall clock pace of rate_hz and never waits, every node computes on its own trigger with the newest inputs it has; read by sim,controller,agent
+    timing: 'lockstep'
+    sim:
+      # real time: a drone command older than this is held as it is by the drone's own flight controller (counted as a fallback) [s]; range [0.001, 10]; read by sim
+      command_hold_s: 0.05
+      # real time: a drone command older than this makes the drone's own flight controller level its attitude and keep its last thrust (Crazyflie: 0.5 s) [s]; >= sim.command_hold_s; range [0.001, 60]; read by sim
+      failsafe_level_s: 0.5
+      # bandwidth w_n of the flight controller's levelling attitude loop (critically damped) [rad/s]; range [0.1, 100]; read by sim
+      failsafe_level_bandwidth: 8.0
+    agent:
+      # real time: a radio input older than one period is extrapolated with its rates up to this age, then held (last desired link direction and force) [s]; >= 1 / rate_hz; range [0, 10]; read by agent
+      max_input_age_s: 0.2
+    radio:
+      # QoS deadline of the radio topics /drone_<i>/radio (a few periods); each miss is counted by the controller (offered) and the agent (requested) [s]; range [0.001, 10]; read by controller,agent
+      deadline_s: 0.02
     gains:
       paper:
         # position P gain k_p [1/s]; range [0, inf]; read by controller

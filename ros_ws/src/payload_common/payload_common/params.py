@@ -30,6 +30,7 @@ import yaml
 SIM, CTRL, AGENT = 'sim', 'controller', 'agent'
 ALL = (SIM, CTRL, AGENT)
 CONTROLLERS = ('paper', 'tracking')
+TIMINGS = ('lockstep', 'realtime')
 
 
 @dataclass(frozen=True)
@@ -284,6 +285,26 @@ SCHEMA_LIST = [
               'moves in these increments [steps]', 1, 10000, roles=(SIM,)),
     ParamSpec('sim.max_timeouts', 3, 'consecutive timeouts after which the simulator gives '
               'up and finishes with an error [-]', 1, None, roles=(SIM,)),
+    # Real-time mode (./fly --timing realtime, docs/realtime.md)
+    ParamSpec('timing', 'lockstep', 'lockstep: every node computes step k once all its inputs '
+              'stamped k are there (deterministic); realtime: the simulator ticks at the wall '
+              'clock pace of rate_hz and never waits, every node computes on its own trigger '
+              'with the newest inputs it has', choices=TIMINGS),
+    ParamSpec('sim.command_hold_s', 0.05, 'real time: a drone command older than this is '
+              'held as it is by the drone\'s own flight controller (counted as a fallback) [s]',
+              0.001, 10.0, roles=(SIM,)),
+    ParamSpec('sim.failsafe_level_s', 0.5, 'real time: a drone command older than this makes '
+              'the drone\'s own flight controller level its attitude and keep its last thrust '
+              '(Crazyflie: 0.5 s) [s]; >= sim.command_hold_s', 0.001, 60.0, roles=(SIM,)),
+    ParamSpec('sim.failsafe_level_bandwidth', 8.0, 'bandwidth w_n of the flight '
+              'controller\'s levelling attitude loop (critically damped) [rad/s]', 0.1, 100.0,
+              roles=(SIM,)),
+    ParamSpec('agent.max_input_age_s', 0.2, 'real time: a radio input older than one period '
+              'is extrapolated with its rates up to this age, then held (last desired link '
+              'direction and force) [s]; >= 1 / rate_hz', 0.0, 10.0, roles=(AGENT,)),
+    ParamSpec('radio.deadline_s', 0.02, 'QoS deadline of the radio topics /drone_<i>/radio '
+              '(a few periods); each miss is counted by the controller (offered) and the '
+              'agent (requested) [s]', 0.001, 10.0, roles=(CTRL, AGENT)),
 ] + _gains('paper', False) + _gains('tracking', True)
 
 SCHEMA = {spec.name: spec for spec in SCHEMA_LIST}

@@ -174,6 +174,12 @@ DRONE_COMMAND = Codec('payload_msgs/msg/DroneCommand', _HEADER + [
     ('f64', 'force_des_world', 3), ('f64', 'attitude_des_euler', 3),
     ('f64', 'q_hat_world', 3), ('f64', 'dq_hat_world', 3)])
 
+PAYLOAD_RADIO = Codec('payload_msgs/msg/PayloadRadio', _HEADER + [
+    ('u64', 'seq'), ('u64', 'step'), ('u8', 'drone_index'), ('f64', 'position', 3),
+    ('f64', 'orientation', 4), ('f64', 'velocity_world', 3), ('f64', 'acceleration_world', 3),
+    ('f64', 'angular_velocity_body', 3), ('f64', 'angular_acceleration_body', 3),
+    ('f64', 'q_des_world', 3), ('f64', 'dq_des_world', 3), ('f64', 'force_des', 1)])
+
 IMU = Codec('sensor_msgs/msg/Imu', _HEADER + [
     ('f64', 'orientation', 4), ('f64', 'orientation_covariance', 9),
     ('f64', 'angular_velocity', 3), ('f64', 'angular_velocity_covariance', 9),
@@ -190,7 +196,7 @@ POSE_STAMPED = Codec('geometry_msgs/msg/PoseStamped', _HEADER + [
 CLOCK = Codec('rosgraph_msgs/msg/Clock', [('stamp',)])
 
 ALL = {c.type_name: c for c in (PAYLOAD_STATE, RELATIVE_MEASUREMENT, LINK_SETPOINT,
-                                DRONE_COMMAND, IMU, ODOMETRY, POSE_STAMPED, CLOCK)}
+                                PAYLOAD_RADIO, DRONE_COMMAND, IMU, ODOMETRY, POSE_STAMPED, CLOCK)}
 
 
 def stamp_fields(ns: int) -> dict:
