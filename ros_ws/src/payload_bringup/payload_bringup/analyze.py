@@ -576,8 +576,19 @@ def report(bag, figures: bool = True, out_dir=None):
             info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
             _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
     path = write_markdown(out / 'report.md', series, info, m, t_from, written)
+    _append_radio(path, bag)
     print(f'analyze: report {path}' + (f', {len(written)} figures' if written else ''))
     return m
+
+
+def _append_radio(path: pathlib.Path, bag) -> None:
+    """The radio section (``<bag>_run/radio.json`` of ``./fly --hosts netns``), if any."""
+    radio = pathlib.Path(str(bag) + '_run') / 'radio.json'
+    if radio.is_file():
+        import json
+        from payload_bringup import faults
+        with open(path, 'a') as f:
+            f.write('\n' + '\n'.join(faults.report_lines(json.loads(radio.read_text()))))
 
 
 def plots_write(series, out_dir, r_x: float, r_y: float) -> list:

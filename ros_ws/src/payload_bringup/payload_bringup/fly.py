@@ -8,6 +8,10 @@ Modes:
 - ``inprocess``: the same cores composed in one Python process (no DDS), same dataflow;
   writes the same ground-truth topics to a bag, so both modes are analysed by one code path.
 - ``analyze BAG``: metrics, figures and a markdown report of a recorded bag.
+- ``cleanup``: remove what killed ``--hosts netns`` runs left (payload_bringup.netns).
+
+``--hosts netns`` (graph mode, root): every host on a network stack of its own, DDS over
+UDP, radio faults with nftables (``--radio-loss``, ``--radio-outage``; payload_bringup.hosts).
 
 Exit codes: 0 success; 1 the flight failed (a node died, commands timed out, diverged);
 2 bad usage or parameters; 130 interrupted (Ctrl-C; the bag is closed and readable).
@@ -76,7 +80,31 @@ def build_parser() -> argparse.ArgumentParser:
                              'under bags/)')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
+    parser.add_argument('--hosts', choices=('single', 'netns'), default='single',
+                        help='netns: world, payload and each drone on a network namespace of '
+                             'its own, joined by a bridge (root; graph mode)')
+    parser.add_argument('--radio-loss', default=None, metavar='P',
+                        help='drop this fraction (0..0.5) of the radio packets (payload <-> '
+                             'each drone; --hosts netns)')
+    parser.add_argument('--radio-outage', action='append', default=[], metavar='[I:]T:D',
+                        help='drone I\'s radio link (every link without I) out from sim time '
+                             'T for D seconds (repeatable; --hosts netns)')
     return parser
+
+
+def make_hosts(args):
+    """A :class:`payload_bringup.hosts.HostsRun` for ``--hosts netns`` (None otherwise)."""
+    if args.hosts != 'netns':
+        if args.radio_loss is not None or args.radio_outage:
+            raise ValueError('--radio-loss and --radio-outage need --hosts netns')
+        return None
+    if args.mode != 'graph':
+        raise ValueError('--hosts netns needs --mode graph')
+    from payload_bringup import faults, hosts, netns
+    loss = faults.check_loss(args.radio_loss if args.radio_loss is not None else 0.0)
+    outages = [faults.parse_outage(o, netns.N_DRONES) for o in args.radio_outage]
+    netns.require_root()
+    return hosts.HostsRun(loss, outages)
 
 
 def resolve_params(args) -> dict:
@@ -102,11 +130,15 @@ def main(argv=None) -> int:
     if argv and argv[0] == 'analyze':
         from payload_bringup import analyze
         return analyze.main(argv[1:])
+    if argv and argv[0] == 'cleanup':
+        from payload_bringup import netns
+        return netns.main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         flat, files, overrides = resolve_params(args)
-    except ValueError as exc:
+        hosts = make_hosts(args)
+    except (ValueError, RuntimeError) as exc:
         print(f'fly: error: {exc}', file=sys.stderr)
         return EXIT_USAGE
     bag = pathlib.Path(args.bag) if args.bag else default_bag_path(args.mode)
@@ -117,9 +149,12 @@ def main(argv=None) -> int:
     if args.mode == 'inprocess':
         from payload_bringup import inprocess
         code = inprocess.fly(flat, bag, progress=not args.quiet)
-    else:
+    elif hosts is None:
         from payload_bringup import graph
         code = graph.fly(flat, files, overrides, bag, progress=not args.quiet)
+    else:
+        from payload_bringup import hosts as hosts_mod
+        code = hosts_mod.fly(hosts, flat, files, overrides, bag, progress=not args.quiet)
     if bag.exists() and code in (EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_INTERRUPTED):
         from payload_bringup import analyze
         analyze.report(bag, figures=not args.no_figures)

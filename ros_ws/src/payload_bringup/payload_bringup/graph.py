@@ -104,8 +104,12 @@ def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Pat
 
 
 def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
-        log_dir: pathlib.Path | None = None) -> int:
-    """Run the graph until the simulator finishes; return an exit code (module doc)."""
+        log_dir: pathlib.Path | None = None, hosts=None) -> int:
+    """Run the graph until the simulator finishes; return an exit code (module doc).
+
+    ``hosts`` (a :class:`payload_bringup.hosts.HostsRun`, or None for one host) puts every
+    process and this monitor on the host of its own (network namespaces).
+    """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from payload_msgs.msg import SimStatus
@@ -120,7 +124,11 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     # lockstep step; PAYLOAD_SCHED_POLICY=other in the caller's environment turns it off.
     env.setdefault('PAYLOAD_SCHED_POLICY', 'batch')
     group = ProcessGroup(env=env, log_dir=run_dir / 'logs')
-    print(f'fly: graph on ROS_DOMAIN_ID={domain} (loopback), bag {bag}, logs {run_dir}',
+    if hosts is not None:
+        group.env, group.wrap = hosts.node_env(env), hosts.wrap
+        hosts.enter_monitor()
+    print(f'fly: graph on ROS_DOMAIN_ID={domain} '
+          f'({"separate hosts" if hosts else "loopback"}), bag {bag}, logs {run_dir}',
           file=sys.stderr)
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
@@ -135,6 +143,8 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     first = None
     try:
         start_graph(group, params_file, bag)
+        if hosts is not None:
+            hosts.start_extra(group, run_dir)
         (run_dir / 'pids.yaml').write_text(yaml.safe_dump({p.name: p.pid for p in group.procs}))
         recorder = group.procs[0]
         while True:
@@ -193,6 +203,8 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
         exit_codes = group.stop_all(timeout_s=10.0, last=('recorder',))
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+        if hosts is not None:
+            hosts.leave_monitor()
     bad = {k: v for k, v in exit_codes.items() if v not in (0, None)}
     # A node that had to be killed at the end (it did not stop on SIGINT within the
     # timeout: negative code) does not undo a flight that finished: warn. A node that

@@ -109,6 +109,9 @@ class ProcessGroup:
     env: dict
     log_dir: pathlib.Path
     procs: list = field(default_factory=list)
+    # wrap(name, argv) -> argv: how a process is started (e.g. on a host of its own,
+    # payload_bringup.netns); None starts argv as it is.
+    wrap: object = None
 
     def __post_init__(self) -> None:
         self.log_dir = pathlib.Path(self.log_dir)
@@ -117,6 +120,8 @@ class ProcessGroup:
     def start(self, name: str, argv: list, env: dict | None = None) -> ManagedProcess:
         """Start ``argv`` in its own session; stdout and stderr go to ``<log_dir>/<name>.log``."""
         log_path = self.log_dir / f'{name}.log'
+        if self.wrap is not None:
+            argv = self.wrap(name, argv)
         with open(log_path, 'wb') as log:
             popen = subprocess.Popen([str(a) for a in argv], env=env or self.env,
                                      stdout=log, stderr=subprocess.STDOUT,
