@@ -1,7 +1,7 @@
 """A drone agent's decoded input messages -> its core's input fields (pure; no ROS).
 
 The node receives serialized CDR and decodes it with :mod:`payload_common.wire` into dicts
-of floats; these functions check them (:class:`payload_common.conversions.BadMessage` for a
+of floats; these functions check them (:class:`payload_common.validate.BadMessage` for a
 non-finite or non-unit value, or a message meant for another drone) and return the share of
 :class:`drone_agent.agent_control.AgentInputs` each message carries: onboard ``relative``
 (relative position / acceleration), onboard ``imu`` (attitude, body rates) and the
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from drone_agent import agent_control as core
 from drone_agent import radio_fallback as rf
-from payload_common import conversions as cv
+from payload_common import validate as cv
 from payload_common import so3
 from payload_common import wire
 

@@ -1,5 +1,8 @@
-"""Argument checks shared by the cores (numpy-free, no ROS): one wording everywhere."""
+"""Argument checks shared by the cores and the received-message checks (no ROS): one wording
+everywhere."""
 import math
+
+import numpy as np
 
 
 def positive(name: str, value) -> float:
@@ -19,3 +22,30 @@ def check_dt(dt) -> float:
     if not math.isfinite(dt) or dt <= 0.0:
         raise ValueError(f'dt must be positive and finite, got {dt!r}')
     return dt
+
+
+class BadMessage(ValueError):
+    """A received message with a non-finite or out-of-range field."""
+
+
+def finite_array(values, what: str, unit_norm: bool = False) -> np.ndarray:
+    """A decoded field (sequence of floats) -> float64 array, checked finite.
+
+    With ``unit_norm`` the values must be a unit quaternion (to 1e-6).
+    """
+    for v in values:
+        if not math.isfinite(v):
+            raise BadMessage(f'{what} is not finite: {values}')
+    arr = np.array(values, dtype=float)
+    if unit_norm:
+        norm = float(np.linalg.norm(arr))
+        if abs(norm - 1.0) > 1e-6:
+            raise BadMessage(f'{what} is not a unit quaternion (norm {norm:.9g})')
+    return arr
+
+
+def finite_float(value, what: str) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise BadMessage(f'{what} is not finite: {value}')
+    return value
