@@ -6,8 +6,7 @@ much as one at the top):
 
 - ROS is imported only at the edge: ``rclpy`` and the interface packages (``*_msgs``,
   ``rcl_interfaces``, ``builtin_interfaces``) only in node files (``*_node.py``), the ROS-side
-  layer (the ``payload_common.ros`` package and, until it has moved there, the modules of
-  :data:`ROS_LAYER_TRANSITIONAL`) and the bring-up modules that run a ROS process
+  layer (the ``payload_common.ros`` package) and the bring-up modules that run a ROS process
   themselves (:data:`ROS_BRINGUP`).
 - Dependencies point one way: ``payload_msgs <- payload_common <- {payload_sim,
   payload_controller, drone_agent} <- payload_bringup``. payload_common imports none of the
@@ -36,9 +35,6 @@ ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py
              'rosgraph_msgs', 'tf2_msgs'}
 CORE_THIRD_PARTY = {'numpy', 'scipy', 'filterpy', 'yaml'}
 ROS_LAYER_PACKAGE = 'payload_common.ros'
-# The ROS-side helpers of payload_common that are due to move into payload_common.ros.
-ROS_LAYER_TRANSITIONAL = {'payload_common.node_runtime', 'payload_common.ros_params',
-                          'payload_common.conversions'}
 # Bring-up modules that are ROS processes themselves: the launcher watches /sim/status.
 ROS_BRINGUP = {'payload_bringup.graph'}
 
@@ -62,8 +58,7 @@ class Module:
 
     @property
     def is_ros_layer(self) -> bool:
-        return (self.name == ROS_LAYER_PACKAGE or self.name.startswith(ROS_LAYER_PACKAGE + '.')
-                or self.name in ROS_LAYER_TRANSITIONAL)
+        return self.name == ROS_LAYER_PACKAGE or self.name.startswith(ROS_LAYER_PACKAGE + '.')
 
     @property
     def is_core(self) -> bool:

@@ -58,6 +58,27 @@ def test_lockstep_flight_matches_inprocess_and_meets_metrics(ros_domain_id, tmp_
         assert info['topics'].get(topic, 0) >= 1, topic
 
 
+def test_diverged_flight_stops_both_modes_alike(ros_domain_id, tmp_path, capfd):
+    """The literal eq. (2) projection diverges within 4 s (tests/test_closed_loop.py): the
+    lockstep server stops the in-process run and the graph at the same step, with the same
+    reason and exit code 1, and the graph's bag holds the same flight up to there."""
+    flat = _flat(duration_s=4.0, controller='paper', seed=3,
+                 **{'gains.paper.u_par_mode': 'projected'})
+    log = inprocess.run(flat)
+    assert log.failure.startswith('diverged at step '), log.failure
+    assert 100 < log.steps < 800
+    assert inprocess.fly(flat, tmp_path / 'inprocess_bag', progress=False) == 1
+    capfd.readouterr()
+    bag = tmp_path / 'bag'
+    assert graph.fly(flat, [], {}, bag, progress=False) == 1
+    err = capfd.readouterr().err
+    assert f'simulator: {log.failure}' in err, err
+    series, info = analyze.load_series(bag)
+    assert info['n_steps'] == log.steps
+    err = float(np.max(np.abs(series.pos_world - log.pos)))
+    assert err <= 1e-9, f'graph and in-process differ by {err:.3g}'
+
+
 def _fly_cli(tmp_path, *args) -> subprocess.Popen:
     env = dict(os.environ)
     return subprocess.Popen([sys.executable, '-m', 'payload_bringup.fly', *args,

@@ -93,12 +93,12 @@ def test_invalid_scheduling_policy_stops_the_node(node_env):
 @pytest.mark.parametrize('value,policy', [('batch', 'SCHED_BATCH'), ('other', 'SCHED_OTHER'),
                                           ('', 'SCHED_OTHER')])
 def test_scheduling_policy_reaches_the_threads_rclpy_starts(node_env, value, policy):
-    """node_runtime applies PAYLOAD_SCHED_POLICY before rclpy.init, so the DDS threads
+    """ros.node_runtime applies PAYLOAD_SCHED_POLICY before rclpy.init, so the DDS threads
     inherit it (every thread of the process is checked)."""
     import os
     import sys
     code = ('import os, rclpy\n'
-            'from payload_common.node_runtime import apply_sched_policy, SCHED_POLICY_ENV\n'
+            'from payload_common.ros.node_runtime import apply_sched_policy, SCHED_POLICY_ENV\n'
             'apply_sched_policy(os.environ.get(SCHED_POLICY_ENV))\n'
             'rclpy.init(); node = rclpy.create_node("policy_probe")\n'
             'tids = [int(t) for t in os.listdir("/proc/self/task")]\n'
@@ -125,14 +125,16 @@ class _Probe:
         self.got = {}
 
     def pub(self, cls, topic):
-        from drone_agent.drone_agent_node import LOCKSTEP_QOS
-        return self.node.create_publisher(cls, topic, LOCKSTEP_QOS)
+        from payload_common.ros.topics import qos_profile
+        from payload_common.topics import LOCKSTEP
+        return self.node.create_publisher(cls, topic, qos_profile(LOCKSTEP))
 
     def sub(self, cls, topic, raw=True):
-        from drone_agent.drone_agent_node import LOCKSTEP_QOS
+        from payload_common.ros.topics import qos_profile
+        from payload_common.topics import LOCKSTEP
         self.got[topic] = []
-        self.node.create_subscription(cls, topic, self.got[topic].append, LOCKSTEP_QOS,
-                                      raw=raw)
+        self.node.create_subscription(cls, topic, self.got[topic].append,
+                                      qos_profile(LOCKSTEP), raw=raw)
 
     def spin(self, seconds, until=None):
         deadline = time.monotonic() + seconds

@@ -46,7 +46,7 @@ def test_read_only_constant_cannot_be_changed_at_run_time(rclpy_context):
 ])
 def test_bad_parameters_raise_at_construction(rclpy_context, overrides, match):
     from drone_agent.drone_agent_node import DroneAgentNode
-    from payload_common.ros_params import ParameterError
+    from payload_common.ros.ros_params import ParameterError
     with pytest.raises(ParameterError, match=match):
         _node(DroneAgentNode, rclpy_context, **overrides)
 
@@ -85,7 +85,7 @@ def test_integer_override_of_a_float_parameter_becomes_a_double(
 def test_a_float_for_an_integer_parameter_stays_a_type_error(ros_domain_id, monkeypatch):
     import sys
     import rclpy
-    from payload_common.ros_params import ParameterError
+    from payload_common.ros.ros_params import ParameterError
     from payload_sim.sim_node import PayloadSimNode
     argv = ['payload_sim_node', '--ros-args', '-p', 'seed:=1.5']
     monkeypatch.setattr(sys, 'argv', argv)
@@ -99,7 +99,7 @@ def test_a_float_for_an_integer_parameter_stays_a_type_error(ros_domain_id, monk
 
 
 def test_command_line_overrides_parse_like_rcl():
-    from payload_common.ros_params import command_line_overrides
+    from payload_common.ros.ros_params import command_line_overrides
     argv = ['node', 'x:=1', '--ros-args', '--params-file', 'f.yaml', '-p', 'a:=20',
             '--param', 'b:=abc', '-r', '__ns:=/d', '-p', 'c:=[1, 2.5]', '--', '-p', 'd:=1',
             '--ros-args', '-p', 'a:=2.0']

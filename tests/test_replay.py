@@ -226,7 +226,8 @@ class _Player:
         import importlib
 
         import rclpy
-        from drone_agent.drone_agent_node import LOCKSTEP_QOS
+        from payload_common.ros.topics import qos_profile
+        from payload_common.topics import LOCKSTEP
         from rclpy.executors import SingleThreadedExecutor
         self.node = rclpy.create_node('bag_player', context=context)
         self.executor = SingleThreadedExecutor(context=context)
@@ -235,10 +236,11 @@ class _Player:
         def cls(topic):
             pkg, _, name = _codec(topic).type_name.split('/')
             return getattr(importlib.import_module(f'{pkg}.msg'), name)
-        self.pubs = {t: self.node.create_publisher(cls(t), t, LOCKSTEP_QOS) for t in inputs}
+        qos = qos_profile(LOCKSTEP)
+        self.pubs = {t: self.node.create_publisher(cls(t), t, qos) for t in inputs}
         self.got: dict = {t: {} for t in outputs}
         self.subs = [self.node.create_subscription(cls(t), t, lambda d, t=t: self._on(t, d),
-                                                   LOCKSTEP_QOS, raw=True) for t in outputs]
+                                                   qos, raw=True) for t in outputs]
 
     def _on(self, topic: str, data: bytes) -> None:
         self.got[topic].setdefault(wire.stamp_ns(_codec(topic).decode(data)), bytes(data))

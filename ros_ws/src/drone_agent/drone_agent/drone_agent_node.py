@@ -5,37 +5,38 @@ Start one per drone, in its namespace, with its index::
     drone_agent_node --ros-args -r __ns:=/drone_3 -p drone_index:=3 \\
         --params-file payload_transport.yaml -p use_sim_time:=true
 
-Subscribes (node_runtime.LOCKSTEP_QOS: RELIABLE, KEEP_LAST 1000; onboard information only):
-    /payload/state            payload_msgs/PayloadState  what the payload transmits
-    relative_measurement      payload_msgs/RelativeMeasurement  own relative position/accel.
-    imu                       sensor_msgs/Imu            own attitude and body rates
-    link_setpoint             payload_msgs/LinkSetpoint  own link set-point
-Publishes:
-    cmd                       payload_msgs/DroneCommand  thrust [N], torque [N m] (body FRD)
-    ~/rejected                payload_msgs/RejectCount   count of rejected input messages
+Topics, types and QoS from the registry (payload_common.topics; RELIABLE, KEEP_LAST 1000).
+Subscribes (onboard information only):
+/payload/state (what the payload transmits), relative_measurement (own relative position
+and acceleration), imu (own attitude and body rates), link_setpoint (own link set-point).
+Publishes: cmd (thrust [N], torque [N m], body FRD), ~/rejected (rejected inputs).
 Parameters: drone_index (1..4) and the ``agent`` role of payload_common.params.
 
 Lockstep: step k is computed once the four inputs stamped k are there; a repeat of the last
 step's inputs re-publishes the cached command (the simulator's re-request). Each input is
 decoded and checked when it arrives; a bad one is rejected then and never stored, so the
 step waits for a good copy (the simulator's re-request sends one).
-Messages travel as serialized CDR (raw subscriptions, payload_common.wire) for speed; the
-types on the wire are the ones listed above.
+Messages travel as serialized CDR (raw subscriptions, payload_common.wire) for speed.
 """
 from drone_agent import agent_control as core
 from drone_agent import config as agent_config
 from payload_common import conversions as cv
+from payload_common import frames
 from payload_common import lockstep
 from payload_common import so3
+from payload_common import topics
 from payload_common import wire
-from payload_common.ros_params import declare_for_role, ParameterError
-from payload_common.node_runtime import LOCKSTEP_QOS, RejectCounter, run
-from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState
-from payload_msgs.msg import RelativeMeasurement
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+from payload_common.ros.node_runtime import RejectCounter, run
+from payload_common.ros.ros_params import declare_for_role, declare_int
+from payload_common.ros.topics import publisher, subscription
 from rclpy.node import Node
-from sensor_msgs.msg import Imu
-SLOTS = ('payload', 'relative', 'imu', 'setpoint')
+
+# Input slot -> (topic: absolute, or relative inside the drone's namespace; codec).
+INPUTS = {'payload': (topics.PAYLOAD_STATE, wire.PAYLOAD_STATE),
+          'relative': (topics.RELATIVE_MEASUREMENT, wire.RELATIVE_MEASUREMENT),
+          'imu': (topics.IMU, wire.IMU),
+          'setpoint': (topics.LINK_SETPOINT, wire.LINK_SETPOINT)}
+SLOTS = tuple(INPUTS)
 
 
 class DroneAgentNode(Node):
@@ -43,32 +44,23 @@ class DroneAgentNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('drone_agent', **kwargs)
-        index_desc = ParameterDescriptor(
-            description='index of this drone, 1..4 (joint rho_i of Assumption-1)',
-            read_only=True, integer_range=[IntegerRange(from_value=1, to_value=4, step=1)])
-        try:
-            self._index = self.declare_parameter('drone_index', 1, index_desc).value
-        except Exception as exc:  # rclpy raises several types for a bad override
-            raise ParameterError(f'parameter drone_index: {exc} (allowed range [1, 4])') \
-                from None
+        self._index = declare_int(self, 'drone_index', 1, 1, topics.N_DRONES,
+                                  'index of this drone (joint rho_i of Assumption-1)',
+                                  read_only=True)
         flat = declare_for_role(self, 'agent')
         self._cfg, self._dt = agent_config.build(flat, self._index)
         self._state = core.initial_state(self._cfg)
         self._sync = lockstep.StepCollector(SLOTS)
         self._last_cmd = None
-        self._frame = f'drone_{self._index}/base_link_frd'
+        self._frame = frames.drone_frame(self._index)
 
-        self._pub_cmd = self.create_publisher(DroneCommand, 'cmd', LOCKSTEP_QOS)
+        own = topics.drone_topic
+        self._pub_cmd = publisher(self, own(self._index, topics.DRONE_CMD), relative=True)
         self._reject = RejectCounter(self)
-        for slot, cls, topic, codec in (
-                ('payload', PayloadState, '/payload/state', wire.PAYLOAD_STATE),
-                ('relative', RelativeMeasurement, 'relative_measurement',
-                 wire.RELATIVE_MEASUREMENT),
-                ('imu', Imu, 'imu', wire.IMU),
-                ('setpoint', LinkSetpoint, 'link_setpoint', wire.LINK_SETPOINT)):
-            self.create_subscription(
-                cls, topic, lambda data, s=slot, c=codec: self._on_input(s, c, data),
-                LOCKSTEP_QOS, raw=True)
+        for slot, (name, codec) in INPUTS.items():
+            subscription(self, name if name.startswith('/') else own(self._index, name),
+                         lambda data, s=slot, c=codec: self._on_input(s, c, data),
+                         relative=True, raw=True)
 
     def _on_input(self, slot: str, codec: wire.Codec, data: bytes) -> None:
         """Decode and check one input as it arrives (the simulator's three come before the

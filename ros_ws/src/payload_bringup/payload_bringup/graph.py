@@ -18,33 +18,16 @@ import yaml
 
 from payload_bringup.processes import ProcessGroup, ros_args, ros_env
 from payload_common import params
+from payload_common import topics
 
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
-N_DRONES = 4
+N_DRONES = topics.N_DRONES
 
 
 def contract_topics() -> list:
-    """``name:type`` of every topic of the graph (the recorder subscribes to all at start)."""
-    topics = [
-        '/clock:rosgraph_msgs/msg/Clock',
-        '/tf_static:tf2_msgs/msg/TFMessage',
-        '/sim/status:payload_msgs/msg/SimStatus',
-        '/sim/payload/odom:nav_msgs/msg/Odometry',
-        '/payload/state:payload_msgs/msg/PayloadState',
-        '/payload/reference:geometry_msgs/msg/PoseStamped',
-        '/payload_controller/rejected:payload_msgs/msg/RejectCount',
-        '/payload_sim/rejected:payload_msgs/msg/RejectCount',
-    ]
-    for i in range(1, N_DRONES + 1):
-        topics += [
-            f'/sim/drone_{i}/odom:nav_msgs/msg/Odometry',
-            f'/drone_{i}/relative_measurement:payload_msgs/msg/RelativeMeasurement',
-            f'/drone_{i}/imu:sensor_msgs/msg/Imu',
-            f'/drone_{i}/link_setpoint:payload_msgs/msg/LinkSetpoint',
-            f'/drone_{i}/cmd:payload_msgs/msg/DroneCommand',
-            f'/drone_{i}/drone_agent/rejected:payload_msgs/msg/RejectCount',
-        ]
-    return topics
+    """``name:type`` of every recorded topic of the graph (payload_common.topics; the
+    recorder subscribes to all at start)."""
+    return [t.entry for t in topics.contract()]
 
 
 def write_params_file(flat: dict, path: pathlib.Path) -> pathlib.Path:
@@ -97,7 +80,7 @@ def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Pat
                      ros_args([params_file], sim_time))
     for i in range(1, N_DRONES + 1):
         group.start_node(f'drone_{i}', 'drone_agent', 'drone_agent_node', ros_args(
-            [params_file], {**sim_time, 'drone_index': i}, namespace=f'/drone_{i}'))
+            [params_file], {**sim_time, 'drone_index': i}, namespace=topics.drone_namespace(i)))
     group.start_node('payload_sim', 'payload_sim', 'payload_sim_node', ros_args(
         [params_file], {'sim.wait_extra_subscribers': 1 if recorder and bag else 0,
                         **extra_args.get('sim', {})}))
@@ -112,15 +95,14 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from payload_msgs.msg import SimStatus
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from payload_common.ros.topics import subscription
 
     run_dir = pathlib.Path(str(bag) + '_run')
     run_dir.mkdir(parents=True, exist_ok=True)
     params_file = write_params_file(flat, run_dir / 'params.yaml')
     domain = pick_domain_id()
     env = ros_env(domain, log_dir or run_dir / 'ros_log')
-    # SCHED_BATCH for every node (payload_common.node_runtime): fewer context switches per
+    # SCHED_BATCH for every node (payload_common.ros.node_runtime): fewer context switches per
     # lockstep step; PAYLOAD_SCHED_POLICY=other in the caller's environment turns it off.
     env.setdefault('PAYLOAD_SCHED_POLICY', 'batch')
     group = ProcessGroup(env=env, log_dir=run_dir / 'logs')
@@ -134,8 +116,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node('fly_monitor', context=context)
     status = {'msg': None}
-    node.create_subscription(SimStatus, '/sim/status', lambda m: status.update(msg=m),
-                             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    subscription(node, topics.SIM_STATUS, lambda m: status.update(msg=m))
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     bar = _Progress(float(flat['duration_s']), progress)

@@ -12,18 +12,17 @@ code.
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
 from dataclasses import dataclass
 
 from drone_agent import agent_control
 from drone_agent import config as agent_config
-import numpy as np
 from payload_common import so3
 from payload_common.conversions import ns_to_seconds
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control
+from payload_sim import lockstep_server
 from payload_sim import simulator
 
 from payload_bringup.flightlog import FlightBuffer, FlightLog
@@ -131,63 +130,68 @@ def _log_applied(log: FlightBuffer, k: int, sim_run: simulator.SimRun, thrust, t
 
 
 def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> FlightLog:
-    """Fly the scenario of ``flat`` (resolved parameters) in this process."""
+    """Fly the scenario of ``flat`` (resolved parameters) in this process.
+
+    The simulator's lockstep server (payload_sim.lockstep_server) is driven exactly as the
+    simulator node drives it: its actions decide which step is measured next and when the
+    flight ends (duration reached, simulator failure, divergence). ``log.failure`` is its
+    reason for a failed flight, or the controller's or an agent's error.
+    """
     cores = build(flat)
     sim_cfg = cores.sim_cfg
-    n_steps = sim_cfg.n_steps if max_steps is None else min(max_steps, sim_cfg.n_steps)
-    log = FlightBuffer(n_steps + 1)
+    server = lockstep_server.LockstepServer(
+        sim_cfg, lockstep_server.Policy.from_params(flat), n_steps=max_steps)
+    log = FlightBuffer(server.n_steps + 1)
     start = time.perf_counter()
     last_print = start
-    for k in range(n_steps + 1):
-        meas = simulator.measure(sim_cfg, cores.sim)
-        t = ns_to_seconds(cores.sim.t_ns(sim_cfg))
-        try:
-            cores.ctrl_state, ctrl_out = payload_control.step(
-                cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
-            outs = []
-            for i in range(N_DRONES):
-                cores.agent_states[i], out = agent_control.step(
-                    cores.agent_cfgs[i], cores.agent_states[i],
-                    agent_inputs(meas, ctrl_out.links[i], i), cores.dt)
-                outs.append(out)
-        except ValueError as exc:
-            log.failure = f'step {k} (t = {t:.3f} s): {exc}'
-            break
-        _log_step(log, k, cores, meas, ctrl_out, outs)
-        log.steps = k + 1
-        if k == n_steps:
-            break
-        thrust = np.array([o.thrust for o in outs])
-        torque = np.array([o.torque_body for o in outs])
-        try:
-            cores.sim = simulator.advance(sim_cfg, cores.sim, thrust, torque)
-        except ValueError as exc:
-            log.failure = f'step {k} (t = {t:.3f} s): simulator: {exc}'
-            break
-        _log_applied(log, k, cores.sim, thrust, torque)
-        if not _sane(cores.sim):
-            log.failure = f'step {k + 1}: diverged (payload or link state out of bounds)'
+    actions = server.start(start)
+    while True:
+        if any(type(a) is lockstep_server.Publish for a in actions):
+            cores.sim = server.run
+            k = cores.sim.k
+            ns = cores.sim.t_ns(sim_cfg)
+            meas = simulator.measure(sim_cfg, cores.sim)
+            server.sent(time.perf_counter())
+            t = ns_to_seconds(ns)
+            try:
+                cores.ctrl_state, ctrl_out = payload_control.step(
+                    cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
+                outs = []
+                for i in range(N_DRONES):
+                    cores.agent_states[i], out = agent_control.step(
+                        cores.agent_cfgs[i], cores.agent_states[i],
+                        agent_inputs(meas, ctrl_out.links[i], i), cores.dt)
+                    outs.append(out)
+            except ValueError as exc:
+                log.failure = f'step {k} (t = {t:.3f} s): {exc}'
+                break
+            _log_step(log, k, cores, meas, ctrl_out, outs)
+            log.steps = k + 1
+        elif server.finished is None:
+            raise RuntimeError(f'lockstep server neither stepped nor finished: {actions}')
+        if server.finished is not None:
+            if server.finished.exit_code:
+                log.failure = server.finished.reason
             break
         now = time.perf_counter()
+        thrust = [o.thrust for o in outs]
+        torque = [o.torque_body for o in outs]
+        for i in range(N_DRONES):
+            actions = server.on_command(i + 1, ns, thrust[i], torque[i], now)
+        if server.run.k == k + 1:  # integrated (a simulator error leaves the run at k)
+            _log_applied(log, k, server.run, thrust, torque)
         if progress and now - last_print > 0.25:
             last_print = now
-            frac = (k + 1) / n_steps
+            frac = (k + 1) / server.n_steps
             sys.stderr.write(f'\r[{"#" * int(30 * frac):<30}] {t:6.1f}/'
-                             f'{n_steps * cores.dt:.0f} s sim  '
+                             f'{server.n_steps * cores.dt:.0f} s sim  '
                              f'{t / (now - start):4.1f}x real time ')
             sys.stderr.flush()
+    cores.sim = server.run
     if progress:
         sys.stderr.write('\n')
     log.wall_s = time.perf_counter() - start
     return log.finish()
-
-
-def _sane(sim_run: simulator.SimRun) -> bool:
-    st = sim_run.state
-    vx, vy, vz = st.vel_world.tolist()
-    omega = st.omega_drone.ravel().tolist()
-    return (math.sqrt(vx * vx + vy * vy + vz * vz) < 100.0
-            and max(omega) < 1e3 and -min(omega) < 1e3)
 
 
 def fly(flat: dict, bag, progress: bool = True) -> int:

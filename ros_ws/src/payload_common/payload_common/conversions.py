@@ -1,4 +1,4 @@
-"""Received values and ROS time <-> numpy / Python (message imports only, no rclpy).
+"""Received values and sim time -> numpy / Python (pure: no ROS, no message import).
 
 The lockstep messages travel as serialized CDR (payload_common.wire), so what a node
 receives is a decoded dict of floats; :func:`finite_array` and :func:`finite_float` turn
@@ -6,12 +6,11 @@ its fields into core inputs and raise :class:`BadMessage` (naming the field) for
 non-finite or non-unit value, which the node then rejects and counts.
 
 Time is integer nanoseconds of sim time, so every process computes ``t = ns * 1e-9`` from
-the same integer (bit-identical across modes). Quaternions are [x, y, z, w].
+the same integer (bit-identical across modes). Quaternions are [x, y, z, w]. The message
+half (numpy -> message objects) is :mod:`payload_common.ros.conversions`.
 """
 import math
 
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Quaternion
 import numpy as np
 
 
@@ -40,17 +39,6 @@ def finite_float(value, what: str) -> float:
     if not math.isfinite(value):
         raise BadMessage(f'{what} is not finite: {value}')
     return value
-
-
-def array_to_quaternion(q) -> Quaternion:
-    return Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
-
-
-def ns_to_stamp(ns: int) -> Time:
-    ns = int(ns)
-    if ns < 0:
-        raise ValueError(f'negative time {ns} ns')
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def ns_to_seconds(ns: int) -> float:

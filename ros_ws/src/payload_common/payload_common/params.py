@@ -17,7 +17,7 @@ Controller gains exist twice, as ``gains.paper.*`` and ``gains.tracking.*``; the
 parameter ``controller`` selects one. :func:`gains_view` returns the selected group with the
 prefix removed.
 
-No ROS import here (``ros_params.py`` does the rclpy side).
+No ROS import here (``payload_common.ros.ros_params`` does the rclpy side).
 """
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """ROS wrapper of the payload-level controller (``payload_control.step``); no maths here.
 
-Subscribes (node_runtime.LOCKSTEP_QOS: RELIABLE, KEEP_LAST 1000):
+Topics, types and QoS from the registry (payload_common.topics; RELIABLE, KEEP_LAST 1000):
+Subscribes:
     /payload/state          payload_msgs/PayloadState   the payload's sensor module
 Publishes:
     /drone_<i>/link_setpoint payload_msgs/LinkSetpoint  q_i^d, dq_i^d (world_ned), f_i^d [N]
@@ -13,18 +14,18 @@ Lockstep: one output set per input stamp; a repeat of the last input re-publishe
 cached outputs (the simulator's re-request after a lost message). Messages travel as
 serialized CDR (raw subscription, payload_common.wire) for speed.
 """
-from geometry_msgs.msg import PoseStamped
 from payload_common import conversions as cv
+from payload_common import frames
 from payload_common import lockstep
 from payload_common import so3
+from payload_common import topics
 from payload_common import wire
-from payload_common.ros_params import declare_for_role
+from payload_common.ros.node_runtime import RejectCounter, run
+from payload_common.ros.ros_params import declare_for_role
+from payload_common.ros.topics import publisher, subscription
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
-from payload_common.node_runtime import LOCKSTEP_QOS, RejectCounter, run
-from payload_msgs.msg import LinkSetpoint, PayloadState
 from rclpy.node import Node
-N_DRONES = 4
 
 
 class PayloadControllerNode(Node):
@@ -37,18 +38,17 @@ class PayloadControllerNode(Node):
         self._state = core.initial_state(self._cfg)
         self._sync = lockstep.StepCollector(('payload',))
         self._last = None
-        self._pubs = [self.create_publisher(LinkSetpoint, f'/drone_{i}/link_setpoint',
-                                            LOCKSTEP_QOS) for i in range(1, N_DRONES + 1)]
-        self._pub_ref = self.create_publisher(PoseStamped, '/payload/reference', LOCKSTEP_QOS)
+        self._pubs = [publisher(self, topics.link_setpoint(i))
+                      for i in range(1, topics.N_DRONES + 1)]
+        self._pub_ref = publisher(self, topics.REFERENCE)
         self._reject = RejectCounter(self)
-        self.create_subscription(PayloadState, '/payload/state', self._on_state, LOCKSTEP_QOS,
-                                 raw=True)
+        subscription(self, topics.PAYLOAD_STATE, self._on_state, raw=True)
 
     def _on_state(self, data: bytes) -> None:
         try:
             msg = wire.PAYLOAD_STATE.decode(data)
         except wire.WireError as exc:
-            self._reject('/payload/state', str(exc))
+            self._reject(topics.PAYLOAD_STATE, str(exc))
             return
         ns = wire.stamp_ns(msg)
         status, inputs = self._sync.add('payload', ns, msg)
@@ -61,9 +61,9 @@ class PayloadControllerNode(Node):
             self._state, out = core.step(self._cfg, self._state, meas, cv.ns_to_seconds(ns),
                                          self._dt)
         except ValueError as exc:
-            self._reject('/payload/state', str(exc))
+            self._reject(topics.PAYLOAD_STATE, str(exc))
             return
-        stamp = {'sec': msg['sec'], 'nanosec': msg['nanosec'], 'frame_id': 'world_ned'}
+        stamp = {'sec': msg['sec'], 'nanosec': msg['nanosec'], 'frame_id': frames.WORLD_NED}
         setpoints = [wire.LINK_SETPOINT.encode({
             **stamp, 'step': msg['step'], 'drone_index': i, 'q_des_world': link.q_des_world,
             'dq_des_world': link.dq_des_world, 'force_des': link.force_des})

@@ -1,4 +1,4 @@
-"""Declare the schema's parameters on a node, with descriptors (no rclpy import here).
+"""Declare the schema's parameters on a node, with descriptors (rcl_interfaces, no rclpy).
 
 Each parameter of :data:`payload_common.params.SCHEMA` that the node's role may read is
 declared with its default, description, allowed range and read-only flag. Values come from
@@ -137,3 +137,16 @@ def declare_for_role(node, role: str, argv=None) -> dict:
         return schema.resolve(values, role)
     except ValueError as exc:
         raise ParameterError(str(exc)) from None
+
+
+def declare_int(node, name: str, default: int, lo: int, hi: int, description: str,
+                read_only: bool = False) -> int:
+    """Declare one node-local integer parameter (outside the schema: a node's identity or
+    launch wiring) in ``[lo, hi]``; a bad override raises :class:`ParameterError`."""
+    desc = ParameterDescriptor(description=description, read_only=read_only,
+                               integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)])
+    try:
+        return node.declare_parameter(name, default, desc).value
+    except Exception as exc:  # rclpy raises several types for a bad override
+        raise ParameterError(f'parameter {name}: {exc} (allowed range [{lo}, {hi}])') \
+            from None

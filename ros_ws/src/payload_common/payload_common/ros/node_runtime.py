@@ -1,7 +1,6 @@
-"""What every node of the graph shares on the ROS side: QoS, main loop, rejection counter.
+"""What every node of the graph shares on the ROS side: main loop, rejection counter.
 
-This is the one ROS-layer module of payload_common (it imports rclpy; cores never import
-it). Nodes call :func:`run` from their ``main``:
+Nodes call :func:`run` from their ``main``:
 
 - the node is constructed after ``rclpy.init``; an invalid configuration (ParameterError or
   ValueError from the cores' validation) is logged as fatal and exits with code 2;
@@ -29,24 +28,20 @@ from payload_msgs.msg import RejectCount
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from payload_common.ros_params import ParameterError
-
-# Lockstep topics: RELIABLE (a step must not be lost), volatile, KEEP_LAST 1000. The depth
-# is the slack of a slow reader: the lockstep partners are never more than one step behind,
-# but the recorder may lag on a loaded machine, and a RELIABLE KEEP_LAST writer drops
-# samples older than its depth for a reader that has not acknowledged them (5 s at 200 Hz).
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                          reliability=ReliabilityPolicy.RELIABLE)
+from payload_common import topics
+from payload_common.ros.ros_params import ParameterError
+from payload_common.ros.topics import qos_profile
 
 
 class RejectCounter:
-    """Counts rejected input messages; logs (throttled) and publishes ``~/rejected``."""
+    """Counts rejected input messages; logs (throttled) and publishes ``~/rejected``
+    (QoS ``payload_common.topics.EVENTS``)."""
 
     def __init__(self, node, stamp_fn=None) -> None:
         self._node = node
-        self._pub = node.create_publisher(RejectCount, '~/rejected', 10)
+        self._pub = node.create_publisher(RejectCount, '~/rejected',
+                                          qos_profile(topics.EVENTS))
         self._stamp_fn = stamp_fn or (lambda: node.get_clock().now().to_msg())
         self.count = 0
 

@@ -1,0 +1,67 @@
+"""Node files convert and call: each is under 150 lines, and none types a topic name, a QoS
+or a frame name (they come from payload_common.topics and payload_common.frames)."""
+import ast
+import pathlib
+
+import pytest
+from payload_common import frames, topics
+
+SRC = pathlib.Path(__file__).resolve().parents[1] / 'ros_ws' / 'src'
+NODE_FILES = sorted(p for p in SRC.glob('*/*/*_node.py') if p.parents[1].name == p.parent.name)
+MAX_LINES = 150
+
+
+def test_the_node_files_are_found():
+    names = {p.name for p in NODE_FILES}
+    assert {'sim_node.py', 'controller_node.py', 'drone_agent_node.py',
+            'recorder_node.py'} <= names
+
+
+@pytest.mark.parametrize('path', NODE_FILES, ids=lambda p: p.name)
+def test_node_file_is_short(path):
+    n = len(path.read_text().splitlines())
+    assert n < MAX_LINES, f'{path.name} has {n} lines (the rule: under {MAX_LINES})'
+
+
+def _strings(tree) -> set:
+    """String constants of the module, docstrings excepted."""
+    docs = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                docs.add(id(first.value))
+    return {n.value for n in ast.walk(tree)
+            if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docs}
+
+
+FORBIDDEN = ({t.name for t in topics.TOPICS.values()}
+             | {frames.WORLD_ENU, frames.WORLD_NED, frames.PAYLOAD_FRD, frames.drone_frame(1)})
+
+
+@pytest.mark.parametrize('path', NODE_FILES, ids=lambda p: p.name)
+def test_node_file_types_no_topic_or_frame_name(path):
+    tree = ast.parse(path.read_text())
+    typed = _strings(tree) & FORBIDDEN
+    typed |= {s for s in _strings(tree) if s.startswith('/drone_') or 'base_link' in s}
+    assert not typed, f'{path.name} types {sorted(typed)}: use payload_common.topics/frames'
+    qos = [n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id == 'QoSProfile']
+    assert not qos, f'{path.name} builds a QoSProfile: use payload_common.ros.topics'
+
+
+def test_registry_is_consistent():
+    """Every topic has a publisher; per-drone lockstep topics are one per drone; the start
+    gate is what the simulator waited for before the registry existed."""
+    for t in topics.TOPICS.values():
+        assert t.publishers, t.name
+        assert t.codec is None or t.codec.type_name == t.type
+    assert len([t for t in topics.TOPICS.values() if t.relative == topics.DRONE_CMD]) == 4
+    gate = {(name, kind): n for name, kind, n in topics.start_gate(1)}
+    assert gate[(topics.PAYLOAD_STATE, 'sub')] == 1 + 4 + 1
+    assert gate[(topics.drone_cmd(3), 'sub')] == 2 and gate[(topics.drone_cmd(3), 'pub')] == 1
+    assert gate[(topics.link_setpoint(2), 'pub')] == 1
+    assert gate[(topics.PAYLOAD_ODOM, 'sub')] == 1 and gate[(topics.CLOCK, 'sub')] == 1
+    assert (topics.SIM_STATUS, 'sub') not in gate
+    assert (topics.PAYLOAD_ODOM, 'sub') not in {(n, k) for n, k, _ in topics.start_gate(0)}
+    with pytest.raises(KeyError, match='not a topic of the graph'):
+        topics.topic('/drone_5/cmd')
