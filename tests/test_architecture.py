@@ -35,8 +35,9 @@ ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py
              'rosgraph_msgs', 'tf2_msgs'}
 CORE_THIRD_PARTY = {'numpy', 'scipy', 'filterpy', 'yaml'}
 ROS_LAYER_PACKAGE = 'payload_common.ros'
-# Bring-up modules that are ROS processes themselves: the launcher watches /sim/status.
-ROS_BRINGUP = {'payload_bringup.graph'}
+# Bring-up modules that are ROS processes themselves: the launcher watches /sim/status, the
+# fault scheduler follows /clock.
+ROS_BRINGUP = {'payload_bringup.graph', 'payload_bringup.fault_scheduler'}
 
 
 class Module:

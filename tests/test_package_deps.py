@@ -28,6 +28,7 @@ import sys
 import xml.etree.ElementTree as ET
 
 import pytest
+from payload_common import topics as registry
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SRC = ROOT / 'ros_ws' / 'src'
@@ -43,11 +44,23 @@ PYPI_KEYS = {
 }
 ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'ament_index_python',
              'rosidl_runtime_py'}
+
+
+def _registry_message_packages(*nodes) -> set:
+    """Message packages of the topics that ``nodes`` publish or subscribe (the registry)."""
+    return {t.type.split('/')[0] for t in registry.TOPICS.values()
+            if set(nodes) & set(t.publishers + t.subscribers)}
+
+
 # Declared but never imported, and why (exec_depend of something started or loaded by name).
+# Nodes create their endpoints from the topics registry (payload_common.ros.topics imports
+# each type's class by its name), so a node package needs the message packages of its
+# nodes' topics; the recorder records every contract topic.
 RUNTIME_ONLY = {
-    # the recorder imports the class of each recorded topic by its type name (importlib)
-    'payload_bringup': {'nav_msgs', 'geometry_msgs', 'sensor_msgs', 'tf2_msgs',
-                        'rosgraph_msgs'},
+    'payload_sim': _registry_message_packages(registry.SIM),
+    'payload_controller': _registry_message_packages(registry.CONTROLLER),
+    'drone_agent': _registry_message_packages(*registry.AGENTS),
+    'payload_bringup': _registry_message_packages(registry.RECORDER),
 }
 
 

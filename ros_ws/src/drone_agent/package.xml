@@ -8,7 +8,6 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>payload_common</exec_depend>
   <exec_depend>payload_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
