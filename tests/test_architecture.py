@@ -39,8 +39,9 @@ ROS_LAYER_PACKAGE = 'payload_common.ros'
 # The ROS-side helpers of payload_common that are due to move into payload_common.ros.
 ROS_LAYER_TRANSITIONAL = {'payload_common.node_runtime', 'payload_common.ros_params',
                           'payload_common.conversions'}
-# Bring-up modules that are ROS processes themselves: the launcher watches /sim/status.
-ROS_BRINGUP = {'payload_bringup.graph'}
+# Bring-up modules that are ROS processes themselves: the launcher watches /sim/status, the
+# fault scheduler of --hosts netns follows /clock.
+ROS_BRINGUP = {'payload_bringup.graph', 'payload_bringup.fault_scheduler'}
 
 
 class Module:

@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from payload_bringup import analyze, fly, graph
+from payload_bringup import analyze, bagread, fly, graph, report
 from payload_bringup.processes import ros_args
 from payload_common import params, wire
 
@@ -164,7 +164,7 @@ def _kill_and_measure(processes, rclpy_context, tmp_path, flush_period_s, kill_a
     (rec,) = info['recovery']
     # The file ends at a chunk boundary (chunks are written whole): a clean end of file.
     assert not rec['complete'] and rec['chunks'] >= 1 and rec['error'] == 'EndOfFile', rec
-    raw, _ = analyze.read_raw(bag)
+    raw, _ = bagread.read_raw(bag)
     stamps = {t: [wire.stamp_ns(wire.ALL[m].decode(d)) for d in datas]
               for t, (m, datas) in raw.items() if t in LOCKSTEP_TOPICS}
     last = _assert_contiguous(stamps)
@@ -179,7 +179,7 @@ def _kill_and_measure(processes, rclpy_context, tmp_path, flush_period_s, kill_a
     if log:
         with open(log, 'a') as f:
             f.write(json.dumps(result) + '\n')
-    m = analyze.report(bag, figures=False, out_dir=tmp_path / 'report')
+    m = report.report(bag, figures=False, out_dir=tmp_path / 'report')
     assert m is not None
     assert 'truncated bag' in (tmp_path / 'report' / 'report.md').read_text()
     return result

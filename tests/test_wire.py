@@ -173,3 +173,107 @@ def test_garbage_is_a_wire_error():
         wire.DRONE_COMMAND.decode(b'\x01\x00\x00\x00' + bytes(100))
     with pytest.raises(wire.WireError, match='expected 3 values'):
         wire.DRONE_COMMAND.encode({'torque_body': [1.0]})
+
+
+# --- the codecs against the message definitions -----------------------------------------
+
+_PRIMITIVE = {'i32': 'int32', 'u32': 'uint32', 'u64': 'uint64', 'u8': 'uint8',
+              'f64': 'float64', 'str': 'string'}
+
+
+def _definition_primitives(store, msgtype: str) -> list:
+    """The primitive types of ``msgtype``'s definition, flattened in order (fixed layout)."""
+    from rosbags.typesys.base import Nodetype
+    out = []
+    for _name, (nodetype, detail) in store.fielddefs[msgtype][1]:
+        if nodetype == Nodetype.BASE:
+            out.append(detail[0])
+        elif nodetype == Nodetype.NAME:
+            out += _definition_primitives(store, detail)
+        elif nodetype == Nodetype.ARRAY:
+            (sub_type, sub_detail), length = detail
+            one = ([sub_detail[0]] if sub_type == Nodetype.BASE
+                   else _definition_primitives(store, sub_detail))
+            out += one * length
+        else:
+            raise AssertionError(f'{msgtype}: a sequence has no fixed layout')
+    return out
+
+
+def _codec_primitives(codec) -> list:
+    out = []
+    for kind, _name, count, _off in codec._walk(tuple(1 for _ in codec.string_fields()))[1]:
+        out += [_PRIMITIVE[kind]] * (1 if kind == 'str' else count)
+    return out
+
+
+@pytest.fixture(scope='module')
+def store():
+    from payload_bringup.bagio import typestore
+    return typestore()
+
+
+@pytest.mark.parametrize('codec', list(wire.ALL.values()), ids=lambda c: c.type_name)
+def test_codec_fields_are_the_message_definition(store, codec):
+    """Same primitive types in the same order as the .msg definition: the same CDR layout."""
+    assert _codec_primitives(codec) == _definition_primitives(store, codec.type_name)
+
+
+def test_definition_check_can_fail(store):
+    swapped = wire.Codec('payload_msgs/msg/LinkSetpoint', [
+        ('stamp',), ('str', 'frame_id'), ('u8', 'drone_index'), ('u64', 'step'),
+        ('f64', 'q_des_world', 3), ('f64', 'dq_des_world', 3), ('f64', 'force_des', 1)])
+    assert _codec_primitives(swapped) != _definition_primitives(store, swapped.type_name)
+
+
+# --- many messages at once (the bag writer and reader) ----------------------------------
+
+def _random_arrays(codec, n, rng):
+    vals = {'t_ns': rng.integers(0, 2 ** 60, n)}   # sec within int32
+    for kind, name, count, _off in codec._walk(tuple(1 for _ in codec.string_fields()))[1]:
+        if kind == 'f64':
+            vals[name] = (rng.normal(size=(n, count)) * 10.0 ** rng.integers(-300, 300, (n, 1)))
+            vals[name] = vals[name][:, 0] if count == 1 else vals[name]
+        elif kind == 'u64':
+            vals[name] = rng.integers(0, 2 ** 63, n, dtype=np.uint64)
+        elif kind == 'u8':
+            vals[name] = rng.integers(0, 256, n)
+    return vals
+
+
+@pytest.mark.parametrize('codec', list(wire.ALL.values()), ids=lambda c: c.type_name)
+def test_array_path_equals_the_scalar_path(codec):
+    rng = np.random.default_rng(3)
+    n = 20
+    vals = _random_arrays(codec, n, rng)
+    first = next((k for k in vals if k != 't_ns'), None)
+    if first is not None and vals[first].dtype.kind == 'f':
+        vals[first].flat[0] = np.nan
+    strings = {s: f'frame_{s}' for s in codec.string_fields()}
+    rows = codec.encode_array(n, vals, strings)
+    datas = []
+    for k in range(n):
+        one = {**strings, **wire.stamp_fields(vals['t_ns'][k])}
+        one.update({name: (v[k].tolist() if np.ndim(v[k]) else v[k].item())
+                    for name, v in vals.items() if name != 't_ns'})
+        assert rows[k].tobytes() == codec.encode(one), (codec.type_name, k)
+        datas.append(rows[k].tobytes())
+    # other string lengths in the same decode call (another layout, even the same size)
+    other = {**strings, **{s: 'x' * (5 + i) for i, s in enumerate(codec.string_fields())}}
+    datas.append(codec.encode_array(1, {k: v[:1] for k, v in vals.items()}, other)[0].tobytes())
+    dec = codec.decode_array(datas)
+    np.testing.assert_array_equal(dec['t_ns'][:n], vals['t_ns'])
+    assert dec['t_ns'][n] == vals['t_ns'][0]
+    for name, v in vals.items():
+        np.testing.assert_array_equal(dec[name][:n], np.asarray(v).astype(dec[name].dtype))
+        np.testing.assert_array_equal(dec[name][n], np.asarray(v)[0].astype(dec[name].dtype))
+
+
+def test_array_errors_are_wire_errors():
+    with pytest.raises(wire.WireError, match='no numeric field'):
+        wire.DRONE_COMMAND.encode_array(2, {'torque': np.zeros((2, 3))})
+    good = wire.ODOMETRY.encode({'frame_id': 'world_ned', 'child_frame_id': 'payload_frd'})
+    with pytest.raises(wire.WireError):
+        wire.ODOMETRY.decode_array([good[:300]])
+    with pytest.raises(wire.WireError, match='little-endian'):
+        wire.ODOMETRY.decode_array([b'\x01\x00\x00\x00' + good[4:]])

@@ -121,15 +121,16 @@ def main(argv=None) -> int:
     ap.add_argument('--configs', default='paper,tracking')
     ap.add_argument('--out', default=str(ROOT / 'docs' / 'robustness.md'))
     args = ap.parse_args(argv)
+    from payload_bringup import progress
     jobs = [(c, label, over, args.duration) for c in args.configs.split(',')
             for label, over in cases()]
     t0 = time.perf_counter()
     with mp.get_context('spawn').Pool(args.workers) as pool:
         rows = []
-        for row in pool.imap(run_case, jobs):
+        for row in progress.items(pool.imap(run_case, jobs), total=len(jobs), desc='flights'):
             rows.append(row)
-            print(f"  {row['ctrl']:8s} {row['label']:38s} t_end {row['t_end']:5.1f} s "
-                  f"({row['wall']:.0f} s wall) {row['failure']}", file=sys.stderr, flush=True)
+            progress.write(f"  {row['ctrl']:8s} {row['label']:38s} t_end {row['t_end']:5.1f} s "
+                           f"({row['wall']:.0f} s wall) {row['failure']}")
     text = table(rows, args.duration)
     ok = all(verdict(r, args.duration) == ('yes', '') for r in rows if r['ctrl'] == 'tracking')
     commit = os.popen(f'git -C {ROOT} rev-parse --short HEAD').read().strip()

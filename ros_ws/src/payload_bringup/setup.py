@@ -22,7 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'fly = payload_bringup.fly:main',
-            'analyze = payload_bringup.analyze:main',
+            'analyze = payload_bringup.fly:analyze_main',
             'recorder_node = payload_bringup.recorder_node:main',
         ],
     },

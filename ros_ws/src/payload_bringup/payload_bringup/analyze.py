@@ -1,13 +1,12 @@
-"""``analyze BAG`` (and ``./fly analyze BAG``): metrics, figures and a report of a flight bag.
+"""The analysis of a flight bag: its series and metrics (``fly analyze BAG`` reports them).
 
-Reads a rosbag2 MCAP bag of the graph's contract (see :mod:`payload_bringup.bagwrite`; the
-graph's recorder and ``./fly --mode inprocess`` both write it) with ``rosbags``, and builds a
-:class:`payload_bringup.metrics.FlightSeries` (all world_ned):
+Reads a rosbag2 MCAP bag of the contract of :mod:`payload_bringup.bagcontract` (the graph's
+recorder and ``./fly --mode inprocess`` both write it) with :mod:`payload_bringup.bagread`,
+and builds a :class:`payload_bringup.metrics.FlightSeries` (all world_ned):
 
 - payload truth from ``/sim/payload/odom`` (position, ``q_world_payload``; twist in
   ``payload_frd``), drones from ``/sim/drone_<i>/odom``, reference from ``/payload/reference``;
-- true link 1: ``q_1 = (p_o + R_o rho_1 - p_1) / l`` and
-  ``dq_1 = (v_o + R_o (w_o x rho_1) - v_1) / l`` with ``v = R_world_child twist.linear``;
+- true link 1 from the odometries (:func:`payload_bringup.kinematics.link_from_odometry`);
   geometry (``link.length``, ``payload.joint_offset_x/y``) and ``formation.r_x/r_y`` from
   ``/sim/params`` (the defaults of payload_common.params, with a warning, if absent);
 - ``q_1`` and ``dq_1`` estimates from the diagnostics of ``/drone_1/cmd``, ``q_1`` desired from
@@ -17,214 +16,27 @@ Series are aligned by header stamp (integer ns): a step is kept when it is prese
 ground-truth topic that the bag has (payload and drone odometries, reference); other series are
 NaN where a step is missing, and their metrics use the steps they have. A missing topic gives a
 warning (``no /sim/drone_3/odom: formation metrics of drones 3-4 skipped``) and the rest is
-computed. A bag that cannot be opened with rosbags (a recorder killed by SIGKILL leaves an
-MCAP file without summary and no metadata.yaml) is read with the ``mcap`` library's stream
-reader up to its last complete chunk, and the report says how much was recovered.
+computed; a truncated bag is read up to its last complete chunk (:func:`bagread.read_raw`).
+The report (markdown and figures) is :mod:`payload_bringup.report`.
 
-Decoding is vectorised (:func:`payload_bringup.bagwrite.decode`; the layout of each topic is
-found from its first message and checked against rosbags' ``deserialize_cdr``). A 60 s flight
-(180 k messages, 68 MB) loads in 1.2 s (150 k msg/s; rosbags' reader is 1.0 s of it); the
-stream-reader fallback runs at about 140 k msg/s; the report with figures takes about 4 s.
-Exit codes of :func:`main`: 0 report written, 1 no usable ground truth (or unreadable bag),
-2 usage error (bad option, no such path).
+A 60 s flight (180 k messages, 68 MB) loads in about 1.2 s (rosbags' reader is 1.0 s of
+it); the report with figures takes about 4 s.
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import pathlib
-import sys
 
 import numpy as np
 from payload_common import geometry
 from payload_common import params as pparams
-from payload_common import so3
 
-from payload_bringup import bagio, bagwrite, metrics
+from payload_bringup import bagcontract, bagio, bagread, kinematics, metrics
+from payload_bringup.bagcontract import (drone_cmd, drone_odom, link_setpoint, N_DRONES,
+                                         PARAMS, PAYLOAD_ODOM, REFERENCE, STATUS)
+from payload_bringup.bagread import BagError
 
-N_DRONES = 4
-PAYLOAD_ODOM = '/sim/payload/odom'
-REFERENCE = '/payload/reference'
-PARAMS = '/sim/params'
-STATUS = '/sim/status'
 T_FROM_S = 10.0
-EXIT_OK, EXIT_NO_DATA, EXIT_USAGE = 0, 1, 2
-
-
-def drone_odom(i: int) -> str:
-    return f'/sim/drone_{i}/odom'
-
-
-def drone_cmd(i: int) -> str:
-    return f'/drone_{i}/cmd'
-
-
-def link_setpoint(i: int) -> str:
-    return f'/drone_{i}/link_setpoint'
-
-
-EXPECTED = {PAYLOAD_ODOM: bagwrite.ODOMETRY, REFERENCE: bagwrite.POSE_STAMPED}
-for _i in range(1, N_DRONES + 1):
-    EXPECTED[drone_odom(_i)] = bagwrite.ODOMETRY
-    EXPECTED[drone_cmd(_i)] = bagwrite.DRONE_COMMAND
-    EXPECTED[link_setpoint(_i)] = bagwrite.LINK_SETPOINT
-
-
-class BagError(ValueError):
-    """The bag cannot be read or has no usable ground truth."""
-
-
-# --- reading raw messages ----------------------------------------------------------------
-
-def _mcap_files(bag: pathlib.Path) -> list:
-    if bag.is_file():
-        return [bag]
-    return sorted(bag.glob('*.mcap'))
-
-
-def _read_rosbag2(bag: pathlib.Path) -> dict:
-    """``{topic: (msgtype, [raw bytes])}`` with rosbags' rosbag2 reader."""
-    from rosbags.rosbag2 import Reader
-    raw: dict = {}
-    with Reader(bag) as reader:
-        for conn in reader.connections:
-            raw.setdefault(conn.topic, (conn.msgtype, []))
-        for conn, _ts, data in reader.messages():
-            raw[conn.topic][1].append(bytes(data))
-    return raw
-
-
-def _read_mcap_stream(path: pathlib.Path) -> tuple:
-    """Read an MCAP file front to back, stopping at the first incomplete record.
-
-    Returns ``(raw, recovery)``: raw as :func:`_read_rosbag2`; recovery has ``complete``
-    (the footer was reached), ``chunks`` (complete chunks read), ``messages``, ``error``.
-    """
-    from mcap import records as mr
-    from mcap.stream_reader import breakup_chunk, StreamReader
-    raw: dict = {}
-    schemas: dict = {}
-    channels: dict = {}
-    rec = {'complete': False, 'chunks': 0, 'messages': 0, 'error': '',
-           'file_size': path.stat().st_size}
-
-    def handle(r) -> None:
-        if isinstance(r, mr.Schema):
-            schemas[r.id] = r.name
-        elif isinstance(r, mr.Channel):
-            channels[r.id] = (r.topic, schemas.get(r.schema_id, ''))
-            raw.setdefault(r.topic, (schemas.get(r.schema_id, ''), []))
-        elif isinstance(r, mr.Message) and r.channel_id in channels:
-            raw[channels[r.channel_id][0]][1].append(bytes(r.data))
-            rec['messages'] += 1
-
-    with path.open('rb') as f:
-        reader = StreamReader(f, emit_chunks=True)
-        try:
-            for r in reader.records:
-                if isinstance(r, mr.Chunk):
-                    for inner in breakup_chunk(r):
-                        handle(inner)
-                    rec['chunks'] += 1
-                else:
-                    handle(r)
-                if isinstance(r, mr.Footer):
-                    rec['complete'] = True
-        except Exception as exc:  # noqa: BLE001 - any decoding error ends the recovery
-            rec['error'] = f'{type(exc).__name__}: {exc}' if str(exc) else type(exc).__name__
-    return raw, rec
-
-
-def read_raw(bag) -> tuple:
-    """``(raw, reader_info)``: every message's bytes per topic, and how they were read."""
-    bag = pathlib.Path(bag)
-    if not bag.exists():
-        raise BagError(f'{bag}: no such file or folder')
-    files = _mcap_files(bag)
-    if bag.is_dir() and (bag / 'metadata.yaml').is_file():
-        try:
-            return _read_rosbag2(bag), {'reader': 'rosbag2', 'files': [str(f) for f in files]}
-        except Exception as exc:  # noqa: BLE001 - fall back to the stream reader below
-            first_error = f'rosbags could not read the bag ({type(exc).__name__}: {exc})'
-    else:
-        first_error = 'no metadata.yaml' if bag.is_dir() else ''
-    if not files:
-        raise BagError(f'{bag}: not a rosbag2 MCAP bag (no metadata.yaml and no .mcap file)')
-    raw: dict = {}
-    recs = []
-    for path in files:
-        part, rec = _read_mcap_stream(path)
-        rec['file'] = str(path)
-        recs.append(rec)
-        for topic, (msgtype, datas) in part.items():
-            raw.setdefault(topic, (msgtype, []))[1].extend(datas)
-    if not any(r['messages'] for r in recs) and all(r['error'] for r in recs):
-        raise BagError(f'{bag}: no readable MCAP data ({recs[0]["error"]})')
-    return raw, {'reader': 'mcap-stream', 'files': [str(f) for f in files],
-                 'first_error': first_error, 'recovery': recs}
-
-
-# --- decoding -----------------------------------------------------------------------------
-
-def _decode_slow(store, spec, datas: list) -> dict:
-    msgs = [store.deserialize_cdr(d, spec.msgtype) for d in datas]
-    sec, nsec = spec.stamp
-    out = {'t_ns': np.array([int(bagwrite._get(m, sec)) * bagwrite.NS_PER_S
-                             + int(bagwrite._get(m, nsec)) for m in msgs], dtype=np.int64)}
-    for name, paths in spec.floats.items():
-        cols = np.array([[float(bagwrite._get(m, p)) for p in paths] for m in msgs],
-                        dtype=np.float64).reshape(len(msgs), len(paths))
-        out[name] = cols[:, 0] if len(paths) == 1 else cols
-    for name, (path, _dt) in spec.uints.items():
-        out[name] = np.array([int(bagwrite._get(m, path)) for m in msgs], dtype=np.int64)
-    return out
-
-
-def _check_against_rosbags(store, spec, data: bytes, decoded: dict, row: int) -> None:
-    ref = _decode_slow(store, spec, [data])
-    for name, value in ref.items():
-        if not np.array_equal(np.asarray(decoded[name][row]), value[0], equal_nan=True):
-            raise ValueError(f'{spec.msgtype}: fast decoding of {name} disagrees with rosbags')
-
-
-def decode_topic(store, spec, datas: list) -> dict:
-    """Decode CDR messages of one topic to arrays (message order kept); see module doc."""
-    n = len(datas)
-    if n == 0:
-        return {}
-    try:
-        return _decode_fast(store, spec, datas)
-    except (ValueError, IndexError, KeyError, TypeError):
-        return _decode_slow(store, spec, datas)
-
-
-def _decode_fast(store, spec, datas: list) -> dict:
-    n = len(datas)
-    lengths = np.fromiter(map(len, datas), dtype=np.int64, count=n)
-    out: dict = {}
-    for size in np.unique(lengths):
-        idx = np.flatnonzero(lengths == size)
-        raw = np.frombuffer(b''.join(datas[i] for i in idx), dtype=np.uint8)
-        raw = raw.reshape(idx.size, int(size))
-        if np.any(raw[:, 1] != 1):      # encapsulation CDR_LE is 00 01 00 00
-            raise ValueError('not little-endian CDR')
-        keys = bagwrite.layout_key(raw, spec)
-        uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
-        for g in range(uniq.shape[0]):
-            sel = np.flatnonzero(inverse.reshape(-1) == g)
-            first, last = int(idx[sel[0]]), int(idx[sel[-1]])
-            proto = store.deserialize_cdr(datas[first], spec.msgtype)
-            lay = bagwrite.find_layout(store, spec, proto)
-            if lay.size != size:
-                raise ValueError('layout size mismatch')
-            dec = bagwrite.decode(lay, raw[sel])
-            _check_against_rosbags(store, spec, datas[last], dec, sel.size - 1)
-            _check_against_rosbags(store, spec, datas[first], dec, 0)
-            for name, value in dec.items():
-                if name not in out:
-                    out[name] = np.empty((n, *value.shape[1:]), dtype=value.dtype)
-                out[name][idx[sel]] = value
-    return out
 
 
 # --- series -------------------------------------------------------------------------------
@@ -261,10 +73,6 @@ def _on_steps(t_common: np.ndarray, dec: dict | None, name: str) -> tuple:
     return out, present
 
 
-def _rot(quat: np.ndarray) -> np.ndarray:
-    return so3.quat_to_rot(quat)
-
-
 def load_series(bag) -> tuple:
     """Read ``bag`` and return ``(FlightSeries, info)``.
 
@@ -280,7 +88,7 @@ def load_series(bag) -> tuple:
         If the bag cannot be read or has no payload ground truth (/sim/payload/odom).
     """
     bag = pathlib.Path(bag)
-    raw, rinfo = read_raw(bag)
+    raw, rinfo = bagread.read_raw(bag)
     warnings: list = []
     info = {'bag': str(bag), **rinfo, 'warnings': warnings,
             'topics': {t: len(d) for t, (_m, d) in raw.items()}}
@@ -291,7 +99,7 @@ def load_series(bag) -> tuple:
     info['params_from_bag'] = False
     if raw.get(PARAMS, ('', []))[1]:
         try:
-            msg = store.deserialize_cdr(raw[PARAMS][1][0], 'std_msgs/msg/String')
+            msg = store.deserialize_cdr(raw[PARAMS][1][0], bagcontract.PARAMS_TYPE)
             flat = parse_params(msg.data)
             info['params_from_bag'] = True
         except Exception as exc:  # noqa: BLE001 - any bad text falls back to the defaults
@@ -304,7 +112,7 @@ def load_series(bag) -> tuple:
 
     if raw.get(STATUS, ('', []))[1]:
         try:
-            st = store.deserialize_cdr(raw[STATUS][1][-1], 'payload_msgs/msg/SimStatus')
+            st = store.deserialize_cdr(raw[STATUS][1][-1], bagcontract.STATUS_TYPE)
             info['status'] = {'step': int(st.step), 'finished': bool(st.finished),
                               'reason': st.reason, 'command_timeouts': int(st.command_timeouts),
                               'rejected_messages': int(st.rejected_messages)}
@@ -313,17 +121,18 @@ def load_series(bag) -> tuple:
 
     dec: dict = {}
     missing = []
-    for topic, spec in EXPECTED.items():
+    for topic, codec in bagcontract.analysed_topics().items():
         msgtype, datas = raw.get(topic, ('', []))
         if not datas:
             missing.append(topic)
             continue
-        if msgtype != spec.msgtype:
-            warnings.append(f'{topic} has type {msgtype}, expected {spec.msgtype}: ignored')
+        if msgtype != codec.type_name:
+            warnings.append(f'{topic} has type {msgtype}, expected {codec.type_name}: ignored')
             missing.append(topic)
             continue
         try:
-            dec[topic] = _unique_stamps(topic, decode_topic(store, spec, datas), warnings)
+            dec[topic] = _unique_stamps(topic, bagread.decode_topic(store, codec, datas),
+                                        warnings)
         except Exception as exc:  # noqa: BLE001 - one bad topic must not stop the report
             warnings.append(f'{topic}: cannot decode ({type(exc).__name__}: {exc}): ignored')
             missing.append(topic)
@@ -358,8 +167,7 @@ def load_series(bag) -> tuple:
 
     pos, _ = get(PAYLOAD_ODOM, 'position')
     quat, _ = get(PAYLOAD_ODOM, 'orientation')
-    rot_o = _rot(quat)
-    vel_o = np.einsum('nij,nj->ni', rot_o, get(PAYLOAD_ODOM, 'linear')[0])
+    vel_o = kinematics.world_velocity(quat, get(PAYLOAD_ODOM, 'linear')[0])
     omega_o, _ = get(PAYLOAD_ODOM, 'angular')
     if REFERENCE in dec:
         ref, _ = get(REFERENCE, 'position')
@@ -373,7 +181,7 @@ def load_series(bag) -> tuple:
         if topic in dec:
             drones[:, i - 1], _ = get(topic, 'position')
             q_d, _ = get(topic, 'orientation')
-            drone_vel[:, i - 1] = np.einsum('nij,nj->ni', _rot(q_d), get(topic, 'linear')[0])
+            drone_vel[:, i - 1] = kinematics.world_velocity(q_d, get(topic, 'linear')[0])
     for pair, axis in (((1, 2), 'x'), ((3, 4), 'y')):
         gone = [i for i in pair if drone_odom(i) not in dec]
         if gone:
@@ -384,22 +192,21 @@ def load_series(bag) -> tuple:
             'pos_ref_world': ref, 'pos_drone_world': drones}
     rows = {}
     if drone_odom(1) in dec:
-        length = float(flat['link.length'])
         rho1 = geometry.joint_offset(flat['payload.joint_offset_x'],
                                      flat['payload.joint_offset_y'], 1)
-        data['q1_world'] = geometry.link_directions(pos, rot_o, rho1, length, drones[:, 0])
-        data['dq1_world'] = geometry.link_rates(vel_o, rot_o, omega_o, rho1, length,
-                                                drone_vel[:, 0])
+        data['q1_world'], data['dq1_world'] = kinematics.link_from_odometry(
+            pos, quat, vel_o, omega_o, drones[:, 0], drone_vel[:, 0], rho1,
+            float(flat['link.length']))
     else:
         warnings.append(f'no {drone_odom(1)}: true q_1, dq_1 and the KF metrics skipped')
     cmd1 = drone_cmd(1)
     if cmd1 in dec:
-        data['q1_est_world'], rows['q1_est_world'] = get(cmd1, 'q_hat')
-        data['dq1_est_world'], rows['dq1_est_world'] = get(cmd1, 'dq_hat')
+        data['q1_est_world'], rows['q1_est_world'] = get(cmd1, 'q_hat_world')
+        data['dq1_est_world'], rows['dq1_est_world'] = get(cmd1, 'dq_hat_world')
     else:
         warnings.append(f'no {cmd1}: KF estimates of q_1, dq_1 skipped')
     if link_setpoint(1) in dec:
-        data['q1_des_world'], rows['q1_des_world'] = get(link_setpoint(1), 'q_des')
+        data['q1_des_world'], rows['q1_des_world'] = get(link_setpoint(1), 'q_des_world')
     else:
         warnings.append(f'no {link_setpoint(1)}: desired q_1 not shown')
     cmds = [drone_cmd(i) for i in range(1, N_DRONES + 1)]
@@ -409,7 +216,7 @@ def load_series(bag) -> tuple:
         present = np.ones(t_common.size, dtype=bool)
         for i, c in enumerate(cmds):
             thrust[:, i], ok = get(c, 'thrust')
-            torque[:, i], _ = get(c, 'torque')
+            torque[:, i], _ = get(c, 'torque_body')
             present &= ok
         data['thrust'], data['torque_body'] = thrust, torque
         rows['thrust'] = rows['torque_body'] = present
@@ -478,152 +285,3 @@ def flight_metrics(series: metrics.FlightSeries, info: dict, t_from: float | Non
                 sub = None
         fix.update({n: (getattr(sub, n) if sub is not None else None) for n in names})
     return dataclasses.replace(m, **fix) if fix else m
-
-
-# --- report -------------------------------------------------------------------------------
-
-def report_dir(bag) -> pathlib.Path:
-    """``<bag>_report`` beside the bag folder (or beside the .mcap file, without suffix)."""
-    bag = pathlib.Path(bag)
-    base = bag.with_suffix('') if bag.is_file() else bag
-    return base.parent / f'{base.name}_report'
-
-
-def _fmt_list(value) -> str:
-    if isinstance(value, (list, tuple)):
-        return ', '.join(f'{float(v):g}' for v in value)
-    return f'{value:g}' if isinstance(value, float) else str(value)
-
-
-def _summary_lines(series, info: dict, t_from: float) -> list:
-    flat = info['params']
-    src = '/sim/params' if info['params_from_bag'] else 'defaults (no /sim/params)'
-    t = series.t
-    lines = [
-        f'- bag: `{info["bag"]}` (read with {info["reader"]})',
-        f'- parameters from: {src}',
-        f'- controller: {flat.get("controller")}, seed: {flat.get("seed")}, '
-        f'rate: {_fmt_list(flat.get("rate_hz"))} Hz',
-        f'- duration: {t[-1] - t[0]:.3f} s recorded (t = {t[0]:.3f} .. {t[-1]:.3f} s, '
-        f'{t.size} steps); planned duration_s = {_fmt_list(flat.get("duration_s"))} s',
-        f'- masses: payload {_fmt_list(flat.get("payload.mass"))} kg, drones '
-        f'{_fmt_list(flat.get("drones.mass"))} kg',
-        f'- geometry: link length {_fmt_list(flat.get("link.length"))} m, joint offsets '
-        f'd1 = {_fmt_list(flat.get("payload.joint_offset_x"))} m, '
-        f'd2 = {_fmt_list(flat.get("payload.joint_offset_y"))} m; formation targets '
-        f'r_x = {_fmt_list(flat.get("formation.r_x"))} m, '
-        f'r_y = {_fmt_list(flat.get("formation.r_y"))} m',
-        f'- settled window: t >= {t_from:g} s ({T_FROM_S:g} s, or half the flight if that '
-        'is shorter)',
-    ]
-    st = info.get('status')
-    if st:
-        lines.append(f'- simulator status (last /sim/status): step {st["step"]}, finished '
-                     f'{st["finished"]}, reason "{st["reason"]}", command timeouts '
-                     f'{st["command_timeouts"]}, rejected messages {st["rejected_messages"]}')
-    return lines
-
-
-def write_markdown(path: pathlib.Path, series, info: dict, m, t_from: float,
-                   figures: list) -> pathlib.Path:
-    name = pathlib.Path(info['bag']).name
-    lines = [f'# Flight report: {name}', '', *_summary_lines(series, info, t_from), '',
-             '## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '', '## Figures', '']
-    lines += [f'- [{p.name}]({p.name})' for p in figures] or ['- none']
-    lines += ['', '## Warnings', '']
-    lines += [f'- {w}' for w in info['warnings']] or ['- none']
-    path.write_text('\n'.join(lines) + '\n')
-    return path
-
-
-def _err(text: str) -> None:
-    print(f'analyze: {text}', file=sys.stderr)
-
-
-def report(bag, figures: bool = True, out_dir=None):
-    """Print the metrics of ``bag``, write figures and ``report.md``; return the metrics.
-
-    Output goes to ``out_dir`` (default :func:`report_dir`). Returns None (after a message on
-    stderr) when the bag has no usable ground truth. Never raises for a bad bag.
-    """
-    try:
-        series, info = load_series(bag)
-    except (BagError, OSError) as exc:
-        _err(f'error: {exc}')
-        return None
-    t_from = settled_from(series.t)
-    try:
-        m = flight_metrics(series, info, t_from)
-    except ValueError as exc:
-        _err(f'error: cannot compute metrics: {exc}')
-        return None
-    for w in info['warnings']:
-        _err(f'warning: {w}')
-    print(f'analyze: {bag}: {series.t.size} steps, t = {series.t[0]:.3f} .. '
-          f'{series.t[-1]:.3f} s; settled window t >= {t_from:g} s')
-    print(metrics.format_table(m), end='')
-    out = pathlib.Path(out_dir) if out_dir is not None else report_dir(bag)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        _err(f'error: cannot create {out}: {exc}')
-        return m
-    written = []
-    if figures:
-        flat = info['params']
-        try:
-            written = plots_write(series, out, float(flat['formation.r_x']),
-                                  float(flat['formation.r_y']))
-        except Exception as exc:  # noqa: BLE001 - a plotting failure must not lose the report
-            info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
-            _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
-    path = write_markdown(out / 'report.md', series, info, m, t_from, written)
-    _append_radio(path, bag)
-    print(f'analyze: report {path}' + (f', {len(written)} figures' if written else ''))
-    return m
-
-
-def _append_radio(path: pathlib.Path, bag) -> None:
-    """The radio section (``<bag>_run/radio.json`` of ``./fly --hosts netns``), if any."""
-    radio = pathlib.Path(str(bag) + '_run') / 'radio.json'
-    if radio.is_file():
-        import json
-        from payload_bringup import faults
-        with open(path, 'a') as f:
-            f.write('\n' + '\n'.join(faults.report_lines(json.loads(radio.read_text()))))
-
-
-def plots_write(series, out_dir, r_x: float, r_y: float) -> list:
-    """:func:`payload_bringup.plots.write_figures` (imported late: matplotlib is slow)."""
-    from payload_bringup import plots
-    return plots.write_figures(series, out_dir, r_x=r_x, r_y=r_y)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog='analyze', description='Metrics, figures (Figs. 4-10) and a markdown report of a '
-        'flight bag (rosbag2 MCAP of the graph contract, also truncated ones).')
-    parser.add_argument('bag', help='rosbag2 folder (or its .mcap file)')
-    parser.add_argument('--out', default=None, metavar='DIR',
-                        help='output folder (default: <bag>_report beside the bag)')
-    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
-    return parser
-
-
-def main(argv=None) -> int:
-    """CLI entry point; returns the exit code (0 ok, 1 no usable data, 2 usage)."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:   # argparse: --help (0) or a usage error (2)
-        return int(exc.code or 0)
-    if not pathlib.Path(args.bag).exists():
-        _err(f'error: {args.bag}: no such file or folder')
-        return EXIT_USAGE
-    m = report(args.bag, figures=not args.no_figures, out_dir=args.out)
-    return EXIT_OK if m is not None else EXIT_NO_DATA
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -7,14 +7,19 @@ Modes:
   recorded by the recorder node.
 - ``inprocess``: the same cores composed in one Python process (no DDS), same dataflow;
   writes the same ground-truth topics to a bag, so both modes are analysed by one code path.
-- ``analyze BAG``: metrics, figures and a markdown report of a recorded bag.
-- ``cleanup``: remove what killed ``--hosts netns`` runs left (payload_bringup.netns).
+Subcommands (argparse; ``fly SUBCOMMAND --help``):
+
+- ``fly analyze BAG``: metrics, figures and a markdown report of a recorded bag
+  (:mod:`payload_bringup.report`; also the ``analyze`` console script, :func:`analyze_main`).
+- ``fly cleanup``: remove what killed ``--hosts netns`` runs left (payload_bringup.netns).
 
 ``--hosts netns`` (graph mode, root): every host on a network stack of its own, DDS over
 UDP, radio faults with nftables (``--radio-loss``, ``--radio-outage``; payload_bringup.hosts).
 
 Exit codes: 0 success; 1 the flight failed (a node died, commands timed out, diverged);
 2 bad usage or parameters; 130 interrupted (Ctrl-C; the bag is closed and readable).
+``fly analyze``: 0 report written, 1 no usable ground truth (or unreadable bag), 2 usage
+error (bad option, no such path).
 """
 from __future__ import annotations
 
@@ -24,6 +29,9 @@ import pathlib
 import sys
 
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_NO_DATA = 1     # fly analyze: no usable ground truth
+ANALYZE_DESCRIPTION = ('Metrics, figures (Figs. 4-10) and a markdown report of a flight bag '
+                       '(rosbag2 MCAP of the graph contract, also truncated ones).')
 
 
 def default_params_file() -> pathlib.Path:
@@ -79,7 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='rosbag2 output folder (must not exist; default: a new folder '
                              'under bags/)')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
-    parser.add_argument('--quiet', action='store_true', help='no progress bar')
+    parser.add_argument('--quiet', action='store_true',
+                        help='no progress bar (it is shown only when stderr is a terminal)')
     parser.add_argument('--hosts', choices=('single', 'netns'), default='single',
                         help='netns: world, payload and each drone on a network namespace of '
                              'its own, joined by a bridge (root; graph mode)')
@@ -89,7 +98,46 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--radio-outage', action='append', default=[], metavar='[I:]T:D',
                         help='drone I\'s radio link (every link without I) out from sim time '
                              'T for D seconds (repeatable; --hosts netns)')
+    sub = parser.add_subparsers(dest='command', metavar='{analyze,cleanup}',
+                                title='subcommands (without one, fly flies)')
+    add_analyze_arguments(sub.add_parser(
+        'analyze', help='metrics, figures and a report of a recorded bag',
+        description=ANALYZE_DESCRIPTION))
+    sub.add_parser('cleanup', help='remove what killed --hosts netns runs left (root)',
+                   description='Remove the network namespaces, nftables tables and lock files '
+                   'left by `fly --hosts netns` runs that are no longer alive.')
     return parser
+
+
+def add_analyze_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The options of ``fly analyze`` (and of the ``analyze`` script)."""
+    parser.add_argument('bag', help='rosbag2 folder (or its .mcap file)')
+    parser.add_argument('--out', default=None, metavar='DIR',
+                        help='output folder (default: <bag>_report beside the bag)')
+    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+    return parser
+
+
+def run_analyze(args) -> int:
+    """``fly analyze``: report on ``args.bag``; return the exit code (module doc)."""
+    from payload_bringup import report
+    if not pathlib.Path(args.bag).exists():
+        print(f'analyze: error: {args.bag}: no such file or folder', file=sys.stderr)
+        return EXIT_USAGE
+    m = report.report(args.bag, figures=not args.no_figures, out_dir=args.out)
+    return EXIT_OK if m is not None else EXIT_NO_DATA
+
+
+def analyze_main(argv=None) -> int:
+    """The ``analyze`` console script: ``fly analyze`` on its own; returns the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = add_analyze_arguments(argparse.ArgumentParser(prog='analyze',
+                                                           description=ANALYZE_DESCRIPTION))
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:   # argparse: --help (0) or a usage error (2)
+        return int(exc.code or 0)
+    return run_analyze(args)
 
 
 def make_hosts(args):
@@ -127,14 +175,13 @@ def default_bag_path(mode: str) -> pathlib.Path:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv and argv[0] == 'analyze':
-        from payload_bringup import analyze
-        return analyze.main(argv[1:])
-    if argv and argv[0] == 'cleanup':
-        from payload_bringup import netns
-        return netns.main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command == 'analyze':
+        return run_analyze(args)
+    if args.command == 'cleanup':
+        from payload_bringup import netns
+        return netns.main([])
     try:
         flat, files, overrides = resolve_params(args)
         hosts = make_hosts(args)
@@ -156,8 +203,8 @@ def main(argv=None) -> int:
         from payload_bringup import hosts as hosts_mod
         code = hosts_mod.fly(hosts, flat, files, overrides, bag, progress=not args.quiet)
     if bag.exists() and code in (EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_INTERRUPTED):
-        from payload_bringup import analyze
-        analyze.report(bag, figures=not args.no_figures)
+        from payload_bringup import report
+        report.report(bag, figures=not args.no_figures)
     return code
 
 

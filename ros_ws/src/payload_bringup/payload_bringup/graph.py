@@ -17,6 +17,7 @@ import time
 import yaml
 
 from payload_bringup.processes import ProcessGroup, ros_args, ros_env
+from payload_bringup.progress import SimProgress
 from payload_common import params
 
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -58,31 +59,6 @@ def pick_domain_id() -> int:
     if env:
         return int(env)
     return os.getpid() % 90 + 10
-
-
-class _Progress:
-    def __init__(self, total_s: float, enabled: bool) -> None:
-        self.total_s = max(total_s, 1e-9)
-        self.enabled = enabled and sys.stderr.isatty() or enabled == 'always'
-        self.start = time.monotonic()
-        self.last_print = 0.0
-
-    def update(self, t_s: float, force: bool = False) -> None:
-        now = time.monotonic()
-        if not self.enabled or (now - self.last_print < 0.25 and not force):
-            return
-        self.last_print = now
-        frac = min(1.0, t_s / self.total_s)
-        wall = now - self.start
-        rtf = t_s / wall if wall > 0 else 0.0
-        bar = '#' * int(30 * frac)
-        sys.stderr.write(f'\r[{bar:<30}] {t_s:6.1f}/{self.total_s:.0f} s sim  '
-                         f'{rtf:4.1f}x real time ')
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write('\n')
 
 
 def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Path | None,
@@ -138,7 +114,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
                              QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    bar = _Progress(float(flat['duration_s']), progress)
+    bar = SimProgress(float(flat['duration_s']), progress)
     code, reason = EXIT_OK, ''
     first = None
     try:

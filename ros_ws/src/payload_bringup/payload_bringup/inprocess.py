@@ -27,6 +27,7 @@ from payload_controller import payload_control
 from payload_sim import simulator
 
 from payload_bringup.flightlog import FlightBuffer, FlightLog
+from payload_bringup.progress import SimProgress
 
 N_DRONES = 4
 
@@ -137,7 +138,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     n_steps = sim_cfg.n_steps if max_steps is None else min(max_steps, sim_cfg.n_steps)
     log = FlightBuffer(n_steps + 1)
     start = time.perf_counter()
-    last_print = start
+    bar = SimProgress(n_steps * cores.dt, progress)
     for k in range(n_steps + 1):
         meas = simulator.measure(sim_cfg, cores.sim)
         t = ns_to_seconds(cores.sim.t_ns(sim_cfg))
@@ -168,16 +169,8 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
         if not _sane(cores.sim):
             log.failure = f'step {k + 1}: diverged (payload or link state out of bounds)'
             break
-        now = time.perf_counter()
-        if progress and now - last_print > 0.25:
-            last_print = now
-            frac = (k + 1) / n_steps
-            sys.stderr.write(f'\r[{"#" * int(30 * frac):<30}] {t:6.1f}/'
-                             f'{n_steps * cores.dt:.0f} s sim  '
-                             f'{t / (now - start):4.1f}x real time ')
-            sys.stderr.flush()
-    if progress:
-        sys.stderr.write('\n')
+        bar.update(t)
+    bar.close()
     log.wall_s = time.perf_counter() - start
     return log.finish()
 

@@ -1,10 +1,10 @@
-"""Tests of payload_bringup.analyze: bag -> series round trip, metrics, gaps, truncation, CLI."""
+"""Tests of the analysis (bag -> series, metrics, gaps, truncation), the report and its CLI."""
 import dataclasses
 import shutil
 
 import numpy as np
-from payload_bringup import analyze, bagio, bagwrite, metrics
-from payload_common import params
+from payload_bringup import analyze, bagio, bagwrite, fly, metrics, report
+from payload_common import params, wire
 import pytest
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 import synthetic_flight
@@ -77,7 +77,7 @@ def test_metrics_from_bag_equal_metrics_from_log(bag, log, flat, tmp_path, capsy
     assert t_from == pytest.approx(0.5 * log.t[-1])          # a 2 s flight: half of it
     want = metrics.compute_metrics(log_series(log), r_x=flat['formation.r_x'],
                                    r_y=flat['formation.r_y'], t_from=t_from)
-    got = analyze.report(bag, figures=True, out_dir=tmp_path / 'rep')
+    got = report.report(bag, figures=True, out_dir=tmp_path / 'rep')
     for f in dataclasses.fields(want):
         np.testing.assert_allclose(getattr(got, f.name), getattr(want, f.name), rtol=1e-12,
                                    atol=1e-14, err_msg=f.name)
@@ -94,8 +94,8 @@ def test_metrics_from_bag_equal_metrics_from_log(bag, log, flat, tmp_path, capsy
 
 
 def test_default_report_dir_is_beside_the_bag(bag):
-    assert analyze.report_dir(bag) == bag.parent / 'flight_report'
-    assert analyze.report_dir(bag / 'flight.mcap') == bag / 'flight_report'
+    assert report.report_dir(bag) == bag.parent / 'flight_report'
+    assert report.report_dir(bag / 'flight.mcap') == bag / 'flight_report'
 
 
 def test_missing_drone_3_odometry(bag, log, flat, tmp_path, capsys):
@@ -106,9 +106,9 @@ def test_missing_drone_3_odometry(bag, log, flat, tmp_path, capsys):
                for w in info['warnings'])
     assert np.isnan(series.pos_drone_world[:, 2]).all()
     np.testing.assert_allclose(series.q1_world, log.q[:, 0], rtol=0, atol=1e-12)
-    m = analyze.report(dst, figures=False)
+    m = report.report(dst, figures=False)
     assert m.formation_err_y_max is None
-    full = analyze.report(bag, figures=False)
+    full = report.report(bag, figures=False)
     for name in ('pos_err_rms', 'formation_err_x_max', 'q1_err_rms', 'thrust_max',
                  'euler_max_abs'):
         assert getattr(m, name) == getattr(full, name), name
@@ -120,7 +120,7 @@ def test_missing_drone_3_odometry(bag, log, flat, tmp_path, capsys):
 def test_missing_commands_and_reference(bag, tmp_path):
     dst = tmp_path / 'few'
     copy_bag(bag, dst, drop=('/drone_2/cmd', '/payload/reference', '/sim/params'))
-    m = analyze.report(dst, figures=False)
+    m = report.report(dst, figures=False)
     assert m is not None
     assert m.thrust_max is None and m.pos_err_rms is None
     assert m.q1_err_rms is not None and m.formation_err_x_max is not None
@@ -176,7 +176,7 @@ def test_truncated_bag_is_read_up_to_the_last_complete_chunk(bag, log, tmp_path,
     np.testing.assert_allclose(series.q1_world, log.q[:n, 0], rtol=0, atol=1e-12)
     assert any(w.startswith('truncated bag') and 'complete chunks' in w
                for w in info['warnings'])
-    assert analyze.main([str(dst), '--no-figures']) == 0
+    assert fly.analyze_main([str(dst), '--no-figures']) == 0
     assert 'truncated bag' in (tmp_path / 'killed_report' / 'report.md').read_text()
     assert 'recovered' in capsys.readouterr().err
 
@@ -194,31 +194,40 @@ def test_complete_mcap_file_without_metadata(bag, log, tmp_path):
 def test_cli_exit_codes(bag, tmp_path, capsys):
     empty = tmp_path / 'empty'
     empty.mkdir()
-    assert analyze.main([str(empty)]) == 1
+    assert fly.analyze_main([str(empty)]) == 1
     assert 'not a rosbag2 MCAP bag' in capsys.readouterr().err
     garbage = tmp_path / 'garbage'
     garbage.mkdir()
     (garbage / 'garbage.mcap').write_bytes(np.random.default_rng(0).bytes(5000))
-    assert analyze.main([str(garbage)]) == 1
+    assert fly.analyze_main([str(garbage)]) == 1
     assert 'analyze: error:' in capsys.readouterr().err
     (garbage / 'metadata.yaml').write_text('not: [a, rosbag2')
-    assert analyze.main([str(garbage), '--no-figures']) == 1
+    assert fly.analyze_main([str(garbage), '--no-figures']) == 1
     no_truth = tmp_path / 'no_truth'
     copy_bag(bag, no_truth, drop=('/sim/payload/odom',))
-    assert analyze.main([str(no_truth), '--no-figures']) == 1
+    assert fly.analyze_main([str(no_truth), '--no-figures']) == 1
     assert 'no /sim/payload/odom' in capsys.readouterr().err
-    assert analyze.main([str(tmp_path / 'does_not_exist')]) == 2
-    assert analyze.main([]) == 2
-    assert analyze.main([str(bag), '--bogus']) == 2
-    assert analyze.main(['--help']) == 0
+    assert fly.analyze_main([str(tmp_path / 'does_not_exist')]) == 2
+    assert fly.analyze_main([]) == 2
+    assert fly.analyze_main([str(bag), '--bogus']) == 2
+    assert fly.analyze_main(['--help']) == 0
     out = tmp_path / 'out'
-    assert analyze.main([str(bag), '--no-figures', '--out', str(out)]) == 0
+    assert fly.analyze_main([str(bag), '--no-figures', '--out', str(out)]) == 0
     assert (out / 'report.md').is_file() and not list(out.glob('*.png'))
 
 
-def test_fly_analyze_subcommand(bag, tmp_path):
-    from payload_bringup import fly
+def test_fly_analyze_subcommand(bag, tmp_path, capsys):
     assert fly.main(['analyze', str(bag), '--no-figures', '--out', str(tmp_path)]) == 0
+    assert (tmp_path / 'report.md').is_file()
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        fly.main(['analyze', '--help'])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.startswith('usage: fly analyze [-h]')
+    with pytest.raises(SystemExit) as exc:
+        fly.main(['--help'])
+    assert 'analyze' in capsys.readouterr().out
+    assert fly.main(['analyze', str(tmp_path / 'nothing_here')]) == 2
 
 
 def test_inprocess_flight_round_trip(tmp_path):
@@ -275,8 +284,8 @@ def test_bag_of_rclpy_serialized_messages(tmp_path, log, flat):
             c.q_hat_world.x, c.q_hat_world.y, c.q_hat_world.z = (
                 float(v) for v in log.q_hat[k, 0])
             writer.write(c_cmd, t_ns, serialize_message(c))
-    # the fast decoder itself (not its fallback) accepts rclpy's bytes
-    dec = analyze._decode_fast(store, bagwrite.ODOMETRY, [serialize_message(o)])
+    # the wire codec's array path itself (not the rosbags fallback) reads rclpy's bytes
+    dec = wire.ODOMETRY.decode_array([serialize_message(o)])
     np.testing.assert_array_equal(dec['position'][0], log.pos[49])
     series, info = analyze.load_series(path)
     np.testing.assert_array_equal(series.pos_world, log.pos[:50])

@@ -1,13 +1,15 @@
-"""Tests of payload_bringup.bagwrite: CDR templates, the bag contract, fast == slow writer."""
+"""Tests of payload_bringup.bagwrite: the bag contract, array encoding, fast == public path."""
+import importlib
+import pathlib
+
 import numpy as np
-from payload_bringup import bagio, bagwrite, graph
-from payload_common import frames, params, so3
+from payload_bringup import analyze, bagcontract, bagio, bagwrite, graph, mcap_append
+from payload_common import frames, params, so3, wire
 import pytest
 from rosbags.rosbag2 import Reader
 import synthetic_flight
 
-SPECS = (bagwrite.ODOMETRY, bagwrite.POSE_STAMPED, bagwrite.LINK_SETPOINT,
-         bagwrite.DRONE_COMMAND, bagwrite.CLOCK)
+ROOT = pathlib.Path(__file__).resolve().parents[4]
 
 
 @pytest.fixture(scope='module')
@@ -25,57 +27,15 @@ def log():
     return synthetic_flight.synthetic_log(400)
 
 
-def proto(store, spec):
-    return {
-        'nav_msgs/msg/Odometry': lambda: bagwrite.odometry_msg(store, 'drone_3/base_link_frd'),
-        'geometry_msgs/msg/PoseStamped': lambda: bagwrite.pose_stamped_msg(store),
-        'payload_msgs/msg/LinkSetpoint': lambda: bagwrite.link_setpoint_msg(store, 2),
-        'payload_msgs/msg/DroneCommand': lambda: bagwrite.drone_command_msg(store, 4),
-        'rosgraph_msgs/msg/Clock': lambda: bagwrite.clock_msg(store),
-    }[spec.msgtype]()
-
-
-def random_values(spec, n, rng):
-    t_ns = np.sort(rng.integers(0, 2 ** 40, n))
-    vals = {name: rng.normal(size=(n, len(paths))) * 10.0 ** rng.integers(-300, 300, (n, 1))
-            for name, paths in spec.floats.items()}
-    for name in spec.uints:
-        vals[name] = rng.integers(0, 2 ** 63, n, dtype=np.uint64)
-    return t_ns, vals
-
-
-@pytest.mark.parametrize('spec', SPECS, ids=lambda s: s.msgtype.split('/')[-1])
-def test_patched_bytes_decode_to_the_values(store, spec):
-    """deserialize_cdr of every patched message gives exactly the values written."""
-    rng = np.random.default_rng(1)
-    lay = bagwrite.find_layout(store, spec, proto(store, spec))
-    t_ns, vals = random_values(spec, 50, rng)
-    if spec.floats:
-        vals[next(iter(spec.floats))][3, 0] = np.nan
-    rows = bagwrite.encode(lay, t_ns, vals)
-    assert rows.shape == (50, lay.size)
-    for k in range(50):
-        msg = store.deserialize_cdr(rows[k].tobytes(), spec.msgtype)
-        sec, nsec = (bagwrite._get(msg, p) for p in spec.stamp)
-        assert sec * 10 ** 9 + nsec == t_ns[k]
-        for name, paths in spec.floats.items():
-            got = [bagwrite._get(msg, p) for p in paths]
-            np.testing.assert_array_equal(got, vals[name][k])
-        for name, (path, _dt) in spec.uints.items():
-            assert bagwrite._get(msg, path) == int(vals[name][k])
-        # and the constant part is what rosbags serializes for the same values
-        assert store.serialize_cdr(msg, spec.msgtype) == rows[k].tobytes()
-    dec = bagwrite.decode(lay, rows)
-    np.testing.assert_array_equal(dec['t_ns'], t_ns)
-    for name in spec.floats:
-        np.testing.assert_array_equal(dec[name].reshape(50, -1), vals[name])
-
-
-def test_layout_key_reads_string_lengths(store):
-    lay = bagwrite.find_layout(store, bagwrite.ODOMETRY, bagwrite.odometry_msg(store, 'abc'))
-    raw = np.frombuffer(lay.template, dtype=np.uint8)[None, :]
-    key = bagwrite.layout_key(raw, bagwrite.ODOMETRY)
-    assert key.tolist() == [[len('world_ned') + 1, len('abc') + 1]]
+def test_every_step_topic_encodes_what_rosbags_serializes(store, log):
+    """Each contract topic's rows, read by rosbags, re-serialize to the same bytes."""
+    for topic in bagcontract.step_topics():
+        vals = bagwrite.step_values(log, topic)
+        rows = topic.codec.encode_array(log.steps, vals, topic.strings)
+        for k in (0, 17, log.steps - 1):
+            data = rows[k].tobytes()
+            msg = store.deserialize_cdr(data, topic.msgtype)
+            assert store.serialize_cdr(msg, topic.msgtype) == data, topic.name
 
 
 def test_fast_path_is_byte_identical_to_writer_write(tmp_path, log, flat):
@@ -86,10 +46,21 @@ def test_fast_path_is_byte_identical_to_writer_write(tmp_path, log, flat):
     bagwrite.write_flight(tmp_path / 'b' / 'bag', log, flat, fast=False)
     fast = (tmp_path / 'a' / 'bag' / 'bag.mcap').read_bytes()
     slow = (tmp_path / 'b' / 'bag' / 'bag.mcap').read_bytes()
-    assert len(fast) > 2 * bagwrite.CHUNK_LIMIT      # several chunks are closed
+    assert len(fast) > 2 * mcap_append.CHUNK_LIMIT      # several chunks are closed
     assert fast == slow
     assert ((tmp_path / 'a' / 'bag' / 'metadata.yaml').read_text()
             == (tmp_path / 'b' / 'bag' / 'metadata.yaml').read_text())
+
+
+def test_fast_path_is_used_with_the_verified_rosbags_only(tmp_path, monkeypatch):
+    """The private path runs with the rosbags of the lock, and falls back otherwise."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    lock = (ROOT / 'requirements.lock').read_text().splitlines()
+    assert f'rosbags=={mcap_append.VERIFIED_ROSBAGS}' in lock
+    with Writer(tmp_path / 'bag', version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        assert mcap_append.ChunkAppender.for_writer(writer) is not None
+        monkeypatch.setattr(mcap_append.metadata, 'version', lambda name: '0.11.10')
+        assert mcap_append.ChunkAppender.for_writer(writer) is None
 
 
 def test_bag_follows_the_contract(tmp_path, log, flat, store):
@@ -110,7 +81,6 @@ def test_bag_follows_the_contract(tmp_path, log, flat, store):
             msg = store.deserialize_cdr(data, conn.msgtype)
             seen.setdefault(conn.topic, []).append((ts, msg))
     params_msg = seen['/sim/params'][0][1]
-    from payload_bringup import analyze
     assert analyze.parse_params(params_msg.data) == flat
     tf = seen['/tf_static'][0][1].transforms[0]
     assert (tf.header.frame_id, tf.child_frame_id) == (frames.WORLD_ENU, frames.WORLD_NED)
@@ -130,8 +100,10 @@ def test_bag_follows_the_contract(tmp_path, log, flat, store):
         np.testing.assert_allclose(v_world, log.drone_vel[k, 1], rtol=0, atol=1e-13)
     cmd = seen['/drone_1/cmd'][0][1]
     assert (cmd.header.frame_id, cmd.drone_index, cmd.step) == ('drone_1/base_link_frd', 1, 0)
+    assert cmd.thrust == log.thrust[0, 0] and cmd.q_hat_world.z == log.q_hat[0, 0, 2]
     sp = seen['/drone_4/link_setpoint'][0][1]
     assert (sp.header.frame_id, sp.drone_index) == ('world_ned', 4)
+    assert sp.force_des == log.force_des[0, 3]
 
 
 def test_log_of_a_short_flight_writes_its_rows(tmp_path, flat):
@@ -142,26 +114,23 @@ def test_log_of_a_short_flight_writes_its_rows(tmp_path, flat):
 
 
 @pytest.mark.ros
-def test_rclpy_deserializes_the_patched_bytes(store):
-    """rclpy (rosidl's C deserializer) reads the patched bytes back to the same values."""
-    import importlib
-
+def test_rclpy_deserializes_the_array_encoded_bytes(log):
+    """rclpy (rosidl's C deserializer) reads the writer's rows back to the same values."""
     from rclpy.serialization import deserialize_message
-    rng = np.random.default_rng(2)
-    for spec in SPECS:
-        pkg, kind, name = spec.msgtype.split('/')
+    for topic in bagcontract.step_topics():
+        pkg, kind, name = topic.msgtype.split('/')
         cls = getattr(importlib.import_module(f'{pkg}.{kind}'), name)
-        lay = bagwrite.find_layout(store, spec, proto(store, spec))
-        t_ns, vals = random_values(spec, 10, rng)
-        rows = bagwrite.encode(lay, t_ns, vals)
-        for k in range(10):
+        vals = bagwrite.step_values(log, topic)
+        rows = topic.codec.encode_array(log.steps, vals, topic.strings)
+        for k in (0, 250):
             msg = deserialize_message(rows[k].tobytes(), cls)
-            sec, nsec = (bagwrite._get(msg, p) for p in spec.stamp)
-            assert sec * 10 ** 9 + nsec == t_ns[k]
-            for fname, paths in spec.floats.items():
-                got = [bagwrite._get(msg, p) for p in paths]
-                np.testing.assert_array_equal(got, vals[fname][k])
-            for fname, (path, _dt) in spec.uints.items():
-                assert bagwrite._get(msg, path) == int(vals[fname][k])
-        if spec.strings:
-            assert msg.header.frame_id == bagwrite._get(proto(store, spec), 'header.frame_id')
+            stamp = msg.clock if topic.name == bagcontract.CLOCK else msg.header.stamp
+            assert stamp.sec * 10 ** 9 + stamp.nanosec == log.t_ns[k]
+            if topic.strings:
+                assert msg.header.frame_id == topic.strings['frame_id']
+            back = wire.ALL[topic.msgtype].decode(rows[k].tobytes())
+            for field, value in vals.items():
+                if field != 't_ns':
+                    np.testing.assert_array_equal(np.ravel(back[field]),
+                                                  np.ravel(np.asarray(value)[k]
+                                                           if np.ndim(value) else value))

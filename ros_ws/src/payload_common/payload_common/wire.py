@@ -1,4 +1,11 @@
-"""Fast CDR encode/decode of the graph's fixed-layout messages (no ROS import).
+"""The one CDR codec of the graph's fixed-layout messages (no ROS import).
+
+Used by the nodes (one message at a time, ``struct``), and by the bag writer and the bag
+reader (many messages at once, numpy: :meth:`Codec.encode_array`, :meth:`Codec.decode_array`);
+both follow the one layout walk :meth:`Codec._walk`. ``tests/test_wire.py`` checks every
+codec's field list against the message definitions (the primitive types in definition order,
+from rosbags' type store of ROS 2 Jazzy and the project's .msg files), byte equality with
+rclpy's serializer and rosbags', and the array path against the scalar one.
 
 Why: in rclpy, building a message object and publishing it costs ~35 us and deserialising
 one ~50 us, which at 200 Hz x ~25 messages per step is most of the graph's CPU on a 2-core
@@ -24,9 +31,12 @@ from __future__ import annotations
 
 import struct
 
+import numpy as np
+
 ENCAPSULATION = b'\x00\x01\x00\x00'
 _SIZES = {'u8': 1, 'u32': 4, 'i32': 4, 'u64': 8, 'f64': 8}
 _CODES = {'u8': 'B', 'u32': 'I', 'i32': 'i', 'u64': 'Q', 'f64': 'd'}
+_DTYPES = {'u8': 'u1', 'u32': '<u4', 'i32': '<i4', 'u64': '<u8', 'f64': '<f8'}
 
 
 class WireError(ValueError):
@@ -45,42 +55,57 @@ class Codec:
         self.fields = [tuple(f) for f in fields]
         self._cache: dict = {}
 
+    def _walk(self, str_lens: tuple) -> tuple:
+        """``(size, [(kind, name, count, offset)])`` for given string byte lengths (incl. NUL).
+
+        The one home of the layout rules (module doc). ``offset`` counts from the first byte
+        of the message (the encapsulation header is bytes 0-3); for a string it is the
+        offset of its uint32 length. The stamp is the two items ``sec``, ``nanosec``.
+        """
+        items = []
+        off = 0
+        lens = iter(str_lens)
+        for f in self.fields:
+            kind = f[0]
+            if kind == 'str':
+                n = next(lens)
+                off += _pad(off, 4)
+                items.append(('str', f[1], n, 4 + off))
+                off += 4 + n
+                continue
+            if kind == 'stamp':
+                parts = [('i32', 'sec', 1), ('u32', 'nanosec', 1)]
+            elif kind == 'f64':
+                parts = [('f64', f[1], f[2])]
+            else:
+                parts = [(kind, f[1], 1)]
+            for k, name, count in parts:
+                size = _SIZES[k]
+                off += _pad(off, size)
+                items.append((k, name, count, 4 + off))
+                off += size * count
+        return 4 + off, items
+
     # The struct format for given string lengths (each string's byte length incl. NUL).
     def _format(self, str_lens: tuple) -> tuple:
         key = str_lens
         hit = self._cache.get(key)
         if hit is not None:
             return hit
+        _size, items = self._walk(str_lens)
         fmt = ['<4s']
-        off = 0
+        end = 4
         plan = []  # (kind, name, count)
-        lens = iter(str_lens)
-        for f in self.fields:
-            kind = f[0]
-            if kind == 'stamp':
-                items = [('i32', 'sec', 1), ('u32', 'nanosec', 1)]
-            elif kind == 'str':
-                n = next(lens)
-                pad = _pad(off, 4)
-                fmt.append(f'{pad}x' if pad else '')
-                off += pad
-                fmt.append(f'I{n}s')
-                off += 4 + n
-                plan.append(('str', f[1], n))
-                continue
-            elif kind == 'f64':
-                items = [('f64', f[1], f[2])]
+        for kind, name, count, off in items:
+            if off > end:
+                fmt.append(f'{off - end}x')
+            if kind == 'str':
+                fmt.append(f'I{count}s')
+                end = off + 4 + count
             else:
-                items = [(kind, f[1], 1)]
-            for k, name, count in items:
-                size = _SIZES[k]
-                pad = _pad(off, size)
-                if pad:
-                    fmt.append(f'{pad}x')
-                    off += pad
-                fmt.append(f'{count}{_CODES[k]}' if count > 1 else _CODES[k])
-                off += size * count
-                plan.append((k, name, count))
+                fmt.append(f'{count}{_CODES[kind]}' if count > 1 else _CODES[kind])
+                end = off + _SIZES[kind] * count
+            plan.append((kind, name, count))
         result = (struct.Struct(''.join(fmt)), plan)
         self._cache[key] = result
         return result
@@ -151,6 +176,122 @@ class Codec:
             else:
                 out[name] = raw[i]
                 i += 1
+        return out
+
+    # --- many messages at once (numpy): the bag writer and the bag reader ----------------
+
+    def string_fields(self) -> list:
+        """Names of the string fields, in message order."""
+        return [f[1] for f in self.fields if f[0] == 'str']
+
+    def numeric_fields(self) -> list:
+        """Names of the numeric fields (``sec``, ``nanosec`` for the stamp), in order."""
+        return [name for kind, name, _c, _o in self._walk(
+            tuple(1 for _ in self.string_fields()))[1] if kind != 'str']
+
+    def array_dtype(self, str_lens: tuple, base: int = 0,
+                    itemsize: int | None = None) -> np.dtype:
+        """numpy structured dtype of the numeric fields for these string lengths.
+
+        Field ``name`` of kind f64 with count k > 1 is a (k,) subarray; ``base`` shifts every
+        offset (a record header before the message). Unaligned offsets are fine for numpy.
+        """
+        size, items = self._walk(str_lens)
+        names, formats, offsets = [], [], []
+        for kind, name, count, off in items:
+            if kind == 'str':
+                continue
+            names.append(name)
+            formats.append((_DTYPES[kind], (count,)) if count > 1 else _DTYPES[kind])
+            offsets.append(base + off)
+        return np.dtype({'names': names, 'formats': formats, 'offsets': offsets,
+                         'itemsize': itemsize or base + size})
+
+    def encode_array(self, n: int, values: dict, strings: dict | None = None,
+                     prefix: bytes = b'') -> np.ndarray:
+        """``(n, len(prefix) + size)`` uint8: ``n`` messages, each after ``prefix``.
+
+        ``strings``: the (constant) string fields; ``values``: numeric field -> (n,), (n, k)
+        or a scalar for all rows; ``t_ns`` (n,) int sets the stamp. Fields not given are
+        zeros. Byte-identical to :meth:`encode` of each row.
+        """
+        strings = strings or {}
+        template = prefix + self.encode(strings)
+        lens = tuple(len(strings.get(s, '').encode()) + 1 for s in self.string_fields())
+        row = np.frombuffer(template, dtype=np.uint8)
+        out = np.tile(row, (n, 1))
+        rec = out.view(self.array_dtype(lens, base=len(prefix), itemsize=row.size)).reshape(n)
+        for name, value in values.items():
+            if name == 't_ns':
+                t_ns = np.asarray(value, dtype=np.int64)
+                rec['sec'] = t_ns // 1_000_000_000
+                rec['nanosec'] = t_ns % 1_000_000_000
+            elif name in rec.dtype.names:
+                rec[name] = value
+            else:
+                raise WireError(f'{self.type_name}: no numeric field {name!r}')
+        return out
+
+    def string_lengths_array(self, raw: np.ndarray) -> np.ndarray:
+        """(n, number of strings) int64: each string's byte length in rows ``raw`` (n, size)."""
+        n, size = raw.shape
+        rows = np.arange(n)[:, None]
+        off = np.zeros(n, dtype=np.int64)
+        lens = []
+        for f in self.fields:
+            kind = f[0]
+            if kind == 'stamp':
+                off += 8
+            elif kind == 'str':
+                off += (-off) % 4
+                if np.any(4 + off + 4 > size):
+                    raise WireError(f'{self.type_name}: truncated at a string')
+                b = raw[rows, 4 + off[:, None] + np.arange(4)].astype(np.int64)
+                length = b[:, 0] | (b[:, 1] << 8) | (b[:, 2] << 16) | (b[:, 3] << 24)
+                lens.append(length)
+                off += 4 + length
+            else:
+                s = _SIZES[kind]
+                off += (-off) % s + s * (f[2] if kind == 'f64' else 1)
+        return np.stack(lens, axis=1) if lens else np.zeros((n, 0), dtype=np.int64)
+
+    def decode_array(self, datas: list) -> dict:
+        """Numeric fields of many messages: ``{'t_ns': (n,) int64, name: (n,) or (n, k)}``.
+
+        ``datas``: CDR messages of this type (any string lengths; message order is kept).
+        Integers come back as int64, floats as float64. Strings are not decoded.
+        """
+        n = len(datas)
+        lengths = np.fromiter(map(len, datas), dtype=np.int64, count=n)
+        out: dict = {}
+        for size in np.unique(lengths).tolist():
+            idx = np.flatnonzero(lengths == size)
+            raw = np.frombuffer(b''.join(datas[i] for i in idx), dtype=np.uint8)
+            raw = raw.reshape(idx.size, size)
+            if size < 4 or np.any(raw[:, 0] != 0) or np.any(raw[:, 1] != 1):
+                raise WireError(f'{self.type_name}: not little-endian CDR')
+            keys = self.string_lengths_array(raw)
+            uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+            for g in range(uniq.shape[0]):
+                sel = np.flatnonzero(inverse.reshape(-1) == g)
+                lens = tuple(int(v) for v in uniq[g])
+                need = self._walk(lens)[0]
+                if need > size:
+                    raise WireError(f'{self.type_name}: {size} bytes, expected {need}')
+                rec = np.ascontiguousarray(raw[sel]).view(
+                    self.array_dtype(lens, itemsize=size)).reshape(sel.size)
+                part = {'t_ns': None}
+                for name in rec.dtype.names:
+                    kind = rec.dtype.fields[name][0].base.kind
+                    part[name] = rec[name].astype(np.float64 if kind == 'f' else np.int64)
+                if 'sec' in part:
+                    part['t_ns'] = part.pop('sec') * 1_000_000_000 + part.pop('nanosec')
+                else:
+                    del part['t_ns']
+                for name, value in part.items():
+                    if name not in out:
+                        out[name] = np.empty((n, *value.shape[1:]), dtype=value.dtype)
+                    out[name][idx[sel]] = value
         return out
 
 

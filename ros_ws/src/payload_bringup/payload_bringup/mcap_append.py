@@ -1,0 +1,129 @@
+"""Append ready MCAP message records to rosbags' pending chunk (private rosbags internals).
+
+Why: ``rosbags.rosbag2.Writer.write`` costs a few microseconds per message in Python; a
+60 s in-process flight has 180 k messages. The bag writer encodes every record of a block
+of steps into one array; this module appends them to the chunk that rosbags' MCAP storage
+is filling (``storage.chunk.bio``), in slices that close a chunk exactly where
+``McapWriter.write`` would (after the record that takes the chunk beyond 1 MiB), and fills
+the chunk's message index, the channel statistics and the writer's counts and time range,
+so ``Writer.close`` writes the summary, the indexes and metadata.yaml as usual. The bag is
+byte-identical to one written with ``Writer.write`` per message (a test compares them).
+
+What it buys: measured side by side (docs/results.md, "Bags"). Its cost: it relies on
+rosbags' internals, so :meth:`ChunkAppender.for_writer` uses it only with the rosbags
+version it was verified with (:data:`VERIFIED_ROSBAGS`, the version pinned in
+requirements.lock; a test keeps the two equal) and an uncompressed MCAP storage with the
+expected attributes; otherwise the bag writer takes the public path.
+"""
+from __future__ import annotations
+
+from importlib import metadata
+
+import numpy as np
+
+VERIFIED_ROSBAGS = '0.11.9'
+MCAP_MESSAGE_OPCODE = 0x05
+# opcode u8, record length u64, channel id u16, sequence u32, log time u64, publish time u64
+RECORD_HEADER = np.dtype({'names': ['op', 'length', 'channel', 'sequence', 'log_time',
+                                    'publish_time'],
+                          'formats': ['u1', '<u8', '<u2', '<u4', '<u8', '<u8'],
+                          'offsets': [0, 1, 9, 11, 15, 23], 'itemsize': 31})
+CHUNK_LIMIT = 2 ** 20      # rosbags' McapWriter closes a chunk once it exceeds this [bytes]
+
+
+def record_header(channel: int, data_size: int) -> bytes:
+    """The MCAP message record header of a message of ``data_size`` bytes (times zero)."""
+    head = np.zeros(1, dtype=RECORD_HEADER)
+    head['op'] = MCAP_MESSAGE_OPCODE
+    head['length'] = RECORD_HEADER.itemsize - 9 + data_size
+    head['channel'] = channel
+    return head.tobytes()
+
+
+def set_times(rows: np.ndarray, t_ns: np.ndarray) -> None:
+    """Set log and publish time of records ``rows`` (n, itemsize) uint8 to ``t_ns``."""
+    d = RECORD_HEADER
+    view = np.dtype({'names': ['log_time', 'publish_time'],
+                     'formats': [d.fields['log_time'][0], d.fields['publish_time'][0]],
+                     'offsets': [d.fields['log_time'][1], d.fields['publish_time'][1]],
+                     'itemsize': rows.shape[1]})
+    rec = rows.view(view).reshape(rows.shape[0])
+    rec['log_time'] = t_ns
+    rec['publish_time'] = t_ns
+
+
+def _usable(writer) -> bool:
+    try:
+        version = metadata.version('rosbags')
+    except metadata.PackageNotFoundError:
+        return False
+    storage = writer.storage
+    chunk = getattr(storage, 'chunk', None)
+    return (version == VERIFIED_ROSBAGS and type(storage).__name__ == 'McapWriter'
+            and chunk is not None and hasattr(chunk, 'bio')
+            and isinstance(getattr(chunk, 'msgs', None), dict)
+            and hasattr(storage, 'close_chunk') and hasattr(storage, 'channel_stats')
+            and str(writer.compression_mode.name) == 'NONE')
+
+
+class ChunkAppender:
+    """Appends records to the open rosbags ``Writer``'s pending MCAP chunk (module doc)."""
+
+    def __init__(self, writer) -> None:
+        self._writer = writer
+        self._storage = writer.storage
+
+    @classmethod
+    def for_writer(cls, writer):
+        """An appender for ``writer``, or None where the private path is not verified."""
+        return cls(writer) if _usable(writer) else None
+
+    def append_block(self, block: np.ndarray, sizes: list, t_ns: np.ndarray,
+                     channels: list) -> None:
+        """``block`` (m, sum sizes): per step, one record per channel, back to back."""
+        m = block.shape[0]
+        ends = (np.arange(m)[:, None] * block.shape[1] + np.cumsum(sizes)[None, :]).reshape(-1)
+        ts = np.repeat(np.asarray(t_ns, dtype=np.int64), len(sizes))
+        cids = np.tile(np.array(channels, dtype=np.int64), m)
+        self.append(block.reshape(-1), ends, ts, cids)
+
+    def append(self, stream: np.ndarray, ends: np.ndarray, ts: np.ndarray,
+               cids: np.ndarray) -> None:
+        """``stream`` uint8 (records back to back); per record: end offset, time, channel."""
+        start_rec = 0
+        start_byte = 0
+        n = ends.size
+        while start_rec < n:
+            st = self._storage
+            room = CHUNK_LIMIT - st.chunk.bio.tell()
+            # rosbags closes the chunk after the first record that ends beyond the limit
+            last = int(np.searchsorted(ends, start_byte + room, side='right'))
+            stop = min(last + 1, n)
+            self._write(stream, ends, ts, cids, start_rec, stop, start_byte)
+            start_byte = int(ends[stop - 1])
+            start_rec = stop
+            if st.chunk.bio.tell() > CHUNK_LIMIT:
+                st.close_chunk()
+
+    def _write(self, stream, ends, ts, cids, a: int, b: int, byte0: int) -> None:
+        st = self._storage
+        chunk = st.chunk
+        base = chunk.bio.tell()
+        rec_start = np.concatenate(([byte0], ends[a:b - 1])) - byte0 + base
+        chunk.bio.write(stream[byte0:int(ends[b - 1])].data)
+        t = ts[a:b]
+        c = cids[a:b]
+        t_min, t_max = int(t.min()), int(t.max())
+        chunk.message_start_time = min(chunk.message_start_time, t_min)
+        chunk.message_end_time = max(chunk.message_end_time, t_max)
+        st.message_start_time = min(st.message_start_time, t_min)
+        st.message_end_time = max(st.message_end_time, t_max)
+        self._writer.min_timestamp = min(self._writer.min_timestamp, t_min)
+        self._writer.max_timestamp = max(self._writer.max_timestamp, t_max)
+        _, first = np.unique(c, return_index=True)
+        for cid in c[np.sort(first)].tolist():
+            sel = c == cid
+            count = int(sel.sum())
+            chunk.msgs[cid].extend(zip(t[sel].tolist(), rec_start[sel].tolist()))
+            st.channel_stats[cid] += count
+            self._writer.counts[cid] += count

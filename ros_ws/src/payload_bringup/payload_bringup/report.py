@@ -1,0 +1,132 @@
+"""The report of a flight bag: metrics printed, ``report.md`` and the PNG figures.
+
+:func:`report` reads the bag (:func:`payload_bringup.analyze.load_series`), computes the
+metrics (:func:`payload_bringup.analyze.flight_metrics`), prints them, and writes the
+figures (:mod:`payload_bringup.plots`, equivalents of the paper's Figs. 4-10) and a
+markdown report to ``<bag>_report/`` (or ``out_dir``). Its command line is ``fly analyze
+BAG`` (and the ``analyze`` console script), in :mod:`payload_bringup.fly`.
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+
+from payload_bringup import analyze, metrics
+from payload_bringup.analyze import BagError
+
+
+def report_dir(bag) -> pathlib.Path:
+    """``<bag>_report`` beside the bag folder (or beside the .mcap file, without suffix)."""
+    bag = pathlib.Path(bag)
+    base = bag.with_suffix('') if bag.is_file() else bag
+    return base.parent / f'{base.name}_report'
+
+
+def _fmt_list(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return ', '.join(f'{float(v):g}' for v in value)
+    return f'{value:g}' if isinstance(value, float) else str(value)
+
+
+def _summary_lines(series, info: dict, t_from: float) -> list:
+    flat = info['params']
+    src = '/sim/params' if info['params_from_bag'] else 'defaults (no /sim/params)'
+    t = series.t
+    lines = [
+        f'- bag: `{info["bag"]}` (read with {info["reader"]})',
+        f'- parameters from: {src}',
+        f'- controller: {flat.get("controller")}, seed: {flat.get("seed")}, '
+        f'rate: {_fmt_list(flat.get("rate_hz"))} Hz',
+        f'- duration: {t[-1] - t[0]:.3f} s recorded (t = {t[0]:.3f} .. {t[-1]:.3f} s, '
+        f'{t.size} steps); planned duration_s = {_fmt_list(flat.get("duration_s"))} s',
+        f'- masses: payload {_fmt_list(flat.get("payload.mass"))} kg, drones '
+        f'{_fmt_list(flat.get("drones.mass"))} kg',
+        f'- geometry: link length {_fmt_list(flat.get("link.length"))} m, joint offsets '
+        f'd1 = {_fmt_list(flat.get("payload.joint_offset_x"))} m, '
+        f'd2 = {_fmt_list(flat.get("payload.joint_offset_y"))} m; formation targets '
+        f'r_x = {_fmt_list(flat.get("formation.r_x"))} m, '
+        f'r_y = {_fmt_list(flat.get("formation.r_y"))} m',
+        f'- settled window: t >= {t_from:g} s ({analyze.T_FROM_S:g} s, or half the flight if '
+        'that is shorter)',
+    ]
+    st = info.get('status')
+    if st:
+        lines.append(f'- simulator status (last /sim/status): step {st["step"]}, finished '
+                     f'{st["finished"]}, reason "{st["reason"]}", command timeouts '
+                     f'{st["command_timeouts"]}, rejected messages {st["rejected_messages"]}')
+    return lines
+
+
+def write_markdown(path: pathlib.Path, series, info: dict, m, t_from: float,
+                   figures: list) -> pathlib.Path:
+    name = pathlib.Path(info['bag']).name
+    lines = [f'# Flight report: {name}', '', *_summary_lines(series, info, t_from), '',
+             '## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '', '## Figures', '']
+    lines += [f'- [{p.name}]({p.name})' for p in figures] or ['- none']
+    lines += ['', '## Warnings', '']
+    lines += [f'- {w}' for w in info['warnings']] or ['- none']
+    path.write_text('\n'.join(lines) + '\n')
+    return path
+
+
+def report(bag, figures: bool = True, out_dir=None):
+    """Print the metrics of ``bag``, write figures and ``report.md``; return the metrics.
+
+    Output goes to ``out_dir`` (default :func:`report_dir`). Returns None (after a message on
+    stderr) when the bag has no usable ground truth. Never raises for a bad bag.
+    """
+    try:
+        series, info = analyze.load_series(bag)
+    except (BagError, OSError) as exc:
+        _err(f'error: {exc}')
+        return None
+    t_from = analyze.settled_from(series.t)
+    try:
+        m = analyze.flight_metrics(series, info, t_from)
+    except ValueError as exc:
+        _err(f'error: cannot compute metrics: {exc}')
+        return None
+    for w in info['warnings']:
+        _err(f'warning: {w}')
+    print(f'analyze: {bag}: {series.t.size} steps, t = {series.t[0]:.3f} .. '
+          f'{series.t[-1]:.3f} s; settled window t >= {t_from:g} s')
+    print(metrics.format_table(m), end='')
+    out = pathlib.Path(out_dir) if out_dir is not None else report_dir(bag)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _err(f'error: cannot create {out}: {exc}')
+        return m
+    written = []
+    if figures:
+        flat = info['params']
+        try:
+            written = plots_write(series, out, float(flat['formation.r_x']),
+                                  float(flat['formation.r_y']))
+        except Exception as exc:  # noqa: BLE001 - a plotting failure must not lose the report
+            info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
+            _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
+    path = write_markdown(out / 'report.md', series, info, m, t_from, written)
+    _append_radio(path, bag)
+    print(f'analyze: report {path}' + (f', {len(written)} figures' if written else ''))
+    return m
+
+
+def _append_radio(path: pathlib.Path, bag) -> None:
+    """The radio section (``<bag>_run/radio.json`` of ``./fly --hosts netns``), if any."""
+    radio = pathlib.Path(str(bag) + '_run') / 'radio.json'
+    if radio.is_file():
+        import json
+        from payload_bringup import faults
+        with open(path, 'a') as f:
+            f.write('\n' + '\n'.join(faults.report_lines(json.loads(radio.read_text()))))
+
+
+def plots_write(series, out_dir, r_x: float, r_y: float) -> list:
+    """:func:`payload_bringup.plots.write_figures` (imported late: matplotlib is slow)."""
+    from payload_bringup import plots
+    return plots.write_figures(series, out_dir, r_x=r_x, r_y=r_y)
+
+
+def _err(text: str) -> None:
+    print(f'analyze: {text}', file=sys.stderr)

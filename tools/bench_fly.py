@@ -1,0 +1,116 @@
+"""Side-by-side timing of the whole ``./fly --mode inprocess`` and of the bag write.
+
+Run from the repository root (under the shared lock: it measures speed)::
+
+    .venv/bin/python tools/bench_fly.py [--baseline REV] [--repeats 3] [--duration 60]
+    .venv/bin/python tools/bench_fly.py --bag-write [--repeats 5] [--duration 60]
+
+Without ``--bag-write``: the whole command (flight, bag, metrics and figures) of the
+working tree's ``ros_ws/src`` and of ``ros_ws/src`` at git revision ``REV`` (``git
+archive``), each run as ``python -m payload_bringup.fly --mode inprocess --seed 0 --quiet``
+in a fresh process with that tree first on ``PYTHONPATH``, alternating A/B; prints the wall
+time of every run, the medians, their ratio, and whether both trees printed the same
+metrics. With ``--bag-write``: one in-process flight of ``--duration`` s, then
+:func:`payload_bringup.bagwrite.write_flight` of it with ``fast=True`` (records appended to
+rosbags' chunks) and ``fast=False`` (rosbags' public ``Writer.write`` per message),
+alternating.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PACKAGES = ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent',
+            'payload_bringup')
+
+
+def _tree_at(rev: str, dest: pathlib.Path) -> pathlib.Path:
+    archive = dest / 'src.tar'
+    with archive.open('wb') as f:
+        subprocess.run(['git', '-C', str(ROOT), 'archive', rev, 'ros_ws/src'], stdout=f,
+                       check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(dest, filter='data')
+    return dest / 'ros_ws' / 'src'
+
+
+def _fly(src: pathlib.Path, bag: pathlib.Path, duration: float) -> tuple:
+    paths = [str(src / p) for p in PACKAGES] + [os.environ.get('PYTHONPATH', '')]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in paths if p))
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, '-m', 'payload_bringup.fly', '--mode', 'inprocess',
+                           '--duration', str(duration), '--seed', '0', '--quiet',
+                           '--bag', str(bag)], env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        sys.exit(f'fly in {src} failed ({proc.returncode}):\n{proc.stderr[-3000:]}')
+    metrics = [ln for ln in proc.stdout.splitlines() if not ln.startswith('analyze:')]
+    return wall, metrics
+
+
+def bench_fly(args) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = pathlib.Path(tmp)
+        trees = {'working tree': ROOT / 'ros_ws' / 'src',
+                 f'baseline {args.baseline}': _tree_at(args.baseline, tmp)}
+        walls = {k: [] for k in trees}
+        printed = {}
+        for r in range(args.repeats):
+            for i, (label, src) in enumerate(trees.items()):
+                wall, metrics = _fly(src, tmp / f'bag_{r}_{i}', args.duration)
+                walls[label].append(wall)
+                printed.setdefault(label, metrics)
+                print(f'{label:<28} run {r + 1}: {wall:6.2f} s', flush=True)
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    a, b = med.values()
+    print('medians: ' + ', '.join(f'{k} {v:.2f} s' for k, v in med.items())
+          + f'; ratio working/baseline {a / b:.3f}')
+    same = len({tuple(v) for v in printed.values()}) == 1
+    print(f'same metrics printed: {"yes" if same else "NO"}')
+
+
+def bench_bag_write(args) -> None:
+    sys.path[:0] = [str(ROOT / 'ros_ws' / 'src' / p) for p in PACKAGES]
+    from payload_bringup import bagwrite, fly, inprocess
+    from payload_common import params
+    flat = params.load_files([fly.default_params_file()], {'duration_s': args.duration,
+                                                           'seed': 0})
+    log = inprocess.run(flat)
+    times = {True: [], False: []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(args.repeats):
+            for fast in (True, False):
+                t0 = time.perf_counter()
+                counts = bagwrite.write_flight(pathlib.Path(tmp) / f'bag_{r}_{fast}', log, flat,
+                                               fast=fast)
+                times[fast].append(time.perf_counter() - t0)
+    n = sum(counts.values())
+    for fast, label in ((True, 'fast (chunk append)'), (False, 'public Writer.write')):
+        med = statistics.median(times[fast])
+        print(f'{label:<22} median {med:.3f} s ({n / med / 1e3:.0f} k msg/s) of '
+              f'{[round(t, 3) for t in times[fast]]}')
+    print(f'{log.steps} steps, {n} messages; ratio public/fast '
+          f'{statistics.median(times[False]) / statistics.median(times[True]):.2f}')
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--baseline', default='HEAD~1', metavar='REV')
+    ap.add_argument('--repeats', type=int, default=3)
+    ap.add_argument('--duration', type=float, default=60.0)
+    ap.add_argument('--bag-write', action='store_true')
+    args = ap.parse_args(argv)
+    (bench_bag_write if args.bag_write else bench_fly)(args)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
