@@ -77,9 +77,10 @@ from). Each AMFC has its own :class:`FeedForwardConfig`:
   ``d(dq_des)/dt = 0``: ``d/dt dq_ref = -(dq (q.w) + q (dq.w)) + k_q P_q (dq_des - dq)``,
   ``w = dq_des + k_q (q_des - q)``. It is built from the filter's smooth ``dq``, so it adds
   the ``k_q`` rate damping of the link without differentiating noise.
-* ``'levant'``: first-order super-twisting (Levant) differentiator, ``s = z0 - f``,
-  ``v = z1 - k1 |s|^1/2 sat(s/eps)``, ``dz0 = v``, ``dz1 = -k2 sat(s/eps)``, output ``v``
-  (explicit Euler); the authors' constants ``k1 = 10``, ``k2 = 1``, ``eps = 0.01``.
+* ``'levant'``: first-order super-twisting (Levant) differentiator of
+  :mod:`payload_common.levant` (the project's one; ``s = z0 - f``,
+  ``v = z1 - k1 |s|^1/2 sat(s/eps)``, ``dz0 = v``, ``dz1 = -k2 sat(s/eps)``, output ``v``,
+  explicit Euler); the authors' constants ``k1 = 10``, ``k2 = 1``, ``eps = 0.01``.
   Default for the AMFC-4 angle channels (``dPhi_d/dt``), which the attitude loop needs to
   keep up with the links (inverted-pendulum-like, ``sqrt(g/l) ~ 2.2 rad/s``).
 * ``'filtered'``: dirty derivative of the first-order low-pass ``z0`` (time constant
@@ -98,30 +99,15 @@ import math
 from drone_agent import link_kf
 import numpy as np
 from payload_common import amfc
+from payload_common import levant as levant_diff
+from payload_common import validate
 from payload_common.rotors import allocate, RotorGeometry
 from payload_common.so3 import rot_to_euler_zyx
-from payload_common.validate import positive
+from payload_common.validate import check_dt, positive
 
 FF_MODES = ('none', 'analytic', 'levant', 'filtered')
 U_PAR_MODES = ('projected', 'along_link', 'desired')
 THRUST_EPS = 1e-9  # [N] below this |u| the direction of eq. (5) is undefined: Phi_d = 0
-
-
-def _array(name: str, value, shape: tuple) -> np.ndarray:
-    if type(value) is np.ndarray and value.dtype == np.float64:
-        arr = value
-    else:
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f'{name} must be a float array of shape {shape}') from None
-    if arr.shape != shape:
-        raise ValueError(f'{name} must have shape {shape}, got {arr.shape}')
-    # fast path: a sum over Python floats is finite iff every element is (unless it
-    # overflows, which the exact check below then clears)
-    if not math.isfinite(sum(arr.ravel().tolist())) and not np.all(np.isfinite(arr)):
-        raise ValueError(f'{name} must be finite, got {arr}')
-    return arr
 
 
 def _default_amfc3() -> amfc.AmfcConfig:
@@ -155,9 +141,11 @@ class FeedForwardConfig:
     k2 : float
         Levant integral gain [unit / s^2].
     eps : float
-        Levant boundary layer of ``sign`` [unit of the signal].
+        Levant boundary layer: ``sign`` becomes ``sat(s / eps)`` [unit of the signal].
     tau : float
         Time constant of the filtered derivative [s].
+    levant : payload_common.levant.LevantConfig
+        Derived (not an init argument): ``(k1, k2, eps)``.
     """
 
     mode: str = 'levant'
@@ -166,11 +154,13 @@ class FeedForwardConfig:
     eps: float = 0.01
     tau: float = 0.02
 
+    levant: levant_diff.LevantConfig = field(init=False, repr=False, compare=False)
+
     def __post_init__(self):
-        if self.mode not in FF_MODES:
-            raise ValueError(f'mode must be one of {FF_MODES}, got {self.mode!r}')
+        validate.one_of('mode', self.mode, FF_MODES)
         for name in ('k1', 'k2', 'eps', 'tau'):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
+        object.__setattr__(self, 'levant', levant_diff.LevantConfig(self.k1, self.k2, self.eps))
 
 
 @dataclass(frozen=True)
@@ -225,9 +215,7 @@ class AgentConfig:
                 raise ValueError(f'{name} must be a FeedForwardConfig, got {val!r}')
             if name != 'ff3' and val.mode == 'analytic':
                 raise ValueError(f"{name}.mode 'analytic' exists only for ff3")
-        if self.u_par_mode not in U_PAR_MODES:
-            raise ValueError(f'u_par_mode must be one of {U_PAR_MODES}, '
-                             f'got {self.u_par_mode!r}')
+        validate.one_of('u_par_mode', self.u_par_mode, U_PAR_MODES)
         if self.rotors is not None and not isinstance(self.rotors, RotorGeometry):
             raise ValueError(f'rotors must be a RotorGeometry or None, got {self.rotors!r}')
         object.__setattr__(self, 'amfc4_angle', _sub_amfc(self.amfc4, slice(0, 3)))
@@ -334,14 +322,9 @@ class AgentInputs:
 
     def __post_init__(self):
         for name, shape in _INPUT_SHAPES:
-            object.__setattr__(self, name, _array(name, getattr(self, name), shape))
-        try:
-            f_d = float(self.force_des)
-        except (TypeError, ValueError):
-            raise ValueError(f'force_des must be a float, got {self.force_des!r}') from None
-        if not math.isfinite(f_d) or f_d < 0.0:
-            raise ValueError(f'force_des must be finite and >= 0, got {f_d!r}')
-        object.__setattr__(self, 'force_des', f_d)
+            object.__setattr__(self, name,
+                               validate.finite_array(name, getattr(self, name), shape))
+        object.__setattr__(self, 'force_des', validate.nonnegative('force_des', self.force_des))
         if not float(self.q_des_world @ self.q_des_world) > 0.0:
             raise ValueError('q_des_world must be non-zero')
 
@@ -426,17 +409,7 @@ def differentiate(cfg: FeedForwardConfig, state: DiffState, signal: np.ndarray,
         z0n = [f + decay * (z - f) for f, z in zip(fs, z0s)]
         return DiffState(z0=np.array(z0n), z1=state.z1, initialized=True), np.array(deriv)
     if cfg.mode == 'levant':
-        k1, inv_eps, k2dt = cfg.k1, 1.0 / cfg.eps, dt * cfg.k2
-        deriv = [0.0, 0.0, 0.0]
-        z0n = [0.0, 0.0, 0.0]
-        z1n = [0.0, 0.0, 0.0]
-        for j, (f, z0, z1) in enumerate(zip(fs, z0s, state.z1.tolist())):
-            s = z0 - f
-            sat = max(-1.0, min(1.0, s * inv_eps))
-            v = z1 - k1 * math.sqrt(abs(s)) * sat
-            deriv[j] = v
-            z0n[j] = z0 + dt * v
-            z1n[j] = z1 - k2dt * sat
+        deriv, z0n, z1n = levant_diff.update(cfg.levant, z0s, state.z1.tolist(), fs, dt)
         return (DiffState(z0=np.array(z0n), z1=np.array(z1n), initialized=True),
                 np.array(deriv))
     raise ValueError(f'differentiate: unsupported mode {cfg.mode!r}')
@@ -573,9 +546,7 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     next_state : AgentState
     outputs : AgentOutputs
     """
-    dt = float(dt)
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise ValueError(f'dt must be positive and finite, got {dt!r}')
+    dt = check_dt(dt)
     kf_state, est = link_kf.step(cfg.kf, state.kf, inputs.rel_pos_world, inputs.rel_acc_world,
                                  inputs.R_world_payload, inputs.omega_payload_frd,
                                  inputs.domega_payload_frd, dt)

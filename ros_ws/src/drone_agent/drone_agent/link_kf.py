@@ -59,17 +59,9 @@ import math
 import numpy as np
 from payload_common import geometry
 from payload_common.so3 import skew
+from payload_common import validate
 from payload_common.validate import check_dt
 from scipy.linalg import expm
-
-
-def _finite_vector(name: str, value, shape: tuple) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != shape:
-        raise ValueError(f'{name} must have shape {shape}, got {np.shape(value)}')
-    if not math.isfinite(float(arr.sum())):
-        raise ValueError(f'{name} must be finite, got {arr}')
-    return arr
 
 
 @dataclass(frozen=True)
@@ -108,16 +100,10 @@ class LinkKfConfig:
 
     def __post_init__(self):
         for name in ('link_length', 'sigma_pos', 'sigma_acc', 'sigma_rate_init'):
-            val = float(getattr(self, name))
-            if not math.isfinite(val) or val <= 0.0:
-                raise ValueError(f'{name} must be positive and finite, got {val!r}')
-            object.__setattr__(self, name, val)
-        val = float(self.sigma_acc_model)
-        if not math.isfinite(val) or val < 0.0:
-            raise ValueError(f'sigma_acc_model must be >= 0 and finite, got {val!r}')
-        object.__setattr__(self, 'sigma_acc_model', val)
-        rho = np.array(_finite_vector('rho_payload', self.rho_payload, (3,)))
-        rho.setflags(write=False)
+            object.__setattr__(self, name, validate.positive(name, getattr(self, name)))
+        object.__setattr__(self, 'sigma_acc_model',
+                           validate.nonnegative('sigma_acc_model', self.sigma_acc_model))
+        rho = validate.finite_array('rho_payload', self.rho_payload, (3,), readonly=True)
         object.__setattr__(self, 'rho_payload', rho)
         skew_rho = skew(rho)
         skew_rho.setflags(write=False)

@@ -205,3 +205,15 @@ def test_dt_validation_raises():
                          w_o, dw_o, 0.005)
     with pytest.raises(ValueError, match='dt'):
         link_kf.step(cfg, st, _rel_pos(0.0), np.zeros(3), r_o, w_o, dw_o, 0.0)
+
+
+def test_finite_offsets_whose_sum_overflows_are_accepted():
+    """Every element finite, their sum not (1e308 + 1e308 = inf): still a valid input."""
+    rho = (1e308, 1e308, 0.0)
+    cfg = link_kf.LinkKfConfig(link_length=L, rho_payload=rho, sigma_pos=0.01, sigma_acc=0.01,
+                               sigma_acc_model=0.0, sigma_rate_init=0.05)
+    np.testing.assert_array_equal(cfg.rho_payload, rho)
+    with pytest.raises(ValueError, match='rho_payload'):
+        link_kf.LinkKfConfig(link_length=L, rho_payload=(1e308, float('nan'), 0.0),
+                             sigma_pos=0.01, sigma_acc=0.01, sigma_acc_model=0.0,
+                             sigma_rate_init=0.05)

@@ -142,7 +142,7 @@
           k1: 10.0
           # controller Levant gain k2; range [1e-12, inf]; read by controller
           k2: 1.0
-          # controller Levant boundary layer; range [1e-12, inf]; read by controller
+          # controller Levant boundary layer eps of sat(s/eps) (payload_common.levant); range [1e-12, inf]; read by controller
           smoothing: 0.01
         # publish a filtered finite-difference dq_i^d (else zeros); tracking: on, removes the link lag behind the rotating q_i^d (docs/decisions.md section 7); read by controller
         link_rate_ff: false
@@ -170,7 +170,7 @@
           k1: 10.0
           # ff3 Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff3 Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff3 Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff3 filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -179,7 +179,7 @@
           k1: 10.0
           # ff4_angle Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff4_angle Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff4_angle Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff4_angle filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -188,7 +188,7 @@
           k1: 10.0
           # ff4_rate Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff4_rate Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff4_rate Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -271,7 +271,7 @@
           k1: 10.0
           # controller Levant gain k2; range [1e-12, inf]; read by controller
           k2: 1.0
-          # controller Levant boundary layer; range [1e-12, inf]; read by controller
+          # controller Levant boundary layer eps of sat(s/eps) (payload_common.levant); range [1e-12, inf]; read by controller
           smoothing: 0.01
         # publish a filtered finite-difference dq_i^d (else zeros); tracking: on, removes the link lag behind the rotating q_i^d (docs/decisions.md section 7); read by controller
         link_rate_ff: true
@@ -299,7 +299,7 @@
           k1: 10.0
           # ff3 Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff3 Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff3 Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff3 filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -308,7 +308,7 @@
           k1: 10.0
           # ff4_angle Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff4_angle Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff4_angle Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff4_angle filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -317,7 +317,7 @@
           k1: 10.0
           # ff4_rate Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff4_rate Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff4_rate Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02

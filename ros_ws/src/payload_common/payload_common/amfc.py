@@ -67,18 +67,17 @@ import functools
 import math
 
 import numpy as np
-from payload_common.validate import check_dt, positive
+from payload_common import validate
+from payload_common.validate import check_dt
 from scipy.linalg import expm
 
 
 def _vector(name: str, value, n: int) -> np.ndarray:
-    arr = np.array(value, dtype=float).reshape(-1) if np.ndim(value) else None
-    if arr is None or arr.shape != (n,):
+    """A positive (n,) gain vector (a nested (n,)-element value is flattened)."""
+    if np.ndim(value) == 0 or np.size(value) != n:
         raise ValueError(f'{name} must have shape ({n},), got {np.shape(value)}')
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0.0):
-        raise ValueError(f'{name} must be finite and positive, got {arr}')
-    arr.setflags(write=False)
-    return arr
+    return validate.finite_array(name, np.reshape(value, -1), (n,), positive=True,
+                                 readonly=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,13 +110,13 @@ class AmfcConfig:
     a_hat_max: np.ndarray = None
 
     def __post_init__(self):
-        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
+        if not isinstance(self.n, (int, np.integer)):
             raise ValueError(f'n must be a positive int, got {self.n!r}')
-        object.__setattr__(self, 'n', int(self.n))
+        object.__setattr__(self, 'n', validate.integer('n', self.n, 1))
         for name in ('q', 'r', 'gamma1', 'gamma2'):
             object.__setattr__(self, name, _vector(name, getattr(self, name), self.n))
         for name in ('beta1', 'beta2'):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
+            object.__setattr__(self, name, validate.positive(name, getattr(self, name)))
         if self.a_hat_max is not None:
             bound = np.array(self.a_hat_max, dtype=float).reshape(-1) \
                 if np.ndim(self.a_hat_max) else None
@@ -356,21 +355,15 @@ class AmfcMatrixConfig:
         if len(shape) != 2 or shape[0] != shape[1] or shape[0] < 1:
             raise ValueError(f'q must be a square (n, n) matrix, got shape {shape}')
         for name in ('q', 'r', 'gamma1', 'gamma2'):
-            mat = np.array(getattr(self, name), dtype=float)
-            if mat.shape != shape or not np.all(np.isfinite(mat)):
-                raise ValueError(f'{name} must be a finite {shape} matrix')
-            mat.setflags(write=False)
+            mat = validate.finite_array(name, getattr(self, name), shape, readonly=True)
             object.__setattr__(self, name, mat)
         for name in ('q', 'r'):
-            mat = getattr(self, name)
-            if (not np.allclose(mat, mat.T, rtol=0.0, atol=1e-12)
-                    or np.min(np.linalg.eigvalsh(mat)) <= 0.0):
-                raise ValueError(f'{name} must be symmetric positive definite')
+            validate.spd(name, getattr(self, name))
         for name in ('gamma1', 'gamma2'):
             if np.min(np.linalg.eigvals(getattr(self, name)).real) <= 0.0:
                 raise ValueError(f'{name} must have eigenvalues with positive real part')
         for name in ('beta1', 'beta2'):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
+            object.__setattr__(self, name, validate.positive(name, getattr(self, name)))
 
     @property
     def n(self) -> int:

@@ -132,8 +132,8 @@ def _gains(name: str, tracking: bool) -> list:
                   roles=(CTRL,)),
         ParamSpec(f'{g}.levant.k2', 1.0, 'controller Levant gain k2', 1e-12, None,
                   roles=(CTRL,)),
-        ParamSpec(f'{g}.levant.smoothing', 0.01, 'controller Levant boundary layer', 1e-12,
-                  None, roles=(CTRL,)),
+        ParamSpec(f'{g}.levant.smoothing', 0.01, 'controller Levant boundary layer eps of '
+                  'sat(s/eps) (payload_common.levant)', 1e-12, None, roles=(CTRL,)),
         ParamSpec(f'{g}.link_rate_ff', tracking, 'publish a filtered finite-difference dq_i^d '
                   '(else zeros); tracking: on, removes the link lag behind the rotating q_i^d '
                   '(docs/decisions.md section 7)', roles=(CTRL,)),
@@ -168,8 +168,8 @@ def _gains(name: str, tracking: bool) -> list:
                       roles=(AGENT,)),
             ParamSpec(f'{g}.{ff}.k2', 1.0, f'{ff} Levant gain k2 [unit/s^2]', 1e-12, None,
                       roles=(AGENT,)),
-            ParamSpec(f'{g}.{ff}.eps', 0.01, f'{ff} Levant boundary layer [unit]', 1e-12, None,
-                      roles=(AGENT,)),
+            ParamSpec(f'{g}.{ff}.eps', 0.01, f'{ff} Levant boundary layer eps of sat(s/eps) '
+                      '[unit]', 1e-12, None, roles=(AGENT,)),
             ParamSpec(f'{g}.{ff}.tau', 0.02, f'{ff} filtered-derivative time constant [s]',
                       1e-12, None, roles=(AGENT,)),
         ]

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from payload_common import validate
 
 
 def _as_table(name: str, value, n_terms: int = None) -> np.ndarray:
@@ -33,10 +34,7 @@ def _as_table(name: str, value, n_terms: int = None) -> np.ndarray:
     if arr.ndim != 2 or arr.shape[0] != 3 or (n_terms is not None and arr.shape[1] != n_terms):
         want = '(3, K)' if n_terms is None else f'(3, {n_terms})'
         raise ValueError(f'{name} must have shape {want}, got {np.shape(value)}')
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f'{name} must be finite')
-    arr.setflags(write=False)
-    return arr
+    return validate.finite_array(name, arr, readonly=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,16 +75,10 @@ class ReferenceConfig:
         if np.any(self.omega < 0.0):
             raise ValueError('omega must be non-negative [rad/s]')
         for name in ('offset', 'euler_des'):
-            vec = np.array(getattr(self, name), dtype=float)
-            if vec.shape != (3,) or not np.all(np.isfinite(vec)):
-                raise ValueError(f'{name} must be a finite (3,) vector, got {vec!r}')
-            vec.setflags(write=False)
-            object.__setattr__(self, name, vec)
+            object.__setattr__(self, name, validate.finite_array(name, getattr(self, name), (3,),
+                                                                 readonly=True))
         for name in ('hold_time', 'blend_time'):
-            val = float(getattr(self, name))
-            if not math.isfinite(val) or val < 0.0:
-                raise ValueError(f'{name} must be finite and >= 0 [s], got {val!r}')
-            object.__setattr__(self, name, val)
+            object.__setattr__(self, name, validate.nonnegative(name, getattr(self, name)))
         terms = tuple((j, a, w, p) for j in range(3) for a, w, p in
                       zip(amp[j].tolist(), self.omega[j].tolist(), self.phase[j].tolist())
                       if a != 0.0)

@@ -1,21 +1,132 @@
-"""Argument checks shared by the cores (numpy-free, no ROS): one wording everywhere."""
+"""Argument checks shared by the cores (numpy, no ROS): the one home of every check.
+
+Each function returns the checked value (a float, an int or a float64 array) or raises
+ValueError naming the argument, with one wording everywhere:
+
+- :func:`positive`, :func:`nonnegative`, :func:`finite` -- scalars (``> 0``, ``>= 0``,
+  any finite);
+- :func:`check_dt` -- a control period [s] (finite, ``> 0``);
+- :func:`integer` -- an int ``>= lo`` (bools refused);
+- :func:`one_of` -- a string among the allowed choices;
+- :func:`finite_array` -- a float64 array of a given shape with every element finite
+  (optionally ``> 0`` or read-only); :func:`all_finite` -- the fast element check;
+- :func:`spd` -- a symmetric positive-definite matrix (or a stack of them).
+"""
 import math
+
+import numpy as np
+
+
+def _float(name: str, value, what: str) -> float:
+    if isinstance(value, bool):
+        raise ValueError(f'{name} must be {what}, got {value!r}')
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be {what}, got {value!r}') from None
 
 
 def positive(name: str, value) -> float:
     """``value`` as a float; ValueError naming ``name`` unless it is finite and > 0."""
-    try:
-        val = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a positive finite float, got {value!r}') from None
+    val = _float(name, value, 'a positive finite float')
     if not math.isfinite(val) or val <= 0.0:
         raise ValueError(f'{name} must be a positive finite float, got {value!r}')
     return val
 
 
+def nonnegative(name: str, value) -> float:
+    """``value`` as a float; ValueError naming ``name`` unless it is finite and >= 0."""
+    val = _float(name, value, 'a finite float >= 0')
+    if not math.isfinite(val) or val < 0.0:
+        raise ValueError(f'{name} must be a finite float >= 0, got {value!r}')
+    return val
+
+
+def finite(name: str, value) -> float:
+    """``value`` as a finite float; ValueError naming ``name`` otherwise."""
+    val = _float(name, value, 'a finite float')
+    if not math.isfinite(val):
+        raise ValueError(f'{name} must be a finite float, got {value!r}')
+    return val
+
+
 def check_dt(dt) -> float:
     """A control period [s]: finite and > 0."""
-    dt = float(dt)
-    if not math.isfinite(dt) or dt <= 0.0:
+    val = _float('dt', dt, 'positive and finite')
+    if not math.isfinite(val) or val <= 0.0:
         raise ValueError(f'dt must be positive and finite, got {dt!r}')
-    return dt
+    return val
+
+
+def integer(name: str, value, lo: int = None) -> int:
+    """``value`` as an int (integral floats accepted, bools not), ``>= lo`` if given."""
+    ok = not isinstance(value, bool)
+    if ok:
+        try:
+            ok = int(value) == value
+        except (TypeError, ValueError, OverflowError):
+            ok = False
+    if not ok or (lo is not None and int(value) < lo):
+        bound = '' if lo is None else f' >= {lo}'
+        raise ValueError(f'{name} must be an integer{bound}, got {value!r}')
+    return int(value)
+
+
+def one_of(name: str, value, choices: tuple):
+    """``value`` if it is one of ``choices``; ValueError naming ``name`` otherwise."""
+    if value not in choices:
+        raise ValueError(f'{name} must be one of {tuple(choices)}, got {value!r}')
+    return value
+
+
+def all_finite(arr: np.ndarray) -> bool:
+    """True iff every element of the float array ``arr`` is finite.
+
+    Fast path for the small arrays of the control loop: the sum of finite Python floats can
+    only be non-finite by overflow, so a finite sum proves every element finite, and only a
+    non-finite sum pays for the element-wise check (which then tells overflow from NaN/inf).
+    """
+    return math.isfinite(sum(arr.ravel().tolist())) or bool(np.isfinite(arr).all())
+
+
+def finite_array(name: str, value, shape: tuple = None, positive: bool = False,
+                 readonly: bool = False) -> np.ndarray:
+    """``value`` as a float64 array of ``shape`` (any if None) with every element finite.
+
+    A float64 ndarray is used as is (no copy) unless ``readonly`` asks for a read-only copy.
+    ``positive`` also requires every element > 0.
+    """
+    if type(value) is np.ndarray and value.dtype == np.float64 and not readonly:
+        arr = value
+    else:
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f'{name} must be a float array'
+                             + ('' if shape is None else f' of shape {shape}')
+                             + f', got {value!r}') from None
+    if shape is not None and arr.shape != tuple(shape):
+        raise ValueError(f'{name} must have shape {tuple(shape)}, got {arr.shape}')
+    if not all_finite(arr):
+        raise ValueError(f'{name} must be finite, got {arr}')
+    if positive and not bool((arr > 0.0).all()):
+        raise ValueError(f'{name} must be positive, got {arr}')
+    if readonly:
+        arr.setflags(write=False)
+    return arr
+
+
+def spd(name: str, mat: np.ndarray) -> np.ndarray:
+    """``mat`` ((n, n) or a stack (..., n, n)) if symmetric positive definite.
+
+    Symmetry to ``1e-12`` of the largest entry; positive definite: every eigenvalue > 0.
+    """
+    mat = finite_array(name, mat)
+    if mat.ndim < 2 or mat.shape[-1] != mat.shape[-2]:
+        raise ValueError(f'{name} must be a square matrix, got shape {mat.shape}')
+    scale = float(np.abs(mat).max()) if mat.size else 0.0
+    if not np.allclose(mat, np.swapaxes(mat, -1, -2), rtol=0.0, atol=1e-12 * scale):
+        raise ValueError(f'{name} must be symmetric positive definite (not symmetric)')
+    if np.any(np.linalg.eigvalsh(mat) <= 0.0):
+        raise ValueError(f'{name} must be symmetric positive definite')
+    return mat

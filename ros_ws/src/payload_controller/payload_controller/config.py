@@ -5,6 +5,7 @@ Pure: the node and the in-process runner both call :func:`build`.
 import numpy as np
 from payload_common import amfc
 from payload_common import params as schema
+from payload_common.levant import LevantConfig
 from payload_common.lockstep import dt_ns_from_rate
 from payload_common.reference import ReferenceConfig
 
@@ -61,7 +62,7 @@ def build(flat: dict) -> tuple:
         amfc1=_amfc(gains, 'amfc1'), amfc2=_amfc(gains, 'amfc2'),
         vel_ff_gain=gains['vel_ff_gain'], acc_ff_gain=gains['acc_ff_gain'],
         dxd_source=gains['dxd_source'],
-        levant=core.LevantConfig(k1=gains['levant.k1'], k2=gains['levant.k2'],
-                                 smoothing=gains['levant.smoothing']),
+        levant=LevantConfig(k1=gains['levant.k1'], k2=gains['levant.k2'],
+                            eps=gains['levant.smoothing']),
         link_rate_ff=gains['link_rate_ff'], link_rate_tau=gains['link_rate_tau'])
     return cfg, dt_ns_from_rate(flat['rate_hz']) * 1e-9

@@ -23,8 +23,9 @@ measured too, so the chain rule is exact with no lag and no extra state:
 ``d omega^d/dt = k_a (dPhi_d - W(Phi_o) omega_o)`` with ``dPhi_d = 0``. It carries the
 measurement noise of ``v_o`` / ``omega_o`` scaled by ``k_p`` / ``k_a`` (= 1), no more than
 ``x`` itself. ``dxd_source='levant'`` instead differentiates ``x_d`` numerically with the
-authors' super-twisting (Levant) differentiator (``k1 = 10``, ``k2 = 1``, boundary layer
-0.01), explicit Euler at ``dt``; it lags, and its ``k2 = 1`` bounds the rate of the estimate.
+authors' super-twisting (Levant) differentiator (:mod:`payload_common.levant`: ``k1 = 10``,
+``k2 = 1``, boundary layer ``sat(s / 0.01)``), explicit Euler at ``dt``; it lags, and its
+``k2 = 1`` bounds the rate of the estimate.
 
 Only the payload's own sensor data enters (:class:`PayloadMeasurement`), plus time; the
 payload's mass, inertia, joint offsets, link length and formation distances are in
@@ -39,94 +40,14 @@ import math
 
 import numpy as np
 from payload_common import amfc
+from payload_common import levant as levant_diff
+from payload_common.levant import LevantConfig, LevantState
 from payload_common import reference
 from payload_common import so3
+from payload_common import validate
 from payload_common.reference import ReferenceConfig, ReferenceSample
 from payload_controller import pinv
 from payload_controller.pinv import PinvConfig, PinvResult
-
-
-def _check_positive(name: str, value, allow_zero: bool = False) -> float:
-    try:
-        val = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a finite float, got {value!r}') from None
-    if not math.isfinite(val) or val < 0.0 or (val == 0.0 and not allow_zero):
-        raise ValueError(f'{name} must be finite and {">=" if allow_zero else ">"} 0, '
-                         f'got {value!r}')
-    return val
-
-
-def _vec(name: str, value, n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise ValueError(f'{name} must have shape ({n},), got {arr.shape}')
-    return arr
-
-
-@dataclass(frozen=True, eq=False)
-class LevantConfig:
-    """Super-twisting (Levant) first-order differentiator gains (errata 9).
-
-    Attributes
-    ----------
-    k1 : float
-        Gain of the square-root term [sqrt(unit)/s].
-    k2 : float
-        Gain of the integral (sign) term [unit/s^2]; bounds the estimate's rate.
-    smoothing : float
-        Boundary layer ``eps`` of the smoothed sign ``e / (|e| + eps)`` [unit].
-    """
-
-    k1: float = 10.0
-    k2: float = 1.0
-    smoothing: float = 0.01
-
-    def __post_init__(self):
-        for name in ('k1', 'k2'):
-            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
-        object.__setattr__(self, 'smoothing',
-                           _check_positive('smoothing', self.smoothing, allow_zero=True))
-
-
-@dataclass(frozen=True, eq=False)
-class LevantState:
-    """Differentiator state: ``z0`` (n,) signal estimate, ``z1`` (n,) derivative estimate."""
-
-    z0: np.ndarray
-    z1: np.ndarray
-
-
-def levant_init(signal: np.ndarray) -> LevantState:
-    """Start the differentiator on the first sample, derivative estimate zero."""
-    sig = np.array(signal, dtype=float)
-    return LevantState(z0=sig, z1=np.zeros_like(sig))
-
-
-def levant_step(cfg: LevantConfig, state: LevantState, signal: np.ndarray,
-                dt: float) -> tuple:
-    """One explicit-Euler step of ``dz0 = -k1 |e|^1/2 sgn(e) + z1``, ``dz1 = -k2 sgn(e)``.
-
-    Parameters
-    ----------
-    cfg : LevantConfig
-    state : LevantState
-    signal : (n,) array
-        Sample of the signal ``f`` at this step.
-    dt : float
-        Step [s].
-
-    Returns
-    -------
-    next_state : LevantState
-    derivative : (n,) array
-        Estimate of ``df/dt``: ``dz0`` of this step (Levant's output ``v``).
-    """
-    err = state.z0 - np.asarray(signal, dtype=float)
-    sgn = err / (np.abs(err) + cfg.smoothing) if cfg.smoothing > 0.0 else np.sign(err)
-    v = -cfg.k1 * np.sqrt(np.abs(err)) * sgn + state.z1
-    nxt = LevantState(z0=state.z0 + dt * v, z1=state.z1 - dt * cfg.k2 * sgn)
-    return nxt, v
 
 
 def _table1_amfc(beta1: float, beta2: float, gamma: float = 1e3) -> amfc.AmfcConfig:
@@ -160,7 +81,7 @@ class PayloadControlConfig:
         ``c_a``, reference-acceleration feed-forward added to ``X^d(1:3)`` (paper: 0).
     dxd_source : str
         ``'analytic'`` (chain rule, exact) or ``'levant'`` (errata 9); module doc.
-    levant : LevantConfig
+    levant : payload_common.levant.LevantConfig
         Differentiator gains for ``dxd_source='levant'``.
     link_rate_ff : bool
         Output a finite-difference ``dq_i^d`` (else zeros).
@@ -178,7 +99,8 @@ class PayloadControlConfig:
     vel_ff_gain: float = 0.0
     acc_ff_gain: float = 0.0
     dxd_source: str = 'analytic'
-    levant: LevantConfig = field(default_factory=LevantConfig)
+    levant: LevantConfig = field(
+        default_factory=lambda: LevantConfig(k1=10.0, k2=1.0, eps=0.01))
     link_rate_ff: bool = False
     link_rate_tau: float = 0.05
 
@@ -192,15 +114,12 @@ class PayloadControlConfig:
             if getattr(self, name).n != 3:
                 raise ValueError(f'{name} must have n = 3, got {getattr(self, name).n}')
         for name in ('k_p', 'k_a', 'link_rate_tau'):
-            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
+            object.__setattr__(self, name, validate.positive(name, getattr(self, name)))
         if self.k_a_yaw is not None:
-            object.__setattr__(self, 'k_a_yaw', _check_positive('k_a_yaw', self.k_a_yaw))
+            object.__setattr__(self, 'k_a_yaw', validate.positive('k_a_yaw', self.k_a_yaw))
         for name in ('vel_ff_gain', 'acc_ff_gain'):
-            object.__setattr__(self, name,
-                               _check_positive(name, getattr(self, name), allow_zero=True))
-        if self.dxd_source not in ('analytic', 'levant'):
-            raise ValueError(f"dxd_source must be 'analytic' or 'levant', "
-                             f'got {self.dxd_source!r}')
+            object.__setattr__(self, name, validate.nonnegative(name, getattr(self, name)))
+        validate.one_of('dxd_source', self.dxd_source, ('analytic', 'levant'))
         if not isinstance(self.link_rate_ff, bool):
             raise ValueError(f'link_rate_ff must be a bool, got {self.link_rate_ff!r}')
 
@@ -251,11 +170,9 @@ class PayloadMeasurement:
     omega_body: np.ndarray
 
     def __post_init__(self):
-        object.__setattr__(self, 'pos_world', _vec('pos_world', self.pos_world, 3))
-        object.__setattr__(self, 'vel_world', _vec('vel_world', self.vel_world, 3))
-        object.__setattr__(self, 'quat_world_payload',
-                           _vec('quat_world_payload', self.quat_world_payload, 4))
-        object.__setattr__(self, 'omega_body', _vec('omega_body', self.omega_body, 3))
+        for name, n in (('pos_world', 3), ('vel_world', 3), ('quat_world_payload', 4),
+                        ('omega_body', 3)):
+            object.__setattr__(self, name, validate.finite_array(name, getattr(self, name), (n,)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -285,7 +202,7 @@ class PayloadControlState:
     ----------
     amfc1, amfc2 : AmfcState
         AMFC-1 (velocity) and AMFC-2 (angular rate) states.
-    levant : LevantState or None
+    levant : payload_common.levant.LevantState or None
         Differentiator state of ``x_d = [v^d; omega^d]`` (6 channels) for
         ``dxd_source='levant'``; None before the first step or when unused.
     q_des_prev : (4, 3) array or None
@@ -363,8 +280,7 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
     next_state : PayloadControlState
     outputs : PayloadControlOutputs
     """
-    if not (dt > 0.0 and math.isfinite(dt)):
-        raise ValueError(f'dt must be positive and finite, got {dt!r}')
+    dt = validate.check_dt(dt)
     ref = reference.sample(cfg.reference, t)
     r_o = so3.quat_to_rot(inputs.quat_world_payload)
     euler = so3.rot_to_euler_zyx(r_o)
@@ -389,8 +305,8 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
     else:
         x_d = np.concatenate([vel_des, omega_des])
         if levant_state is None:
-            levant_state = levant_init(x_d)
-        levant_state, dx_d = levant_step(cfg.levant, levant_state, x_d, dt)
+            levant_state = levant_diff.init(x_d)
+        levant_state, dx_d = levant_diff.step(cfg.levant, levant_state, x_d, dt)
         dvel_des, domega_des = dx_d[:3], dx_d[3:]
 
     amfc1_state, u1 = amfc.step(cfg.amfc1, state.amfc1, vel, vel_des, dvel_des, dt)

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 from payload_common import geometry, so3
-from payload_common.validate import positive
+from payload_common import validate
 
 GRAVITY = 9.81  # [m/s^2] the paper's g_e, G = [0, 0, g_e] in world_ned
 N_LINKS = 4
@@ -91,19 +91,15 @@ class PinvConfig:
     formation_mode: str = 'paper'
 
     def __post_init__(self):
-        if self.formation_mode not in ('paper', 'exact'):
-            raise ValueError(f"formation_mode must be 'paper' or 'exact', "
-                             f'got {self.formation_mode!r}')
+        validate.one_of('formation_mode', self.formation_mode, ('paper', 'exact'))
         for name in ('mass', 'd1', 'd2', 'link_length', 'gravity'):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
-        inertia = np.array(self.inertia, dtype=float)
+            object.__setattr__(self, name, validate.positive(name, getattr(self, name)))
+        inertia = validate.finite_array('inertia', self.inertia)
         if inertia.shape == (3,):
             inertia = np.diag(inertia)
-        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
-            raise ValueError(f'inertia must be (3,) or (3, 3) and finite, got {inertia.shape}')
-        if (not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-12)
-                or np.min(np.linalg.eigvalsh(inertia)) <= 0.0):
-            raise ValueError('inertia must be symmetric positive definite')
+        if inertia.shape != (3, 3):
+            raise ValueError(f'inertia must have shape (3,) or (3, 3), got {inertia.shape}')
+        inertia = validate.spd('inertia', inertia).copy()
         inertia.setflags(write=False)
         object.__setattr__(self, 'inertia', inertia)
         for name, d in (('r_x_des', self.d1), ('r_y_des', self.d2)):

@@ -194,21 +194,6 @@ def test_erratum7_literal_table1_beta2_diverges_with_force_lag():
     assert np.max(log_ok[-1][3].amfc1.p) < 2.0
 
 
-def test_levant_differentiator_tracks_derivative():
-    cfg = pc.LevantConfig()
-    dt = 0.005
-    st = pc.levant_init(np.array([0.0, 1.0]))
-    worst = 0.0
-    for k in range(1, 4000):
-        t = k * dt
-        sig = np.array([math.sin(0.5 * t), math.cos(0.3 * t)])
-        st, der = pc.levant_step(cfg, st, sig, dt)
-        if t > 10.0:
-            ref = np.array([0.5 * math.cos(0.5 * t), -0.3 * math.sin(0.3 * t)])
-            worst = max(worst, float(np.max(np.abs(der - ref))))
-    assert worst < 0.02
-
-
 def test_levant_dxd_source_flies_like_analytic():
     levant = _pos_errors(_fly(pc.tracking_config(dxd_source='levant'), 20.0, extra_mass=4.0),
                          12.0)

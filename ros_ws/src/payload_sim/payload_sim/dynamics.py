@@ -76,7 +76,7 @@ ndarrays do not compare to a bool), and the functions :func:`accelerations`, :fu
 from dataclasses import dataclass, field
 
 import numpy as np
-from payload_common import geometry, so3
+from payload_common import geometry, so3, validate
 from scipy.linalg import lapack
 
 N_DRONES = 4
@@ -104,24 +104,8 @@ _DPOTRS = lapack.dpotrs   # solve with a kept factor
 
 
 def _readonly(name: str, value, shape: tuple) -> np.ndarray:
-    """Copy ``value`` to a read-only float64 array of ``shape``; ValueError naming ``name``."""
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f'{name}: not a numeric array ({exc})') from None
-    if arr.shape != shape:
-        raise ValueError(f'{name}: expected shape {shape}, got {arr.shape}')
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f'{name}: contains non-finite values')
-    arr.flags.writeable = False
-    return arr
-
-
-def _check_spd(name: str, mat: np.ndarray) -> None:
-    if not np.allclose(mat, np.swapaxes(mat, -1, -2), rtol=0.0, atol=1e-12 * np.abs(mat).max()):
-        raise ValueError(f'{name}: inertia must be symmetric')
-    if np.any(np.linalg.eigvalsh(mat) <= 0.0):
-        raise ValueError(f'{name}: inertia must be positive definite')
+    """A read-only float64 copy of ``value`` of ``shape`` (payload_common.validate)."""
+    return validate.finite_array(name, value, shape, readonly=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,29 +140,16 @@ class SystemParams:
     _c: dict = field(init=False, repr=False, default=None)
 
     def __post_init__(self):
-        for name in ('payload_mass', 'link_length', 'gravity'):
-            val = getattr(self, name)
-            try:
-                val = float(val)
-            except (TypeError, ValueError):
-                raise ValueError(f'{name}: must be a real number, got {val!r}') from None
-            if not np.isfinite(val):
-                raise ValueError(f'{name}: must be finite, got {val}')
-            object.__setattr__(self, name, val)
-        if self.payload_mass <= 0.0:
-            raise ValueError(f'payload_mass: must be positive, got {self.payload_mass}')
-        if self.link_length <= 0.0:
-            raise ValueError(f'link_length: must be positive, got {self.link_length}')
-        if self.gravity < 0.0:
-            raise ValueError(f'gravity: must be >= 0, got {self.gravity}')
-        j_o = _readonly('payload_inertia', self.payload_inertia, (3, 3))
+        for name in ('payload_mass', 'link_length'):
+            object.__setattr__(self, name, validate.positive(name, getattr(self, name)))
+        object.__setattr__(self, 'gravity', validate.nonnegative('gravity', self.gravity))
+        j_o = validate.spd('payload_inertia', _readonly('payload_inertia', self.payload_inertia,
+                                                        (3, 3)))
         rho = _readonly('joint_offsets_payload', self.joint_offsets_payload, (N_DRONES, 3))
-        m_d = _readonly('drone_mass', self.drone_mass, (N_DRONES,))
-        j_d = _readonly('drone_inertia', self.drone_inertia, (N_DRONES, 3, 3))
-        if np.any(m_d <= 0.0):
-            raise ValueError(f'drone_mass: must be positive, got {m_d}')
-        _check_spd('payload_inertia', j_o)
-        _check_spd('drone_inertia', j_d)
+        m_d = validate.finite_array('drone_mass', self.drone_mass, (N_DRONES,), positive=True,
+                                    readonly=True)
+        j_d = validate.spd('drone_inertia', _readonly('drone_inertia', self.drone_inertia,
+                                                      (N_DRONES, 3, 3)))
         object.__setattr__(self, 'payload_inertia', j_o)
         object.__setattr__(self, 'joint_offsets_payload', rho)
         object.__setattr__(self, 'drone_mass', m_d)
@@ -402,15 +373,8 @@ class HoverInputs:
 
 
 def _check_inputs(thrust, torque_body) -> tuple:
-    thrust = np.asarray(thrust, dtype=float)
-    torque_body = np.asarray(torque_body, dtype=float)
-    if thrust.shape != (N_DRONES,):
-        raise ValueError(f'thrust: expected shape (4,), got {thrust.shape}')
-    if torque_body.shape != (N_DRONES, 3):
-        raise ValueError(f'torque_body: expected shape (4, 3), got {torque_body.shape}')
-    if not (np.isfinite(thrust).all() and np.isfinite(torque_body).all()):
-        raise ValueError('thrust/torque_body: non-finite input')
-    return thrust, torque_body
+    return (validate.finite_array('thrust', thrust, (N_DRONES,)),
+            validate.finite_array('torque_body', torque_body, (N_DRONES, 3)))
 
 
 def _geometry(params: SystemParams, y: np.ndarray) -> list:
@@ -620,11 +584,8 @@ def step(params: SystemParams, state: SystemState, thrust, torque_body, dt: floa
         Non-finite inputs or state, ``dt <= 0``, ``substeps < 1``, or a non-finite result.
     """
     thrust, torque_body = _check_inputs(thrust, torque_body)
-    dt = float(dt)
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f'dt: must be positive and finite, got {dt}')
-    if int(substeps) != substeps or substeps < 1:
-        raise ValueError(f'substeps: must be an integer >= 1, got {substeps}')
+    dt = validate.check_dt(dt)
+    substeps = validate.integer('substeps', substeps, 1)
     # A SystemState is finite by construction (checked by its constructor, or by the
     # integration check below for states returned here), so it is not re-checked.
     y = state._packed

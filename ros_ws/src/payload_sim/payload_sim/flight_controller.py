@@ -136,7 +136,7 @@ def level_torque(cfg: FlightControllerConfig, inertia: np.ndarray, R_world_drone
     e_r = 0.5 * so3.vee(r_d.T @ R_world_drone - R_world_drone.T @ r_d)
     wn = cfg.level_bandwidth
     j_omega = inertia @ omega_body
-    gyro = np.cross(omega_body, j_omega)
+    gyro = so3.cross(omega_body, j_omega)
     return inertia @ (-(wn * wn) * e_r - (2.0 * wn) * omega_body) + gyro
 
 

@@ -32,7 +32,7 @@ Quaternions are ``[x, y, z, w]`` (scalar last, ``w >= 0``), via :mod:`payload_co
 from dataclasses import dataclass, fields
 
 import numpy as np
-from payload_common import so3
+from payload_common import so3, validate
 
 from payload_sim.dynamics import Accelerations, N_DRONES, SystemParams, SystemState
 
@@ -76,14 +76,7 @@ class SensorConfig:
 
     def __post_init__(self):
         for f in fields(self):
-            val = getattr(self, f.name)
-            try:
-                val = float(val)
-            except (TypeError, ValueError):
-                raise ValueError(f'{f.name}: must be a real number, got {val!r}') from None
-            if not (np.isfinite(val) and val >= 0.0):
-                raise ValueError(f'{f.name}: must be finite and >= 0, got {val}')
-            object.__setattr__(self, f.name, val)
+            object.__setattr__(self, f.name, validate.nonnegative(f.name, getattr(self, f.name)))
 
 
 @dataclass(frozen=True, eq=False)

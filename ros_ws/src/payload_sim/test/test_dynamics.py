@@ -336,13 +336,13 @@ def test_non_finite_inputs_raise(bad):
     torque = np.zeros((4, 3))
     t_bad = thrust.copy()
     t_bad[2] = bad
-    with pytest.raises(ValueError, match='non-finite'):
+    with pytest.raises(ValueError, match='thrust must be finite'):
         dyn.step(params, state, t_bad, torque, 0.005)
     tau_bad = torque.copy()
     tau_bad[1, 0] = bad
-    with pytest.raises(ValueError, match='non-finite'):
+    with pytest.raises(ValueError, match='torque_body must be finite'):
         dyn.step(params, state, thrust, tau_bad, 0.005)
-    with pytest.raises(ValueError, match='non-finite'):
+    with pytest.raises(ValueError, match='thrust must be finite'):
         dyn.accelerations(params, state, t_bad, torque)
     with pytest.raises(ValueError, match='dt'):
         dyn.step(params, state, thrust, torque, bad)
