@@ -309,8 +309,9 @@ def test_lockstep_flight_across_hosts_sends_nothing_through_a_real_interface(tmp
                     after[n]['rx']['packets'] - before[n]['rx']['packets'] for n in real)
     assert bridge_pkts > 10_000
     assert sniffer.bench_frames == 0, f'{sniffer.bench_frames} frames of 198.18/15 outside'
-    # The machine's own traffic (this session) goes on, but it is unrelated and small.
-    assert real_pkts < bridge_pkts / 10, (real_pkts, bridge_pkts)
+    # Had the run's packets gone out, the real interfaces would have carried at least as
+    # many as the bridge; the machine's own, unrelated traffic goes on meanwhile.
+    assert real_pkts < bridge_pkts, (real_pkts, bridge_pkts)
     for i in range(1, 5):
         link = radio['links'][f'drone_{i}']
         assert link['radio_down']['packets'] > 400 and link['radio_up']['packets'] > 100

@@ -19,11 +19,12 @@ Faults (radio only):
 - ``--radio-outage [I:]T:D``: from sim time T [s] for D [s] everything on drone I's radio
   link (both directions; every link without I) is dropped: the drone's port is an element of
   the set ``outage`` while the outage lasts. The fault scheduler
-  (:mod:`payload_bringup.fault_scheduler`) follows sim time on ``/clock`` and adds/removes
-  the element; sim time is seen every ``sim.clock_period_steps`` steps (50 ms of sim time by
-  default), so an outage starts and ends up to one clock period late. In lockstep an outage
-  stalls sim time, so it ends after D seconds of wall time (:class:`OutageSchedule`). The sim times at which
-  each outage really started and ended are logged and reported.
+  (:mod:`payload_bringup.fault_scheduler_node`) follows sim time on ``/clock`` and adds or
+  removes the element; sim time is seen every ``sim.clock_period_steps`` steps (50 ms of sim
+  time by default), so an outage starts and ends up to one clock period late. In lockstep
+  an outage stalls sim time, so it ends after D seconds of wall time
+  (:class:`OutageSchedule`). The sim times at which each outage really started and ended
+  are logged and reported.
 
 Counters (named nftables counters, read back with ``nft -j list counters``): per radio
 direction ``packets`` (all frames seen), ``loss_drops``, ``outage_drops``; per wiring link

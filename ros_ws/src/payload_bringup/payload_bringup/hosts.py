@@ -136,7 +136,7 @@ class HostsRun:
         """Start the outage scheduler (when there are outages) on the world host."""
         if not self.outages:
             return
-        argv = [sys.executable, '-m', 'payload_bringup.fault_scheduler',
+        argv = [sys.executable, '-m', 'payload_bringup.fault_scheduler_node',
                 '--bridge-ns', self.topology.bridge_ns, '--log', run_dir / 'outages.jsonl']
         for o in self.outages:
             argv += ['--outage', f'{o.drone}:{o.start_s!r}:{o.duration_s!r}' if o.drone

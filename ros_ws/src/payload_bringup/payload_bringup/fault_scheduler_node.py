@@ -6,7 +6,7 @@ pure :class:`payload_bringup.faults.OutageSchedule` which radio links must be ou
 the ``nft`` commands in the run's bridge namespace; each change is appended (sim time,
 drone, start/end, wall time) as one JSON line to ``--log``. Runs until SIGINT/SIGTERM.
 
-Usage: ``python -m payload_bringup.fault_scheduler --bridge-ns NS --log FILE
+Usage: ``python -m payload_bringup.fault_scheduler_node --bridge-ns NS --log FILE
 --outage [I:]T:D [--outage ...]``
 """
 from __future__ import annotations
