@@ -79,9 +79,16 @@ def test_diverged_flight_stops_both_modes_alike(ros_domain_id, tmp_path, capfd):
     assert err <= 1e-9, f'graph and in-process differ by {err:.3g}'
 
 
-def _fly_cli(tmp_path, *args) -> subprocess.Popen:
+# ./fly started with SIGINT ignored, as a background job of a non-interactive shell starts
+# it (the disposition survives exec): Ctrl-C must still stop it.
+_SIGINT_IGNORED = ('import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); '
+                   'os.execv(sys.executable, [sys.executable, *sys.argv[1:]])')
+
+
+def _fly_cli(tmp_path, *args, sigint_ignored=False) -> subprocess.Popen:
     env = dict(os.environ)
-    return subprocess.Popen([sys.executable, '-m', 'payload_bringup.fly', *args,
+    wrap = [sys.executable, '-c', _SIGINT_IGNORED] if sigint_ignored else [sys.executable]
+    return subprocess.Popen([*wrap, '-m', 'payload_bringup.fly', *args,
                              '--bag', str(tmp_path / 'bag'), '--no-figures', '--quiet'],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, start_new_session=True)
@@ -102,10 +109,11 @@ def _wait_for_flight(bag: pathlib.Path, timeout_s: float, min_bytes: int = 1_000
         time.sleep(0.2)
 
 
-def _interrupt_flight(tmp_path, pick, sig, fly_args=()):
+def _interrupt_flight(tmp_path, pick, sig, fly_args=(), sigint_ignored=False):
     """Start ./fly (60 s), wait for about 1 s of recorded flight, send ``sig`` to the PID
     that ``pick(pids, fly_pid)`` returns; return (exit code, output, PIDs of the graph)."""
-    proc = _fly_cli(tmp_path, '--duration', '60', *fly_args)
+    proc = _fly_cli(tmp_path, '--duration', '60', *fly_args, sigint_ignored=sigint_ignored)
+    pids = {}
     try:
         pids_file = tmp_path / 'bag_run' / 'pids.yaml'
         _wait_for(pids_file, 60)
@@ -118,6 +126,15 @@ def _interrupt_flight(tmp_path, pick, sig, fly_args=()):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+            # The graph's nodes run in sessions of their own: end them too, or a failed
+            # test leaves a graph flying (and loading the machine) forever. Only PIDs whose
+            # command line still names this test's folder (a PID can be reused).
+            for pid in pids.values():
+                try:
+                    if str(tmp_path) in pathlib.Path(f'/proc/{pid}/cmdline').read_text():
+                        os.kill(pid, signal.SIGKILL)
+                except (OSError, ProcessLookupError):
+                    pass
     return proc.returncode, out, pids
 
 
@@ -144,9 +161,11 @@ def test_killed_agent_is_reported_and_bag_stays_readable(ros_domain_id, tmp_path
 
 
 def test_sigint_closes_the_bag(ros_domain_id, tmp_path):
-    """Ctrl-C on ./fly: every process ends, the bag is complete and readable, exit 130."""
+    """Ctrl-C on ./fly: every process ends, the bag is complete and readable, exit 130;
+    also when ./fly started with SIGINT ignored (a background job of a script or CI step:
+    the SIGINT used to do nothing, the test timed out and the graph flew on)."""
     code, out, pids = _interrupt_flight(tmp_path, lambda _pids, fly_pid: fly_pid,
-                                        signal.SIGINT)
+                                        signal.SIGINT, sigint_ignored=True)
     assert code == 130, out
     series, info = analyze.load_series(tmp_path / 'bag')
     assert info['reader'] == 'rosbag2'

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import signal
 import sys
 import time
 
@@ -88,6 +89,11 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     print(f'fly: graph on ROS_DOMAIN_ID={domain} '
           f'({"separate hosts" if hosts else "loopback"}), bag {bag}, logs {run_dir}',
           file=sys.stderr)
+    # Ctrl-C must stop the flight (exit 130) also when this process started with SIGINT
+    # ignored (a background job of a non-interactive shell: `./fly ... &` in a script, a CI
+    # step). Neither Python nor rclpy then installs a handler that reaches this private
+    # context, and the SIGINT did nothing (tests/test_graph.py hung, the graph flew on).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node('fly_monitor', context=context)
