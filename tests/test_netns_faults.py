@@ -158,3 +158,13 @@ def test_fly_hosts_netns_needs_root(monkeypatch, capsys):
     assert fly.main(['--hosts', 'netns', '--duration', '1']) == fly.EXIT_USAGE
     assert 'needs root' in capsys.readouterr().err
     assert netns.main([]) == 2
+
+
+def test_process_group_runs_the_wrapped_command_and_keeps_the_plain_one(tmp_path):
+    from payload_bringup.processes import ProcessGroup
+    group = ProcessGroup(env=dict(netns.os.environ), log_dir=tmp_path)
+    group.wrap = lambda name, argv: ['sh', '-c', f'echo on-{name}; exec "$@"', 'x', *argv]
+    proc = group.start('drone_1', ['echo', 'hi'])
+    assert proc.popen.wait(10) == 0
+    assert proc.log_text().split() == ['on-drone_1', 'hi']
+    assert proc.argv == ['echo', 'hi']          # a restart wraps it once again, not twice

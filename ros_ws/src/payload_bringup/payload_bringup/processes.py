@@ -179,10 +179,11 @@ class ProcessGroup:
     def start(self, name: str, argv: list, env: dict | None = None) -> ManagedProcess:
         """Start ``argv`` in its own session; stdout and stderr go to ``<log_dir>/<name>.log``."""
         log_path = self.log_dir / f'{name}.log'
-        if self.wrap is not None:
-            argv = self.wrap(name, argv)
+        # The wrapped command runs; ManagedProcess.argv keeps the command itself (a restart
+        # through start() wraps it again).
+        cmd = self.wrap(name, argv) if self.wrap is not None else argv
         with open(log_path, 'wb') as log:
-            popen = subprocess.Popen([str(a) for a in argv], env=env or self.env,
+            popen = subprocess.Popen([str(a) for a in cmd], env=env or self.env,
                                      stdout=log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
         proc = ManagedProcess(name, list(argv), popen, log_path)
