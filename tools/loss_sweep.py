@@ -79,12 +79,13 @@ def case_metrics(bag: pathlib.Path, case: dict) -> dict:
 
     from payload_bringup import analyze, timing_report
     series, info = analyze.load_series(bag)
-    m = analyze.flight_metrics(series, info, T_FROM_S)
+    t_from = analyze.settled_from(series.t)     # 10 s, or half of a shorter flight
+    m = analyze.flight_metrics(series, info, t_from)
     flat = info['params']
     r_x, r_y = float(flat['formation.r_x']), float(flat['formation.r_y'])
     e12, e34 = timing_report.formation_errors(series, r_x, r_y)
     err = np.maximum(e12, e34)
-    out = {'t_end_s': float(series.t[-1]), 'pos_rms_m': m.pos_err_rms,
+    out = {'t_end_s': float(series.t[-1]), 't_from_s': t_from, 'pos_rms_m': m.pos_err_rms,
            'euler_max_rad': float(max(m.euler_max_abs)),
            'formation_max_m': float(max(m.formation_err_x_max, m.formation_err_y_max))}
     if case['outage_s']:
@@ -153,7 +154,8 @@ def write_docs(rows: list, out_dir: pathlib.Path, duration: float, timing: str,
              f'{duration:g} s `tracking` flights, `--timing {timing}`, every host in a network '
              'namespace of its own (`--hosts netns`), faults on the radio links only '
              '(payload <-> drone_i, nftables; docs/netns.md). Ground truth, t >= '
-             f'{T_FROM_S:g} s. Outages: all radio links from sim {OUTAGE_AT_S:g} s; '
+             f'{T_FROM_S:g} s (half the flight if shorter). Outages: all radio links from '
+             f'sim {OUTAGE_AT_S:g} s; '
              '"recovered" = time after the end of the outage until the formation error '
              f'stays below {RECOVERED_M * 100:g} cm. Drops: radio packets payload -> drones '
              'dropped / seen (nftables counters).', '',
@@ -205,8 +207,12 @@ def main(argv=None) -> int:
     parser.add_argument('--duration', type=float, default=60.0)
     parser.add_argument('--timing', default='realtime', help='realtime (default) or lockstep')
     parser.add_argument('--out', default=str(ROOT / 'docs'), help='where the docs go')
+    parser.add_argument('--outage-at', type=float, default=OUTAGE_AT_S, metavar='S',
+                        help='sim time the outages start [s]')
     parser.add_argument('--no-lock', action='store_true', help='do not take the heavy lock')
     args = parser.parse_args(argv)
+    global OUTAGE_AT_S
+    OUTAGE_AT_S = args.outage_at
     if os.geteuid() != 0:
         print('loss_sweep: needs root (./fly --hosts netns)', file=sys.stderr)
         return 2
@@ -224,7 +230,8 @@ def main(argv=None) -> int:
             for n in names]
     command = 'tools/loss_sweep.py' + (f' --cases {" ".join(names)}' if args.cases else '') \
         + (f' --duration {args.duration:g}' if args.duration != 60.0 else '') \
-        + (f' --timing {args.timing}' if args.timing != 'realtime' else '')
+        + (f' --timing {args.timing}' if args.timing != 'realtime' else '') \
+        + (f' --outage-at {args.outage_at:g}' if args.outage_at != 20.0 else '')
     out_dir.mkdir(parents=True, exist_ok=True)
     write_docs(rows, out_dir, args.duration, args.timing, command)
     print(f'loss_sweep: wrote {out_dir / "loss_sweep.md"} (runs in {runs})')
