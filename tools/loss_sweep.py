@@ -202,6 +202,7 @@ def write_docs(rows: list, out_dir: pathlib.Path, duration: float, timing: str,
 
 
 def main(argv=None) -> int:
+    global OUTAGE_AT_S
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--cases', nargs='*', default=None, help=f'subset of {list(cases())}')
     parser.add_argument('--duration', type=float, default=60.0)
@@ -211,7 +212,6 @@ def main(argv=None) -> int:
                         help='sim time the outages start [s]')
     parser.add_argument('--no-lock', action='store_true', help='do not take the heavy lock')
     args = parser.parse_args(argv)
-    global OUTAGE_AT_S
     OUTAGE_AT_S = args.outage_at
     if os.geteuid() != 0:
         print('loss_sweep: needs root (./fly --hosts netns)', file=sys.stderr)
