@@ -178,14 +178,20 @@ def write_docs(rows: list, out_dir: pathlib.Path, duration: float, timing: str,
         import matplotlib.pyplot as plt
     except ImportError:
         return
-    loss = [r for r in rows if r['case'].startswith('loss') and 'pos_rms_m' in r]
+    loss = sorted((r for r in rows if r['case'].startswith('loss') and 'pos_rms_m' in r),
+                  key=lambda r: r['loss'])
     if not loss:
         return
+    for r in rows:
+        fb = r.get('fallbacks')
+        r['fallbacks_used'] = sum(v for k, v in fb.items() if 'fallback' in k) \
+            if isinstance(fb, dict) and 'error' not in fb else math.nan
     x = [100 * r['loss'] for r in loss]
-    fig, ax = plt.subplots(1, 3, figsize=(12, 3.4))
+    fig, ax = plt.subplots(1, 4, figsize=(15, 3.4))
     for a, key, label in ((ax[0], 'pos_rms_m', 'position RMS [m]'),
                           (ax[1], 'euler_max_rad', 'max |Euler| [rad]'),
-                          (ax[2], 'formation_max_m', 'formation error max [m]')):
+                          (ax[2], 'formation_max_m', 'formation error max [m]'),
+                          (ax[3], 'fallbacks_used', 'agents\' fallbacks used [count]')):
         a.plot(x, [r[key] for r in loss], 'o-')
         for r in rows:
             if r['case'].startswith('outage') and key in r:
