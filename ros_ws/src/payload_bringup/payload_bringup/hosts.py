@@ -188,10 +188,13 @@ class HostsRun:
         return data
 
 
-def fly(run: HostsRun, flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True
-        ) -> int:
+def fly(run: HostsRun, flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
+        **graph_kwargs) -> int:
     """``./fly --hosts netns``: create the hosts, fly the graph on them, write radio.json,
-    remove everything (also on Ctrl-C, SIGTERM and failure). Returns the exit code."""
+    remove everything (also on Ctrl-C, SIGTERM and failure). Returns the exit code.
+
+    ``graph_kwargs`` go to :func:`payload_bringup.graph.fly` as they are (e.g. ``kills``).
+    """
     import signal
 
     from payload_bringup import graph
@@ -209,7 +212,8 @@ def fly(run: HostsRun, flat: dict, files, overrides, bag: pathlib.Path, progress
         print(f'fly: separate hosts, run {run.topology.run_id}: namespaces '
               f'{", ".join(run.topology.namespaces)}; radio loss {run.loss:g}, outages '
               f'{outages or "none"}', file=sys.stderr)
-        code = graph.fly(flat, files, overrides, bag, progress=progress, hosts=run)
+        code = graph.fly(flat, files, overrides, bag, progress=progress, hosts=run,
+                         **graph_kwargs)
         run_dir = pathlib.Path(str(bag) + '_run')
         try:
             data = run.report(run_dir)
