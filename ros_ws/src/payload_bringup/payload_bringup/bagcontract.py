@@ -22,31 +22,23 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from payload_common import frames, wire
+from payload_common import frames, topics, wire
 
-N_DRONES = 4
-CLOCK = '/clock'
-PARAMS = '/sim/params'
-TF_STATIC = '/tf_static'
-STATUS = '/sim/status'
-PAYLOAD_ODOM = '/sim/payload/odom'
-REFERENCE = '/payload/reference'
-PARAMS_TYPE = 'std_msgs/msg/String'
-TF_STATIC_TYPE = 'tf2_msgs/msg/TFMessage'
-STATUS_TYPE = 'payload_msgs/msg/SimStatus'
-
-
-def drone_odom(i: int) -> str:
-    """Odometry topic of drone ``i`` (1-based)."""
-    return f'/sim/drone_{i}/odom'
-
-
-def drone_cmd(i: int) -> str:
-    return f'/drone_{i}/cmd'
-
-
-def link_setpoint(i: int) -> str:
-    return f'/drone_{i}/link_setpoint'
+# Names from the one topics registry (payload_common.topics); the types below are those of
+# the registry's entries.
+N_DRONES = topics.N_DRONES
+CLOCK = topics.CLOCK
+PARAMS = topics.SIM_PARAMS
+TF_STATIC = topics.TF_STATIC
+STATUS = topics.SIM_STATUS
+PAYLOAD_ODOM = topics.PAYLOAD_ODOM
+REFERENCE = topics.REFERENCE
+PARAMS_TYPE = topics.topic(PARAMS).type
+TF_STATIC_TYPE = topics.topic(TF_STATIC).type
+STATUS_TYPE = topics.topic(STATUS).type
+drone_odom = topics.drone_odom
+drone_cmd = topics.drone_cmd
+link_setpoint = topics.link_setpoint
 
 
 @dataclass(frozen=True)
