@@ -19,6 +19,7 @@ import sys
 import time
 
 from payload_bringup import faults
+from payload_common import topics
 
 
 class Nft:
@@ -60,8 +61,7 @@ def main(argv=None) -> int:
 
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rosgraph_msgs.msg import Clock
+    from payload_common.ros.topics import subscription
 
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node('fault_scheduler')
@@ -88,8 +88,7 @@ def main(argv=None) -> int:
         sim['t_s'] = msg.clock.sec + msg.clock.nanosec * 1e-9
         check()
 
-    node.create_subscription(Clock, '/clock', on_clock,
-                             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    subscription(node, topics.CLOCK, on_clock)   # the registry's /clock (type and QoS)
     stop = {'now': False}
 
     def on_signal(*_):
