@@ -13,6 +13,7 @@ import os
 import pathlib
 import signal
 import sys
+import threading
 import time
 
 import yaml
@@ -93,7 +94,8 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     # ignored (a background job of a non-interactive shell: `./fly ... &` in a script, a CI
     # step). Neither Python nor rclpy then installs a handler that reaches this private
     # context, and the SIGINT did nothing (tests/test_graph.py hung, the graph flew on).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node('fly_monitor', context=context)
