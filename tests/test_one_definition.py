@@ -99,3 +99,46 @@ def test_cross_products_and_skew_matrices_only_in_so3():
             continue
         bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _cross_or_skew(n)]
     assert not bad, f'cross product / skew matrix written outside so3: {bad}'
+
+
+# Every default lives in the parameter schema (payload_common/params.py): the cores' config
+# dataclasses take their whole configuration (drone_agent/payload_controller ``config.build``)
+# and carry no second copy of Table I. Optional structure that the schema does not set is
+# listed here with its reason.
+OPTIONAL_FIELDS = {
+    ('AmfcConfig', 'a_hat_max'): 'no A_hat projection unless the schema gives a bound',
+}
+
+
+def _config_classes():
+    import dataclasses
+
+    from drone_agent import agent_control, link_kf
+    from payload_common import amfc, levant
+    from payload_controller import payload_control, pinv
+    classes = [agent_control.AgentConfig, agent_control.FeedForwardConfig,
+               link_kf.LinkKfConfig, amfc.AmfcConfig, levant.LevantConfig,
+               payload_control.PayloadControlConfig, pinv.PinvConfig]
+    for cls in classes:
+        assert dataclasses.is_dataclass(cls), cls
+    return classes
+
+
+def test_core_configs_have_no_defaults():
+    import dataclasses
+    bad = []
+    for cls in _config_classes():
+        for f in dataclasses.fields(cls):
+            if not f.init or (cls.__name__, f.name) in OPTIONAL_FIELDS:
+                continue
+            if (f.default is not dataclasses.MISSING
+                    or f.default_factory is not dataclasses.MISSING):
+                bad.append(f'{cls.__name__}.{f.name}')
+    assert not bad, f'defaults outside the parameter schema: {bad}'
+
+
+def test_no_table1_helpers_in_the_cores():
+    """No builder of a configuration from built-in numbers beside config.build."""
+    from payload_controller import payload_control
+    assert not hasattr(payload_control, 'paper_config')
+    assert not hasattr(payload_control, 'tracking_config')

@@ -11,9 +11,11 @@ Reports the best of several repeats of the per-call cost [us] of the pieces and 
 import time
 
 from drone_agent import agent_control as ac
+from drone_agent import config as agent_config
 from drone_agent import link_kf
 import numpy as np
 from payload_common import amfc
+from payload_common import params as schema
 from payload_common.so3 import exp_so3, rot_to_euler_zyx
 
 
@@ -33,7 +35,7 @@ def _time(fn, n: int, repeats: int = 5) -> float:
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    cfg = ac.AgentConfig(kf=link_kf.LinkKfConfig(link_length=2.0, rho_payload=(1.0, 0.0, 0.0)))
+    cfg, _ = agent_config.build({**schema.defaults(), 'controller': 'paper'}, 1)
     raw = dict(rel_pos_world=np.array([1.0, 0.0, -2.0]) + 0.01 * rng.normal(size=3),
                rel_acc_world=0.01 * rng.normal(size=3),
                R_world_payload=exp_so3(0.01 * rng.normal(size=3)),

@@ -19,12 +19,12 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
    force along the link is ``q^T u`` and the tension is ``f_i = -q^T u + m_i q^T (ddp_i - G)``
    (drone Newton law with the link force ``+f_i q_i`` on the drone), so a tension ``f_i^d``
    needs ``u_par = -f_i^d q`` (the drone weight is not known onboard: the payload controller's
-   integral action takes it up, errata 13). ``u_par_mode='projected'`` (the core's default,
-   the literal eq. 2 reading) uses the component of the desired link force along the actual
-   link, ``u_par = q q^T mu_i^d = -f_i^d (q . q_des) q`` (as refs [8], [9]; ``q . q_des``
-   clipped at 0 so the drone never pushes); ``'along_link'`` uses ``-f_i^d q``;
-   ``'desired'`` (the default of both parameter gain sets, docs/decisions.md "u_par")
-   pulls along the *desired* link, ``u_par = -f_i^d q_des``.
+   integral action takes it up, errata 13). ``u_par_mode='projected'`` (the literal eq. 2
+   reading, which ``tests/test_closed_loop.py`` shows diverges) uses the component of the
+   desired link force along the actual link, ``u_par = q q^T mu_i^d = -f_i^d (q . q_des) q``
+   (as refs [8], [9]; ``q . q_des`` clipped at 0 so the drone never pushes);
+   ``'along_link'`` uses ``-f_i^d q``; ``'desired'`` (both parameter gain sets,
+   docs/decisions.md "u_par") pulls along the *desired* link, ``u_par = -f_i^d q_des``.
 
    Why ``'desired'``: the drone sits *above* its joint, so in the perpendicular dynamics
    ``m l P ddq = m P (ddp_joint - G) - u_perp`` its own weight is an inverted-pendulum
@@ -110,19 +110,6 @@ U_PAR_MODES = ('projected', 'along_link', 'desired')
 THRUST_EPS = 1e-9  # [N] below this |u| the direction of eq. (5) is undefined: Phi_d = 0
 
 
-def _default_amfc3() -> amfc.AmfcConfig:
-    """Table I, AMFC-3: Q = R = I3, gamma1 = gamma2 = 0.01 I3, beta1 = beta2 = 1."""
-    return amfc.AmfcConfig.uniform(3, q=1.0, r=1.0, gamma1=0.01, gamma2=0.01,
-                                   beta1=1.0, beta2=1.0)
-
-
-def _default_amfc4() -> amfc.AmfcConfig:
-    """Table I / errata 8, AMFC-4: Q = R = I6, gamma = diag(1, 1, 1, 1e3, 1e3, 1e3)."""
-    gamma = np.array([1.0, 1.0, 1.0, 1e3, 1e3, 1e3])
-    return amfc.AmfcConfig(n=6, q=np.ones(6), r=np.ones(6), gamma1=gamma, gamma2=gamma,
-                           beta1=1.0, beta2=1.0)
-
-
 def _sub_amfc(cfg: amfc.AmfcConfig, sl: slice) -> amfc.AmfcConfig:
     return amfc.AmfcConfig(n=3, q=cfg.q[sl], r=cfg.r[sl], gamma1=cfg.gamma1[sl],
                            gamma2=cfg.gamma2[sl], beta1=cfg.beta1, beta2=cfg.beta2)
@@ -148,11 +135,11 @@ class FeedForwardConfig:
         Derived (not an init argument): ``(k1, k2, eps)``.
     """
 
-    mode: str = 'levant'
-    k1: float = 10.0
-    k2: float = 1.0
-    eps: float = 0.01
-    tau: float = 0.02
+    mode: str
+    k1: float
+    k2: float
+    eps: float
+    tau: float
 
     levant: levant_diff.LevantConfig = field(init=False, repr=False, compare=False)
 
@@ -165,7 +152,8 @@ class FeedForwardConfig:
 
 @dataclass(frozen=True)
 class AgentConfig:
-    """Configuration of one drone agent.
+    """Configuration of one drone agent (no defaults: :func:`drone_agent.config.build` makes
+    it from the parameter schema, the one home of every default).
 
     Attributes
     ----------
@@ -188,16 +176,15 @@ class AgentConfig:
         Derived (not init arguments): the two diagonal halves of ``amfc4``.
     """
 
-    kf: link_kf.LinkKfConfig = field(default_factory=link_kf.LinkKfConfig)
-    k_q: float = 10.0
-    amfc3: amfc.AmfcConfig = field(default_factory=_default_amfc3)
-    amfc4: amfc.AmfcConfig = field(default_factory=_default_amfc4)
-    ff3: FeedForwardConfig = field(default_factory=lambda: FeedForwardConfig(mode='analytic'))
-    ff4_angle: FeedForwardConfig = field(
-        default_factory=lambda: FeedForwardConfig(mode='levant'))
-    ff4_rate: FeedForwardConfig = field(default_factory=lambda: FeedForwardConfig(mode='none'))
-    u_par_mode: str = 'projected'
-    rotors: RotorGeometry = None
+    kf: link_kf.LinkKfConfig
+    k_q: float
+    amfc3: amfc.AmfcConfig
+    amfc4: amfc.AmfcConfig
+    ff3: FeedForwardConfig
+    ff4_angle: FeedForwardConfig
+    ff4_rate: FeedForwardConfig
+    u_par_mode: str
+    rotors: RotorGeometry
     amfc4_angle: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
     amfc4_rate: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
 

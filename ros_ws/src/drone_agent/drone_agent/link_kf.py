@@ -90,12 +90,12 @@ class LinkKfConfig:
         Derived, ``rho_i^x`` (not an init argument).
     """
 
-    link_length: float = 2.0
-    rho_payload: np.ndarray = (1.0, 0.0, 0.0)
-    sigma_pos: float = 0.01
-    sigma_acc: float = 0.01
-    sigma_acc_model: float = 0.0
-    sigma_rate_init: float = 0.05
+    link_length: float
+    rho_payload: np.ndarray
+    sigma_pos: float
+    sigma_acc: float
+    sigma_acc_model: float
+    sigma_rate_init: float
     skew_rho: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):

@@ -1,11 +1,13 @@
 """Tests of the drone agent core: link loop, AMFC-3 sign, eq. (4)-(5), AMFC-4."""
 import dataclasses
 import math
+import pathlib
 
 from drone_agent import agent_control as ac
-from drone_agent import link_kf
+from drone_agent import config as agent_config
 import numpy as np
 from payload_common import amfc
+from payload_common import params as schema
 from payload_common.so3 import euler_zyx_to_rot, exp_so3, rot_to_euler_zyx
 import pytest
 
@@ -17,7 +19,14 @@ Q_DES_1 = np.array([-0.25, 0.0, math.sqrt(1.0 - 0.25 ** 2)])  # drone 1, r_x = 3
 
 
 def _cfg(**kw):
-    return ac.AgentConfig(kf=link_kf.LinkKfConfig(link_length=L, rho_payload=RHO), **kw)
+    """Drone 1 as it flies: the schema's 'paper' gains (drone_agent.config.build)."""
+    cfg, _ = agent_config.build({**schema.defaults(), 'controller': 'paper'}, 1)
+    assert cfg.link_length == L and np.array_equal(cfg.rho_payload, RHO)
+    return dataclasses.replace(cfg, **kw)
+
+
+def _ff(mode):
+    return dataclasses.replace(_cfg().ff4_angle, mode=mode)
 
 
 def _inputs(**kw):
@@ -196,7 +205,7 @@ def test_u_perp_minus_n_converges_plus_n_diverges():
 # --- AMFC-4, errata 8 ------------------------------------------------------------------------
 
 def test_amfc4_split_equals_one_six_channel_amfc():
-    cfg = _cfg(ff4_angle=ac.FeedForwardConfig(mode='none'))
+    cfg = _cfg(ff4_angle=_ff('none'))
     st = ac.initial_state(cfg)
     rng = np.random.default_rng(4)
     st6 = amfc.initial_state(cfg.amfc4)
@@ -221,8 +230,11 @@ def test_amfc4_split_equals_one_six_channel_amfc():
                 rtol=1e-12, atol=1e-12)
 
 
-def test_default_gains_are_table_one():
-    cfg = _cfg()
+def test_paper_gains_that_fly_are_table_one():
+    """Drone 1 configured from the shipped yaml ('paper' gains) has Table I's gains."""
+    yaml = (pathlib.Path(__file__).resolve().parents[2] / 'payload_bringup' / 'config'
+            / 'payload_transport.yaml')
+    cfg, _ = agent_config.build(schema.load_files([yaml], {'controller': 'paper'}), 1)
     assert cfg.k_q == 10.0
     np.testing.assert_array_equal(cfg.amfc3.gamma1, [0.01] * 3)
     np.testing.assert_array_equal(cfg.amfc3.q, [1.0] * 3)
@@ -237,7 +249,7 @@ def test_default_gains_are_table_one():
 
 @pytest.mark.parametrize('mode, tol', [('levant', 0.02), ('filtered', 0.02)])
 def test_differentiators_track_a_slow_sine(mode, tol):
-    ffc = ac.FeedForwardConfig(mode=mode)
+    ffc = _ff(mode)
     st = ac.initial_diff_state()
     dt = 0.005
     errs = []
@@ -253,7 +265,7 @@ def test_differentiators_track_a_slow_sine(mode, tol):
 
 
 def test_differentiator_none_is_zero():
-    st, d = ac.differentiate(ac.FeedForwardConfig(mode='none'), ac.initial_diff_state(),
+    st, d = ac.differentiate(_ff('none'), ac.initial_diff_state(),
                              np.ones(3), 0.005)
     np.testing.assert_array_equal(d, np.zeros(3))
 
@@ -342,14 +354,16 @@ def test_bad_dt_raises():
     ({'k_q': float('nan')}, 'k_q'),
     ({'amfc3': amfc.AmfcConfig.uniform(6)}, 'amfc3'),
     ({'amfc4': amfc.AmfcConfig.uniform(3)}, 'amfc4'),
-    ({'ff4_angle': ac.FeedForwardConfig(mode='analytic')}, 'ff4_angle'),
+    ({'ff4_angle': 'analytic'}, 'ff4_angle'),
     ({'ff4_rate': 'levant'}, 'ff4_rate'),
     ({'u_par_mode': 'push'}, 'u_par_mode'),
     ({'kf': None}, 'kf'),
 ])
 def test_bad_config_raises(kw, match):
     with pytest.raises(ValueError, match=match):
-        _cfg(**kw) if 'kf' not in kw else ac.AgentConfig(**kw)
+        if kw.get('ff4_angle') == 'analytic':
+            kw = {'ff4_angle': _ff('analytic')}
+        _cfg(**kw)
 
 
 @pytest.mark.parametrize('kw, match', [
@@ -358,7 +372,7 @@ def test_bad_config_raises(kw, match):
 ])
 def test_bad_feed_forward_config_raises(kw, match):
     with pytest.raises(ValueError, match=match):
-        ac.FeedForwardConfig(**kw)
+        dataclasses.replace(_cfg().ff4_angle, **kw)
 
 
 def test_parallel_force_desired_mode_pulls_along_q_des():

@@ -3,10 +3,11 @@ import math
 
 from drone_agent import agent_control as ac
 from drone_agent import agent_runner as ar
-from drone_agent import link_kf
+from drone_agent import config as agent_config
 from drone_agent import radio_fallback as rf
 import numpy as np
 from payload_common import lockstep
+from payload_common import params as schema
 import pytest
 
 DT = 0.005
@@ -17,7 +18,7 @@ Q = np.array([-0.25, 0.0, math.sqrt(1 - 0.25 ** 2)])
 
 
 def _cfg():
-    return ac.AgentConfig(kf=link_kf.LinkKfConfig(link_length=L, rho_payload=RHO))
+    return agent_config.build({**schema.defaults(), 'controller': 'paper'}, 1)[0]
 
 
 def _runner(timing):

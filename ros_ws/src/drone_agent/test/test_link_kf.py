@@ -1,8 +1,11 @@
 """Tests of the link Kalman filter (Lemma-4, eqs. 25-30)."""
+import dataclasses
 import math
 
+from drone_agent import config as agent_config
 from drone_agent import link_kf
 import numpy as np
+from payload_common import params as schema
 from payload_common.so3 import exp_so3
 import pytest
 
@@ -46,7 +49,10 @@ def _second_diff(f, t, h=1e-4):
 
 
 def _cfg(**kw):
-    return link_kf.LinkKfConfig(link_length=L, rho_payload=RHO, **kw)
+    """Drone 1's filter as it flies (drone_agent.config.build from the schema)."""
+    kf = agent_config.build({**schema.defaults(), 'controller': 'paper'}, 1)[0].kf
+    assert kf.link_length == L and np.array_equal(kf.rho_payload, RHO)
+    return dataclasses.replace(kf, **kw)
 
 
 def test_eq26_recovers_q_from_geometry():
@@ -195,7 +201,7 @@ def test_noisy_link_motion_estimate_beats_raw_measurement():
 ])
 def test_config_validation_raises(kw, match):
     with pytest.raises(ValueError, match=match):
-        link_kf.LinkKfConfig(**kw)
+        _cfg(**kw)
 
 
 def test_dt_validation_raises():

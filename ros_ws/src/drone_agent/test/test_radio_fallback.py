@@ -2,9 +2,10 @@
 import math
 
 from drone_agent import agent_control as ac
-from drone_agent import link_kf
+from drone_agent import config as agent_config
 from drone_agent import radio_fallback as rf
 import numpy as np
+from payload_common import params as schema
 from payload_common.so3 import exp_so3
 import pytest
 
@@ -137,7 +138,7 @@ def test_extrapolated_set_point_stays_unit_and_tangent():
 
 
 def _agent_cfg():
-    return ac.AgentConfig(kf=link_kf.LinkKfConfig(link_length=L, rho_payload=RHO))
+    return agent_config.build({**schema.defaults(), 'controller': 'paper'}, 1)[0]
 
 
 def test_fresh_inputs_give_the_same_step_as_direct_inputs():

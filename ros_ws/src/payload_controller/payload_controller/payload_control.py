@@ -35,7 +35,7 @@ payload's mass, inertia, joint offsets, link length and formation distances are 
 low-passed with time constant ``link_rate_tau``, projected on the tangent plane of
 ``q_i^d``; zeros otherwise (and on the first step).
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -50,14 +50,10 @@ from payload_controller import pinv
 from payload_controller.pinv import PinvConfig, PinvResult
 
 
-def _table1_amfc(beta1: float, beta2: float, gamma: float = 1e3) -> amfc.AmfcConfig:
-    return amfc.AmfcConfig.uniform(3, q=1.0, r=1.0, gamma1=gamma, gamma2=gamma,
-                                   beta1=beta1, beta2=beta2)
-
-
 @dataclass(frozen=True, eq=False)
 class PayloadControlConfig:
-    """Payload controller configuration (defaults: the ``paper`` configuration).
+    """Payload controller configuration (no defaults: :func:`payload_controller.config.build`
+    makes it from the parameter schema, the one home of every default).
 
     Attributes
     ----------
@@ -70,7 +66,7 @@ class PayloadControlConfig:
     k_a : float
         Attitude P gain [1/s] (Table I: 1).
     k_a_yaw : float or None
-        Attitude P gain of the yaw axis [1/s]; None (default): ``k_a`` on all three axes.
+        Attitude P gain of the yaw axis [1/s]; None: ``k_a`` on all three axes.
     amfc1 : AmfcConfig
         AMFC-1 (velocity, n = 3). Table I with errata 7: beta1 = 1, beta2 = 1.
     amfc2 : AmfcConfig
@@ -89,20 +85,19 @@ class PayloadControlConfig:
         Low-pass time constant of ``dq_i^d`` [s].
     """
 
-    pinv: PinvConfig = field(default_factory=PinvConfig)
-    reference: ReferenceConfig = field(default_factory=ReferenceConfig)
-    k_p: float = 1.0
-    k_a: float = 1.0
-    k_a_yaw: float = None
-    amfc1: amfc.AmfcConfig = field(default_factory=lambda: _table1_amfc(1.0, 1.0))
-    amfc2: amfc.AmfcConfig = field(default_factory=lambda: _table1_amfc(1.0, 1e-3))
-    vel_ff_gain: float = 0.0
-    acc_ff_gain: float = 0.0
-    dxd_source: str = 'analytic'
-    levant: LevantConfig = field(
-        default_factory=lambda: LevantConfig(k1=10.0, k2=1.0, eps=0.01))
-    link_rate_ff: bool = False
-    link_rate_tau: float = 0.05
+    pinv: PinvConfig
+    reference: ReferenceConfig
+    k_p: float
+    k_a: float
+    k_a_yaw: float
+    amfc1: amfc.AmfcConfig
+    amfc2: amfc.AmfcConfig
+    vel_ff_gain: float
+    acc_ff_gain: float
+    dxd_source: str
+    levant: LevantConfig
+    link_rate_ff: bool
+    link_rate_tau: float
 
     def __post_init__(self):
         for name, cls in (('pinv', PinvConfig), ('reference', ReferenceConfig),
@@ -122,30 +117,6 @@ class PayloadControlConfig:
         validate.one_of('dxd_source', self.dxd_source, ('analytic', 'levant'))
         if not isinstance(self.link_rate_ff, bool):
             raise ValueError(f'link_rate_ff must be a bool, got {self.link_rate_ff!r}')
-
-
-def paper_config(**overrides) -> PayloadControlConfig:
-    """Table I as printed, with only errata 7 (beta2 of AMFC-1/2 swapped) to make it fly.
-
-    Sec. IV reference with no hold and no feed-forward (errata 12: the payload lags).
-    ``overrides`` replace any :class:`PayloadControlConfig` field.
-    """
-    kwargs = dict(reference=ReferenceConfig.paper(), k_p=1.0, k_a=1.0,
-                  amfc1=_table1_amfc(1.0, 1.0), amfc2=_table1_amfc(1.0, 1e-3),
-                  vel_ff_gain=0.0, acc_ff_gain=0.0)
-    kwargs.update(overrides)
-    return PayloadControlConfig(**kwargs)
-
-
-def tracking_config(**overrides) -> PayloadControlConfig:
-    """Table I gains plus reference velocity and acceleration feed-forward (errata 12, 14).
-
-    The Sec. IV reference is held at its start point for 2 s and blended in (C2) over 6 s.
-    """
-    kwargs = dict(reference=ReferenceConfig.paper_smooth(2.0, 6.0),
-                  vel_ff_gain=1.0, acc_ff_gain=1.0)
-    kwargs.update(overrides)
-    return paper_config(**kwargs)
 
 
 @dataclass(frozen=True, eq=False)

@@ -44,14 +44,13 @@ import numpy as np
 from payload_common import geometry, so3
 from payload_common import validate
 
-GRAVITY = 9.81  # [m/s^2] the paper's g_e, G = [0, 0, g_e] in world_ned
 N_LINKS = 4
 _MIN_FORCE = 1e-9  # [N] below this a link direction is undefined (nominal one is used)
 
 
 @dataclass(frozen=True, eq=False)
 class PinvConfig:
-    """Payload parameters known to the payload controller (Sec. IV defaults).
+    """Payload parameters known to the payload controller (values from the parameter schema).
 
     Attributes
     ----------
@@ -80,15 +79,15 @@ class PinvConfig:
     ``r_y^d`` with ``d2``. A violation raises ValueError naming the bound.
     """
 
-    mass: float = 5.0
-    inertia: np.ndarray = (0.83, 0.83, 0.83)
-    d1: float = 1.0
-    d2: float = 1.0
-    link_length: float = 2.0
-    r_x_des: float = 3.0
-    r_y_des: float = 3.0
-    gravity: float = GRAVITY
-    formation_mode: str = 'paper'
+    mass: float
+    inertia: np.ndarray
+    d1: float
+    d2: float
+    link_length: float
+    r_x_des: float
+    r_y_des: float
+    gravity: float
+    formation_mode: str
 
     def __post_init__(self):
         validate.one_of('formation_mode', self.formation_mode, ('paper', 'exact'))

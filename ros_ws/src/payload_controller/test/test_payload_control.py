@@ -1,12 +1,31 @@
 """Tests of the payload controller core (payload_controller.payload_control)."""
+import dataclasses
 import math
+import pathlib
 
 import numpy as np
 from payload_common import amfc
+from payload_common import params as schema
 from payload_common import reference
 from payload_common import so3
+from payload_controller import config as ctrl_config
 from payload_controller import payload_control as pc
 import pytest
+
+YAML = (pathlib.Path(__file__).resolve().parents[2] / 'payload_bringup' / 'config'
+        / 'payload_transport.yaml')
+
+
+def paper_config(**overrides):
+    """The 'paper' configuration as it flies (schema defaults, payload_controller.config)."""
+    cfg, _ = ctrl_config.build({**schema.defaults(), 'controller': 'paper'})
+    return dataclasses.replace(cfg, **overrides)
+
+
+def tracking_config(**overrides):
+    """The 'tracking' configuration as it flies."""
+    cfg, _ = ctrl_config.build({**schema.defaults(), 'controller': 'tracking'})
+    return dataclasses.replace(cfg, **overrides)
 
 
 def _meas(pos, vel=(0.0, 0.0, 0.0), r=np.eye(3), omega=(0.0, 0.0, 0.0)):
@@ -61,7 +80,7 @@ def _pos_errors(log, t_from):
 
 
 def test_at_rest_exact_weight_compensation_holds_payload():
-    cfg = pc.tracking_config()
+    cfg = tracking_config()
     start = reference.sample(cfg.reference, 0.0).pos_world
     st = pc.initial_state(cfg)
     for k in range(3):  # inside the hold: zero errors, zero reference rates
@@ -76,7 +95,7 @@ def test_at_rest_exact_weight_compensation_holds_payload():
 
 
 def test_outputs_contract_and_link_setpoints():
-    cfg = pc.paper_config()
+    cfg = paper_config()
     st, out = pc.step(cfg, pc.initial_state(cfg), _meas([0.1, 4.0, -0.4], [0.2, 0, 0]),
                       0.0, 0.005)
     assert len(out.links) == 4
@@ -93,7 +112,7 @@ def test_outputs_contract_and_link_setpoints():
 
 
 def test_step_is_pure_and_deterministic():
-    cfg = pc.tracking_config()
+    cfg = tracking_config()
     st0 = pc.initial_state(cfg)
     meas = _meas([0.3, 4.0, -0.6], [0.1, -0.1, 0.05], so3.euler_zyx_to_rot([0.02, -0.01, 0.1]),
                  [0.01, 0.02, -0.03])
@@ -106,8 +125,10 @@ def test_step_is_pure_and_deterministic():
         np.testing.assert_array_equal(before, after)
 
 
-def test_paper_config_is_table1_with_errata7_swap():
-    cfg = pc.paper_config()
+def test_paper_gains_that_fly_are_table1_with_errata7_swap():
+    """The controller configuration built from the shipped yaml ('paper') is Table I."""
+    cfg, _ = ctrl_config.build(schema.load_files([YAML], {'controller': 'paper'}))
+    assert cfg.k_a_yaw is None and cfg.amfc2.a_hat_max is None
     assert (cfg.k_p, cfg.k_a) == (1.0, 1.0)
     for a in (cfg.amfc1, cfg.amfc2):
         np.testing.assert_array_equal(a.q, 1.0)
@@ -118,7 +139,7 @@ def test_paper_config_is_table1_with_errata7_swap():
     assert cfg.amfc1.beta2 == 1.0 and cfg.amfc2.beta2 == 1e-3
     assert cfg.vel_ff_gain == 0.0 and cfg.acc_ff_gain == 0.0
     assert cfg.reference.hold_time == 0.0
-    trk = pc.tracking_config()
+    trk, _ = ctrl_config.build(schema.load_files([YAML], {'controller': 'tracking'}))
     assert trk.vel_ff_gain == 1.0 and trk.acc_ff_gain == 1.0
     assert trk.reference.hold_time > 0.0 and trk.reference.blend_time > 0.0
 
@@ -131,27 +152,27 @@ def test_paper_config_is_table1_with_errata7_swap():
 ])
 def test_config_validation(kwargs, name):
     with pytest.raises(ValueError, match=name):
-        pc.PayloadControlConfig(**kwargs)
+        paper_config(**kwargs)
 
 
 def test_measurement_and_dt_validation():
     with pytest.raises(ValueError, match='quat_world_payload'):
         pc.PayloadMeasurement(pos_world=np.zeros(3), vel_world=np.zeros(3),
                               quat_world_payload=np.zeros(3), omega_body=np.zeros(3))
-    cfg = pc.paper_config()
+    cfg = paper_config()
     with pytest.raises(ValueError, match='dt'):
         pc.step(cfg, pc.initial_state(cfg), _meas([0, 4.2, -0.5]), 0.0, 0.0)
 
 
 def test_hover_rejects_unknown_force_and_offset():
-    cfg = pc.paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
+    cfg = paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
     log = _fly(cfg, 25.0, p0=[0.3, -0.2, -0.8], dist=(1.0, -1.0, 5.0), extra_mass=4.0)
     assert log[-1][0] == pytest.approx(25.0 - 0.005)
     assert _pos_errors(log, 24.0).max() < 0.01
 
 
 def test_attitude_loop_restores_level_payload():
-    cfg = pc.paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
+    cfg = paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
     log = _fly(cfg, 15.0, r0=so3.euler_zyx_to_rot([0.1, -0.08, 0.2]))
     euler_end = log[-1][2].euler
     assert np.max(np.abs(euler_end)) < 2e-3
@@ -159,8 +180,8 @@ def test_attitude_loop_restores_level_payload():
 
 
 def test_erratum12_paper_design_lags_tracking_config_tracks():
-    paper = _pos_errors(_fly(pc.paper_config(), 30.0, extra_mass=4.0), 15.0)
-    tracking = _pos_errors(_fly(pc.tracking_config(), 30.0, extra_mass=4.0), 15.0)
+    paper = _pos_errors(_fly(paper_config(), 30.0, extra_mass=4.0), 15.0)
+    tracking = _pos_errors(_fly(tracking_config(), 30.0, extra_mass=4.0), 15.0)
     # k_p = 1 with no feed-forward is a first-order lag: about 1.4 m behind (measured).
     assert paper.max() > 1.0
     assert tracking.max() < 0.03
@@ -171,9 +192,9 @@ def test_erratum14_acceleration_feedforward_closes_most_of_the_error():
 
     Measured: about 6.9 cm with velocity FF only, 1.6 cm with acceleration FF added.
     """
-    vel_only = _pos_errors(_fly(pc.tracking_config(acc_ff_gain=0.0), 30.0, extra_mass=4.0),
+    vel_only = _pos_errors(_fly(tracking_config(acc_ff_gain=0.0), 30.0, extra_mass=4.0),
                            15.0)
-    both = _pos_errors(_fly(pc.tracking_config(), 30.0, extra_mass=4.0), 15.0)
+    both = _pos_errors(_fly(tracking_config(), 30.0, extra_mass=4.0), 15.0)
     assert vel_only.max() > 0.04
     assert both.max() < 0.5 * vel_only.max()
 
@@ -186,24 +207,24 @@ def test_erratum7_literal_table1_beta2_diverges_with_force_lag():
     """
     literal = amfc.AmfcConfig.uniform(3, q=1.0, r=1.0, gamma1=1e3, gamma2=1e3, beta1=1.0,
                                       beta2=1e-3)
-    log = _fly(pc.paper_config(amfc1=literal), 4.0, extra_mass=4.0, lag=0.1)
+    log = _fly(paper_config(amfc1=literal), 4.0, extra_mass=4.0, lag=0.1)
     assert log[-1][0] < 2.5
-    log_ok = _fly(pc.paper_config(), 10.0, extra_mass=4.0, lag=0.1)
+    log_ok = _fly(paper_config(), 10.0, extra_mass=4.0, lag=0.1)
     assert log_ok[-1][0] == pytest.approx(10.0 - 0.005)
     assert np.max(np.abs(log_ok[-1][3].amfc1.a_hat)) < 1.0
     assert np.max(log_ok[-1][3].amfc1.p) < 2.0
 
 
 def test_levant_dxd_source_flies_like_analytic():
-    levant = _pos_errors(_fly(pc.tracking_config(dxd_source='levant'), 20.0, extra_mass=4.0),
+    levant = _pos_errors(_fly(tracking_config(dxd_source='levant'), 20.0, extra_mass=4.0),
                          12.0)
-    analytic = _pos_errors(_fly(pc.tracking_config(), 20.0, extra_mass=4.0), 12.0)
+    analytic = _pos_errors(_fly(tracking_config(), 20.0, extra_mass=4.0), 12.0)
     assert levant.max() < 0.03
     assert abs(levant.max() - analytic.max()) < 0.01
 
 
 def test_link_rate_feedforward_is_derivative_of_q_des():
-    cfg = pc.tracking_config(link_rate_ff=True, link_rate_tau=0.005)
+    cfg = tracking_config(link_rate_ff=True, link_rate_tau=0.005)
     log = _fly(cfg, 12.0, extra_mass=4.0)
     dt = 0.005
     for k in (1500, 2000):
@@ -222,7 +243,7 @@ def test_erratum13_unknown_weight_sags_then_recovers():
 
     Measured: 0.27 m peak sag at 0.9 s, back to within 1 um by 20 s.
     """
-    cfg = pc.paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
+    cfg = paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
     log = _fly(cfg, 20.0, dist=(0.0, 0.0, 4.0 * 9.81))
     sag = np.array([p[2] + 1.0 for _, p, _, _ in log])
     assert sag.max() > 0.1
@@ -246,9 +267,9 @@ def test_amfc2_yaw_projection_parameter_reaches_the_core():
 
 def test_k_a_yaw_scales_only_the_yaw_set_point_and_its_derivative():
     """k_a_yaw: omega^d_z = k_a_yaw wrap(psi_d - psi) and its chain-rule dx_d; None = k_a."""
-    base = pc.paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
-    yaw3 = pc.paper_config(reference=base.reference, k_a_yaw=3.0)
-    same = pc.paper_config(reference=base.reference, k_a_yaw=1.0)
+    base = paper_config(reference=reference.ReferenceConfig.hover((0.0, 0.0, -1.0)))
+    yaw3 = paper_config(reference=base.reference, k_a_yaw=3.0)
+    same = paper_config(reference=base.reference, k_a_yaw=1.0)
     quat = so3.rot_to_quat(so3.euler_zyx_to_rot(np.array([0.02, -0.01, 0.05])))
     meas = pc.PayloadMeasurement(pos_world=[0.0, 0.0, -1.0], vel_world=np.zeros(3),
                                  quat_world_payload=quat, omega_body=[0.01, 0.02, -0.03])
@@ -261,4 +282,4 @@ def test_k_a_yaw_scales_only_the_yaw_set_point_and_its_derivative():
     assert o3.accel_des[5] != o1.accel_des[5]
     np.testing.assert_array_equal(o1.accel_des, o1b.accel_des)
     with pytest.raises(ValueError, match='k_a_yaw'):
-        pc.paper_config(k_a_yaw=-1.0)
+        paper_config(k_a_yaw=-1.0)

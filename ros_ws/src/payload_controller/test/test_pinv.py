@@ -1,12 +1,29 @@
 """Tests of the PINV module (payload_controller.pinv; Definition-2, Lemmas 2-3)."""
+import dataclasses
 import math
 
 import numpy as np
+from payload_common import params as schema
 from payload_common import so3
+from payload_controller import config as ctrl_config
 from payload_controller import pinv
 import pytest
 
-CFG = pinv.PinvConfig()  # Sec. IV: m_o = 5, J_o = 0.83 I, d1 = d2 = 1, l = 2, r = 3
+FLYING = ctrl_config.build({**schema.defaults(), 'controller': 'paper'})[0].pinv
+
+
+def _pinv_cfg(**overrides):
+    """The controller's PINV configuration as it flies (schema), with ``overrides``."""
+    return dataclasses.replace(FLYING, **overrides)
+
+
+CFG = _pinv_cfg()  # Sec. IV: m_o = 5, J_o = 0.83 I, d1 = d2 = 1, l = 2, r = 3
+
+
+def test_flying_geometry_is_sec_iv():
+    assert (CFG.mass, CFG.d1, CFG.d2, CFG.link_length, CFG.r_x_des, CFG.r_y_des) == (
+        5.0, 1.0, 1.0, 2.0, 3.0, 3.0)
+    np.testing.assert_array_equal(CFG.inertia, np.diag([0.83] * 3))
 
 
 def _random_case(rng):
@@ -109,7 +126,7 @@ def test_erratum3_printed_negative_k_closes_formation():
 
 
 def test_erratum4_h2_uses_rho3_y():
-    cfg = pinv.PinvConfig(d1=1.0, d2=0.5, r_x_des=3.0, r_y_des=2.0)
+    cfg = _pinv_cfg(d1=1.0, d2=0.5, r_x_des=3.0, r_y_des=2.0)
     assert cfg.h[1] == pytest.approx((2.0 - 2 * 0.5) / (2 * 2.0))
     res = pinv.solve(cfg, np.eye(3), np.zeros(3), np.zeros(6))
     r_x, r_y = pinv.formation_distances(cfg, np.eye(3), res.q_des_world)
@@ -120,7 +137,7 @@ def test_erratum4_h2_uses_rho3_y():
 
 
 def test_formation_below_joint_spacing_has_negative_k():
-    cfg = pinv.PinvConfig(r_x_des=1.5, r_y_des=1.0)
+    cfg = _pinv_cfg(r_x_des=1.5, r_y_des=1.0)
     res = pinv.solve(cfg, np.eye(3), np.zeros(3), np.zeros(6))
     assert res.k[0] < 0.0 and res.k[1] < 0.0
     r_x, r_y = pinv.formation_distances(cfg, np.eye(3), res.q_des_world)
@@ -135,12 +152,12 @@ def test_formation_below_joint_spacing_has_negative_k():
 ])
 def test_remark2_and_config_validation(kwargs, name):
     with pytest.raises(ValueError, match=name):
-        pinv.PinvConfig(**kwargs)
+        _pinv_cfg(**kwargs)
 
 
 def test_remark2_message_names_bound():
     with pytest.raises(ValueError, match=r'Remark-2.*2 \(d \+ l\) = 6'):
-        pinv.PinvConfig(r_x_des=6.0)
+        _pinv_cfg(r_x_des=6.0)
 
 
 def test_zero_force_link_falls_back_to_nominal_direction():
@@ -178,7 +195,7 @@ def test_erratum6_residual_with_angular_demand_and_exact_mode():
     Measured on the Sec. IV accelerations: about 1e-5 m at 0.1 rad/s^2 per axis and
     2.4e-4 m at 0.5 rad/s^2; formation_mode='exact' removes it to round-off.
     """
-    exact = pinv.PinvConfig(formation_mode='exact')
+    exact = _pinv_cfg(formation_mode='exact')
     worst = {0.1: 0.0, 0.5: 0.0}
     for t in np.linspace(0.0, 20.0, 201):
         for mag in worst:
@@ -195,7 +212,7 @@ def test_erratum6_residual_with_angular_demand_and_exact_mode():
 
 
 def test_exact_mode_keeps_all_eq23_rows_and_equals_paper_at_rest():
-    exact = pinv.PinvConfig(formation_mode='exact')
+    exact = _pinv_cfg(formation_mode='exact')
     rng = np.random.default_rng(7)
     for _ in range(20):
         r, omega, accel = _random_case(rng)
@@ -215,4 +232,4 @@ def test_exact_mode_keeps_all_eq23_rows_and_equals_paper_at_rest():
 
 def test_formation_mode_validated():
     with pytest.raises(ValueError, match='formation_mode'):
-        pinv.PinvConfig(formation_mode='equal')
+        _pinv_cfg(formation_mode='equal')
