@@ -116,9 +116,11 @@ def _config_classes():
     from drone_agent import agent_control, link_kf
     from payload_common import amfc, levant
     from payload_controller import payload_control, pinv
+    from payload_sim import dynamics, sensors
     classes = [agent_control.AgentConfig, agent_control.FeedForwardConfig,
                link_kf.LinkKfConfig, amfc.AmfcConfig, levant.LevantConfig,
-               payload_control.PayloadControlConfig, pinv.PinvConfig]
+               payload_control.PayloadControlConfig, pinv.PinvConfig,
+               dynamics.SystemParams, sensors.SensorConfig]
     for cls in classes:
         assert dataclasses.is_dataclass(cls), cls
     return classes
@@ -142,3 +144,5 @@ def test_no_table1_helpers_in_the_cores():
     from payload_controller import payload_control
     assert not hasattr(payload_control, 'paper_config')
     assert not hasattr(payload_control, 'tracking_config')
+    from payload_sim import dynamics
+    assert not hasattr(dynamics.SystemParams, 'from_paper')

@@ -6,8 +6,15 @@ ros_ws/src/payload_sim/benchmark_dynamics.py``.
 import time
 
 import numpy as np
+from payload_common import params as schema
 from payload_common import so3
 from payload_sim import dynamics as dyn
+from payload_sim import simulator
+
+
+def paper_params():
+    """The simulated system as it flies: Sec. IV values of the schema (simulator.build)."""
+    return simulator.build(schema.defaults(schema.SIM)).system
 
 
 def flight_like_state(params: dyn.SystemParams) -> tuple:
@@ -33,7 +40,7 @@ def run(params, state, thrust, torque, t_end, dt, substeps):
 
 
 def main() -> None:
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     state0, thrust, torque = flight_like_state(params)
     # timing
     n = 2000

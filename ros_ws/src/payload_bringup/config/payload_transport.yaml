@@ -97,6 +97,14 @@
       payload_angular_velocity_std: 0.0
       # payload angular acceleration noise std [rad/s^2]; range [0, inf]; read by sim
       payload_angular_acceleration_std: 0.0
+      # payload attitude noise std (body rotation vector) [rad]; range [0, inf]; read by sim
+      payload_attitude_std: 0.0
+      # payload acceleration noise std [m/s^2]; range [0, inf]; read by sim
+      payload_acceleration_std: 0.0
+      # drone attitude noise std (body rotation vector) [rad]; range [0, inf]; read by sim
+      drone_attitude_std: 0.0
+      # drone body-rate noise std [rad/s]; range [0, inf]; read by sim
+      drone_angular_velocity_std: 0.0
     sim:
       # integrator sub-steps per control period [-]; range [1, 1000]; read by sim
       substeps: 1

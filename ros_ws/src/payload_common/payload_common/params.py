@@ -292,6 +292,14 @@ SCHEMA_LIST = [
               'payload angular velocity noise std [rad/s]', 0.0, None, roles=(SIM,)),
     ParamSpec('noise.payload_angular_acceleration_std', 0.0,
               'payload angular acceleration noise std [rad/s^2]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.payload_attitude_std', 0.0, 'payload attitude noise std (body rotation '
+              'vector) [rad]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.payload_acceleration_std', 0.0, 'payload acceleration noise std '
+              '[m/s^2]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.drone_attitude_std', 0.0, 'drone attitude noise std (body rotation '
+              'vector) [rad]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.drone_angular_velocity_std', 0.0, 'drone body-rate noise std [rad/s]',
+              0.0, None, roles=(SIM,)),
     # Simulator
     ParamSpec('sim.substeps', 1, 'integrator sub-steps per control period [-]', 1, 1000,
               roles=(SIM,)),

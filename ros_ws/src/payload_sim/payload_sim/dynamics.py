@@ -110,7 +110,8 @@ def _readonly(name: str, value, shape: tuple) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class SystemParams:
-    """Physical parameters of Definition-1 (SI units).
+    """Physical parameters of Definition-1 (SI units; built from the parameter schema by
+    :func:`payload_sim.simulator.build`, no defaults here).
 
     Parameters
     ----------
@@ -136,7 +137,7 @@ class SystemParams:
     link_length: float
     drone_mass: np.ndarray
     drone_inertia: np.ndarray
-    gravity: float = 9.81
+    gravity: float
     _c: dict = field(init=False, repr=False, default=None)
 
     def __post_init__(self):
@@ -176,26 +177,6 @@ class SystemParams:
         for arr in consts.values():
             arr.flags.writeable = False
         object.__setattr__(self, '_c', consts)
-
-    @classmethod
-    def from_paper(cls, payload_mass: float = 5.0,
-                   payload_inertia_diag=(0.83, 0.83, 0.83),
-                   d1: float = 1.0, d2: float = 1.0, link_length: float = 2.0,
-                   drone_mass: float = 1.0, drone_inertia_diag=(0.08, 0.08, 0.14),
-                   gravity: float = 9.81) -> 'SystemParams':
-        """Build from the paper's scalars (Sec. IV defaults; Assumption-1 joint layout).
-
-        ``rho_1 = [d1, 0, 0]``, ``rho_2 = [-d1, 0, 0]``, ``rho_3 = [0, d2, 0]``,
-        ``rho_4 = [0, -d2, 0]`` [m] in ``payload_frd``; all drones share mass and inertia.
-        """
-        rho = geometry.joint_offsets(d1, d2)
-        return cls(payload_mass=payload_mass,
-                   payload_inertia=np.diag(np.asarray(payload_inertia_diag, dtype=float)),
-                   joint_offsets_payload=rho, link_length=link_length,
-                   drone_mass=np.full(N_DRONES, float(drone_mass)),
-                   drone_inertia=np.tile(np.diag(np.asarray(drone_inertia_diag, dtype=float)),
-                                         (N_DRONES, 1, 1)),
-                   gravity=gravity)
 
 
 _STATE_FIELDS = (

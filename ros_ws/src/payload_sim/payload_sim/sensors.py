@@ -41,7 +41,7 @@ N_NOISE = 66
 
 @dataclass(frozen=True)
 class SensorConfig:
-    """Noise standard deviations (per axis, >= 0, finite).
+    """Noise standard deviations (per axis, >= 0, finite; from the schema, no defaults).
 
     Parameters
     ----------
@@ -63,16 +63,16 @@ class SensorConfig:
         [rad/s] drone body rates.
     """
 
-    sigma_rel_pos: float = 0.01
-    sigma_rel_acc: float = 0.01
-    sigma_payload_pos: float = 0.0
-    sigma_payload_vel: float = 0.0
-    sigma_payload_att: float = 0.0
-    sigma_payload_acc: float = 0.0
-    sigma_payload_omega: float = 0.0
-    sigma_payload_domega: float = 0.0
-    sigma_drone_att: float = 0.0
-    sigma_drone_omega: float = 0.0
+    sigma_rel_pos: float
+    sigma_rel_acc: float
+    sigma_payload_pos: float
+    sigma_payload_vel: float
+    sigma_payload_att: float
+    sigma_payload_acc: float
+    sigma_payload_omega: float
+    sigma_payload_domega: float
+    sigma_drone_att: float
+    sigma_drone_omega: float
 
     def __post_init__(self):
         for f in fields(self):

@@ -116,7 +116,11 @@ def build(flat: dict) -> SimConfig:
         sigma_payload_pos=flat['noise.payload_position_std'],
         sigma_payload_vel=flat['noise.payload_velocity_std'],
         sigma_payload_omega=flat['noise.payload_angular_velocity_std'],
-        sigma_payload_domega=flat['noise.payload_angular_acceleration_std'])
+        sigma_payload_domega=flat['noise.payload_angular_acceleration_std'],
+        sigma_payload_att=flat['noise.payload_attitude_std'],
+        sigma_payload_acc=flat['noise.payload_acceleration_std'],
+        sigma_drone_att=flat['noise.drone_attitude_std'],
+        sigma_drone_omega=flat['noise.drone_angular_velocity_std'])
     dt_ns = dt_ns_from_rate(flat['rate_hz'])
     return SimConfig(actuators=actuator_config(flat),
                      system=system, sensors=sens, dt_ns=dt_ns, substeps=flat['sim.substeps'],

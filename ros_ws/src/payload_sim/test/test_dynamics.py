@@ -1,8 +1,18 @@
 """Tests of payload_sim.dynamics: eq. (1) vs free-body Newton-Euler, energy, statics."""
+import dataclasses
+
 import numpy as np
-from payload_common import geometry, so3
+from payload_common import geometry
+from payload_common import params as schema
+from payload_common import so3
 from payload_sim import dynamics as dyn
+from payload_sim import simulator
 import pytest
+
+
+def paper_params():
+    """The simulated system as it flies: Sec. IV values of the schema (simulator.build)."""
+    return simulator.build(schema.defaults(schema.SIM)).system
 
 
 def random_params(rng: np.random.Generator) -> dyn.SystemParams:
@@ -144,7 +154,7 @@ def test_eq1_matches_newton_euler_on_random_states():
 def test_printed_plus_g_sign_is_rejected_by_newton_euler():
     """Errata item 1: the printed '+G' in the link line disagrees with the free bodies."""
     rng = np.random.default_rng(1)
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     state = random_state(rng, 0.5)
     thrust = np.full(4, 20.0)
     torque = np.zeros((4, 3))
@@ -208,7 +218,7 @@ def test_energy_conserved_free_fall_10s():
 def test_work_energy_balance_constant_inputs():
     """dE/dt = sum u_i . v_i + sum tau_i . Omega_i (the only non-conservative inputs)."""
     rng = np.random.default_rng(4)
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     q = dyn.formation_link_directions(params, 3.0, 3.0)
     hover = dyn.hover_inputs(params, dyn.initial_state(params, [0.0, 0.0, -1.0], q))
     state = hover.state
@@ -236,7 +246,7 @@ def test_work_energy_balance_constant_inputs():
 
 @pytest.mark.parametrize('yaw', [0.0, 0.7])
 def test_hover_inputs_hold_static_equilibrium(yaw):
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     r_o = so3.euler_zyx_to_rot([0.0, 0.0, yaw])
     q = dyn.formation_link_directions(params, 3.0, 3.0, r_o)
     state0 = dyn.initial_state(params, [1.0, -2.0, -0.5], q, R_world_payload=r_o)
@@ -261,7 +271,7 @@ def test_hover_inputs_hold_static_equilibrium(yaw):
 
 
 def test_hover_inputs_vertical_links_min_norm_equal_share():
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     state = dyn.initial_state(params, [0.0, 0.0, 0.0], np.tile([0.0, 0.0, 1.0], (4, 1)))
     hover = dyn.hover_inputs(params, state)
     np.testing.assert_allclose(hover.tension_link, params.payload_mass * params.gravity / 4)
@@ -269,7 +279,7 @@ def test_hover_inputs_vertical_links_min_norm_equal_share():
 
 
 def test_hover_inputs_rejects_infeasible_or_moving():
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     q = np.tile([0.3, 0.0, 1.0], (4, 1))   # every link leans the same way: net side force
     with pytest.raises(ValueError, match='static equilibrium'):
         dyn.hover_inputs(params, dyn.initial_state(params, np.zeros(3), q))
@@ -281,7 +291,7 @@ def test_hover_inputs_rejects_infeasible_or_moving():
 
 def test_invariants_after_long_run():
     rng = np.random.default_rng(5)
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     state = random_state(rng, vel_scale=1.5)
     thrust = rng.uniform(5.0, 25.0, size=4)
     torque = 0.05 * rng.normal(size=(4, 3))
@@ -311,7 +321,7 @@ def test_step_returns_accelerations_at_new_state():
 
 def test_rk4_converges_fourth_order():
     rng = np.random.default_rng(7)
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     state0 = random_state(rng, vel_scale=1.0)
     thrust = np.full(4, 20.0)
     torque = np.zeros((4, 3))
@@ -330,7 +340,7 @@ def test_rk4_converges_fourth_order():
 
 @pytest.mark.parametrize('bad', [np.nan, np.inf, -np.inf])
 def test_non_finite_inputs_raise(bad):
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     state = dyn.initial_state(params, np.zeros(3), dyn.formation_link_directions(params, 3, 3))
     thrust = np.full(4, 20.0)
     torque = np.zeros((4, 3))
@@ -351,25 +361,26 @@ def test_non_finite_inputs_raise(bad):
 
 
 def test_bad_shapes_and_params_raise():
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     state = dyn.initial_state(params, np.zeros(3), dyn.formation_link_directions(params, 3, 3))
     with pytest.raises(ValueError, match='thrust'):
         dyn.step(params, state, np.zeros(3), np.zeros((4, 3)), 0.005)
     with pytest.raises(ValueError, match='substeps'):
         dyn.step(params, state, np.zeros(4), np.zeros((4, 3)), 0.005, substeps=0)
     with pytest.raises(ValueError, match='payload_mass'):
-        dyn.SystemParams.from_paper(payload_mass=-1.0)
+        dataclasses.replace(params, payload_mass=-1.0)
     with pytest.raises(ValueError, match='drone_mass'):
-        dyn.SystemParams.from_paper(drone_mass=0.0)
+        dataclasses.replace(params, drone_mass=np.zeros(4))
     with pytest.raises(ValueError, match='payload_inertia'):
-        dyn.SystemParams.from_paper(payload_inertia_diag=(1.0, -1.0, 1.0))
+        dataclasses.replace(params, payload_inertia=np.diag([1.0, -1.0, 1.0]))
     with pytest.raises(ValueError, match='link_length'):
-        dyn.SystemParams.from_paper(link_length=0.0)
+        dataclasses.replace(params, link_length=0.0)
     with pytest.raises(ValueError, match='drone_inertia'):
-        dyn.SystemParams.from_paper(drone_inertia_diag=(0.1, np.nan, 0.1))
+        dataclasses.replace(params, drone_inertia=np.tile(np.diag([0.1, np.nan, 0.1]),
+                                                          (4, 1, 1)))
     with pytest.raises(ValueError, match='joint_offsets_payload'):
         dyn.SystemParams(5.0, np.eye(3), np.zeros((3, 3)), 2.0, np.ones(4),
-                         np.tile(np.eye(3), (4, 1, 1)))
+                         np.tile(np.eye(3), (4, 1, 1)), 9.81)
     with pytest.raises(ValueError, match='q_link_world'):
         dyn.SystemState(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3),
                         np.full((4, 3), 0.3), np.zeros((4, 3)), np.tile(np.eye(3), (4, 1, 1)),
@@ -383,7 +394,7 @@ def test_bad_shapes_and_params_raise():
 
 
 def test_formation_geometry():
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     r_o = so3.euler_zyx_to_rot([0.0, 0.0, 0.4])
     q = dyn.formation_link_directions(params, 3.0, 2.5, r_o)
     state = dyn.initial_state(params, [0.5, 0.2, -3.0], q, R_world_payload=r_o)
@@ -415,7 +426,7 @@ def test_projection_matches_so3_orthonormalize(noise):
 def test_step_reusing_kept_geometry_equals_fresh_state():
     """step() keeps the input-independent part of eq. (1) on the state it returns and the
     next step's first RK4 stage reuses it: same result as from an identical new state."""
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     q0 = dyn.formation_link_directions(params, 3.0, 3.0)
     hover = dyn.hover_inputs(params, dyn.initial_state(params, [0.0, 0.0, -0.5], q0))
     rng = np.random.default_rng(5)
@@ -439,7 +450,7 @@ def test_step_reusing_kept_geometry_equals_fresh_state():
 
 
 def test_cholesky_solve_matches_lu():
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     rng = np.random.default_rng(6)
     q = dyn.formation_link_directions(params, 3.0, 3.0) + 0.1 * rng.normal(size=(4, 3))
     state = dyn.initial_state(params, [0.0, 0.0, 0.0], q, w_link_world=rng.normal(size=(4, 3)),

@@ -1,15 +1,30 @@
 """Tests of payload_sim.sensors: ground truth at zero noise, statistics, determinism."""
+import dataclasses
+
 import numpy as np
+from payload_common import params as schema
 from payload_common import so3
 from payload_sim import dynamics as dyn
 from payload_sim import sensors
+from payload_sim import simulator
 import pytest
+
+
+def paper_params():
+    """The simulated system as it flies: Sec. IV values of the schema (simulator.build)."""
+    return simulator.build(schema.defaults(schema.SIM)).system
+
+
+def _sensor_cfg(**overrides):
+    """The sensors as they fly (schema defaults, simulator.build) with ``overrides``."""
+    return dataclasses.replace(simulator.build(schema.defaults(schema.SIM)).sensors,
+                               **overrides)
 
 
 @pytest.fixture(name='truth')
 def fixture_truth():
     rng = np.random.default_rng(10)
-    params = dyn.SystemParams.from_paper()
+    params = paper_params()
     q = dyn.formation_link_directions(params, 3.0, 3.0)
     w = 0.3 * rng.normal(size=(4, 3))
     state = dyn.initial_state(
@@ -24,7 +39,7 @@ def fixture_truth():
 
 
 def zero_config():
-    return sensors.SensorConfig(sigma_rel_pos=0.0, sigma_rel_acc=0.0)
+    return _sensor_cfg(sigma_rel_pos=0.0, sigma_rel_acc=0.0)
 
 
 def test_zero_noise_equals_ground_truth(truth):
@@ -55,11 +70,11 @@ def test_zero_noise_equals_ground_truth(truth):
 
 def test_noise_statistics(truth):
     params, state, acc = truth
-    cfg = sensors.SensorConfig(sigma_rel_pos=0.01, sigma_rel_acc=0.02, sigma_payload_pos=0.03,
-                               sigma_payload_vel=0.04, sigma_payload_att=0.005,
-                               sigma_payload_acc=0.06, sigma_payload_omega=0.07,
-                               sigma_payload_domega=0.08, sigma_drone_att=0.009,
-                               sigma_drone_omega=0.1)
+    cfg = _sensor_cfg(sigma_rel_pos=0.01, sigma_rel_acc=0.02, sigma_payload_pos=0.03,
+                      sigma_payload_vel=0.04, sigma_payload_att=0.005,
+                      sigma_payload_acc=0.06, sigma_payload_omega=0.07,
+                      sigma_payload_domega=0.08, sigma_drone_att=0.009,
+                      sigma_drone_omega=0.1)
     rng = np.random.default_rng(42)
     n = 4000
     err = {k: [] for k in ('rp', 'ra', 'pp', 'pv', 'pa', 'pacc', 'pw', 'pdw', 'da', 'dw')}
@@ -93,14 +108,14 @@ def test_noise_statistics(truth):
 
 
 def test_default_config_is_paper_sec_iv():
-    cfg = sensors.SensorConfig()
+    cfg = _sensor_cfg()
     assert cfg.sigma_rel_pos == 0.01 and cfg.sigma_rel_acc == 0.01
     assert cfg.sigma_payload_pos == 0.0 and cfg.sigma_drone_omega == 0.0
 
 
 def test_same_seed_identical_and_fixed_draw_count(truth):
     params, state, acc = truth
-    cfg = sensors.SensorConfig(sigma_payload_att=0.01, sigma_drone_att=0.01)
+    cfg = _sensor_cfg(sigma_payload_att=0.01, sigma_drone_att=0.01)
 
     def run(seed, config):
         rng = np.random.default_rng(seed)
@@ -123,8 +138,7 @@ def test_same_seed_identical_and_fixed_draw_count(truth):
     ref.standard_normal(5 * sensors.N_NOISE)
     assert rng_a.standard_normal() == rng_d.standard_normal() == ref.standard_normal()
     # changing one channel's deviation leaves the others' noise unchanged
-    e, _ = run(7, sensors.SensorConfig(sigma_payload_att=0.01, sigma_drone_att=0.01,
-                                       sigma_rel_acc=0.5))
+    e, _ = run(7, _sensor_cfg(sigma_payload_att=0.01, sigma_drone_att=0.01, sigma_rel_acc=0.5))
     np.testing.assert_array_equal(a[3].relative.pos_rel_world, e[3].relative.pos_rel_world)
 
 
@@ -133,4 +147,4 @@ def test_same_seed_identical_and_fixed_draw_count(truth):
 def test_config_validation(kwargs):
     name = next(iter(kwargs))
     with pytest.raises(ValueError, match=name):
-        sensors.SensorConfig(**kwargs)
+        _sensor_cfg(**kwargs)
