@@ -43,7 +43,7 @@ T_FROM_S = 10.0
 
 def parse_params(text: str) -> dict:
     """Resolved parameters from the /sim/params YAML (a ``/**`` ROS 2 parameter file)."""
-    values = pparams.parse_param_text(text, None, '/sim/params')
+    values = pparams.parse_param_text(text, None, PARAMS)
     if not values:
         raise ValueError('no ros__parameters section')
     return pparams.resolve(values, strict=False)

@@ -1,6 +1,9 @@
 """The bag contract: which topics a flight bag holds, of which type, encoded by which codec.
 
-One table read by the bag writer (:mod:`payload_bringup.bagwrite`, the in-process mode) and
+Names, types and codecs come from the graph's topics registry (:mod:`payload_common.topics`);
+this module adds what a bag of the in-process mode needs on top: the constant frame ids
+and drone indices of each per-step topic and the order the writer interleaves them. Read
+by the bag writer (:mod:`payload_bringup.bagwrite`, the in-process mode) and
 the bag reader/analysis (:mod:`payload_bringup.analyze`); the graph's recorder writes the
 same topics (and more). Per control step k (t_k = k / rate_hz; header stamps and bag
 timestamps are sim time [ns]):
@@ -24,8 +27,6 @@ from dataclasses import dataclass, field
 
 from payload_common import frames, topics, wire
 
-# Names from the one topics registry (payload_common.topics); the types below are those of
-# the registry's entries.
 N_DRONES = topics.N_DRONES
 CLOCK = topics.CLOCK
 PARAMS = topics.SIM_PARAMS
@@ -50,9 +51,12 @@ class StepTopic:
     """
 
     name: str
-    codec: wire.Codec
     strings: dict = field(default_factory=dict)
     constants: dict = field(default_factory=dict)
+
+    @property
+    def codec(self) -> wire.Codec:
+        return topics.topic(self.name).codec
 
     @property
     def msgtype(self) -> str:
@@ -60,18 +64,18 @@ class StepTopic:
 
 
 def _odom(name: str, child: str) -> StepTopic:
-    return StepTopic(name, wire.ODOMETRY, {'frame_id': frames.WORLD_NED, 'child_frame_id': child})
+    return StepTopic(name, {'frame_id': frames.WORLD_NED, 'child_frame_id': child})
 
 
 def step_topics() -> list:
     """Every per-step topic of the contract, in the order the writer interleaves them."""
-    out = [StepTopic(CLOCK, wire.CLOCK), _odom(PAYLOAD_ODOM, frames.PAYLOAD_FRD)]
+    out = [StepTopic(CLOCK), _odom(PAYLOAD_ODOM, frames.PAYLOAD_FRD)]
     out += [_odom(drone_odom(i), frames.drone_frame(i)) for i in range(1, N_DRONES + 1)]
-    out.append(StepTopic(REFERENCE, wire.POSE_STAMPED, {'frame_id': frames.WORLD_NED}))
-    out += [StepTopic(link_setpoint(i), wire.LINK_SETPOINT, {'frame_id': frames.WORLD_NED},
-                      {'drone_index': i}) for i in range(1, N_DRONES + 1)]
-    out += [StepTopic(drone_cmd(i), wire.DRONE_COMMAND, {'frame_id': frames.drone_frame(i)},
-                      {'drone_index': i}) for i in range(1, N_DRONES + 1)]
+    out.append(StepTopic(REFERENCE, {'frame_id': frames.WORLD_NED}))
+    out += [StepTopic(link_setpoint(i), {'frame_id': frames.WORLD_NED}, {'drone_index': i})
+            for i in range(1, N_DRONES + 1)]
+    out += [StepTopic(drone_cmd(i), {'frame_id': frames.drone_frame(i)}, {'drone_index': i})
+            for i in range(1, N_DRONES + 1)]
     return out
 
 

@@ -13,6 +13,7 @@ import sys
 
 from payload_bringup import analyze, metrics
 from payload_bringup.analyze import BagError
+from payload_bringup.bagcontract import PARAMS
 
 
 def report_dir(bag) -> pathlib.Path:
@@ -30,7 +31,7 @@ def _fmt_list(value) -> str:
 
 def _summary_lines(series, info: dict, t_from: float) -> list:
     flat = info['params']
-    src = '/sim/params' if info['params_from_bag'] else 'defaults (no /sim/params)'
+    src = PARAMS if info['params_from_bag'] else f'defaults (no {PARAMS})'
     t = series.t
     lines = [
         f'- bag: `{info["bag"]}` (read with {info["reader"]})',
