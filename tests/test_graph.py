@@ -49,6 +49,9 @@ def test_lockstep_flight_matches_inprocess_and_meets_metrics(ros_domain_id, tmp_
     assert max(m.euler_max_abs) <= 0.02
     assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
     assert m.q1_err_rms <= 1e-3
+    # A healthy flight re-requests no step (a lost step 0 was the flake of
+    # docs/test_flakes.md, cause 1: the start gate must wait for the partners' handshake).
+    assert info['status']['command_timeouts'] == 0, info['status']
     # /clock every sim.clock_period_steps steps and at the last step.
     period, n = flat['sim.clock_period_steps'], info['n_steps'] - 1
     assert period > 1 and info['topics']['/clock'] == n // period + 1 + (n % period != 0)

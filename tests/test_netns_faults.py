@@ -70,7 +70,7 @@ def test_parse_outage(text, expected):
 
 @pytest.mark.parametrize('text, match', [
     ('20', r'\[I:\]T:D'), ('1:2:3:4', r'\[I:\]T:D'), ('5:20:1', 'drone index'),
-    ('0:20:1', 'drone index'), ('x:1', 'numbers'), ('-1:1', 'start'), ('1:0', 'duration'),
+    ('0:20:1', 'drone index'), ('x:1', 'must be a number'), ('-1:1', 'start'), ('1:0', 'duration'),
     ('1:nan', 'duration'),
 ])
 def test_parse_outage_rejects(text, match):

@@ -241,5 +241,5 @@ def test_simulator_never_integrates_a_non_finite_command(processes, rclpy_contex
     probe.spin(5.0, lambda: len(probe.got['/payload_sim/rejected']) >= 2)
     rejected = probe.got['/payload_sim/rejected']
     assert [r.rejected_messages for r in rejected] == [1, 2]
-    assert 'thrust is not finite' in rejected[0].last_reason
+    assert 'thrust must be a finite float' in rejected[0].last_reason
     assert 'drone_index 2' in rejected[1].last_reason

@@ -146,3 +146,48 @@ def test_no_table1_helpers_in_the_cores():
     assert not hasattr(payload_control, 'tracking_config')
     from payload_sim import dynamics
     assert not hasattr(dynamics.SystemParams, 'from_paper')
+
+
+VALIDATE = SRC / 'payload_common' / 'payload_common' / 'validate.py'
+
+
+def _isfinite_call(node) -> bool:
+    """A call of ``math.isfinite`` / ``np.isfinite`` / ``numpy.isfinite`` (or a bare
+    ``isfinite`` imported by name)."""
+    if not isinstance(node, ast.Call):
+        return False
+    f = node.func
+    return (isinstance(f, ast.Attribute) and f.attr == 'isfinite') or \
+        (isinstance(f, ast.Name) and f.id == 'isfinite')
+
+
+def test_finiteness_is_checked_only_in_validate():
+    """One home for checks: every finite / positive / shape check of a value goes through
+    ``payload_common.validate`` (the received-message checks of ``conversions`` too)."""
+    bad = []
+    for path, tree in _modules():
+        if path == VALIDATE:
+            continue
+        bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _isfinite_call(n)]
+    assert not bad, f'finiteness checked outside payload_common.validate: {bad}'
+
+
+def test_the_isfinite_detector_finds_a_check():
+    tree = ast.parse('import math\nif not math.isfinite(x):\n    raise ValueError(x)\n')
+    assert any(_isfinite_call(n) for n in ast.walk(tree))
+    assert not any(_isfinite_call(n) for n in ast.walk(ast.parse('validate.finite("x", x)')))
+
+
+def test_received_messages_use_the_same_checks():
+    """conversions' BadMessage carries validate's wording (one wording everywhere)."""
+    import math
+
+    import pytest
+    from payload_common import conversions as cv
+    with pytest.raises(cv.BadMessage, match='thrust must be a finite float'):
+        cv.finite_float(math.nan, 'thrust')
+    with pytest.raises(cv.BadMessage, match='v must be finite'):
+        cv.finite_array((1.0, math.inf, 0.0), 'v')
+    with pytest.raises(cv.BadMessage, match='q must be a unit quaternion'):
+        cv.finite_array((0.0, 0.0, 0.0, 2.0), 'q', unit_norm=True)
+    assert isinstance(cv.BadMessage('x'), ValueError)

@@ -9,7 +9,8 @@ Topics, types and QoS from the registry (payload_common.topics; RELIABLE, KEEP_L
 Subscribes (onboard information only):
 /payload/state (what the payload transmits), relative_measurement (own relative position
 and acceleration), imu (own attitude and body rates), link_setpoint (own link set-point).
-Publishes: cmd (thrust [N], torque [N m], body FRD), ~/rejected (rejected inputs).
+Publishes: cmd (thrust [N], torque [N m], body FRD), ~/rejected (rejected inputs),
+/graph/ready (once, when its own endpoints are matched: the simulator's start gate).
 Parameters: drone_index (1..4) and the ``agent`` role of payload_common.params.
 
 Lockstep: step k is computed once the four inputs stamped k are there; a repeat of the last
@@ -28,7 +29,7 @@ from payload_common import topics
 from payload_common import wire
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role, declare_int
-from payload_common.ros.topics import publisher, subscription
+from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
 from rclpy.node import Node
 
 # Input slot -> (topic: absolute, or relative inside the drone's namespace; codec).
@@ -61,6 +62,7 @@ class DroneAgentNode(Node):
             subscription(self, name if name.startswith('/') else own(self._index, name),
                          lambda data, s=slot, c=codec: self._on_input(s, c, data),
                          relative=True, raw=True)
+        self._ready = ReadyAnnouncer(self, topics.agent(self._index))  # start gate
 
     def _on_input(self, slot: str, codec: wire.Codec, data: bytes) -> None:
         """Decode and check one input as it arrives (the simulator's three come before the

@@ -34,8 +34,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import re
+
+from payload_common import validate
 
 TABLE = 'payload_radio'
 FAMILY = 'bridge'
@@ -62,13 +63,13 @@ class Outage:
 
 def check_loss(p) -> float:
     """``p`` as a float in [0, 0.5], or ValueError naming the option."""
+    msg = f'--radio-loss must be in [0, {MAX_LOSS}] (a fraction of the radio packets), got {p!r}'
     try:
-        value = float(p)
-    except (TypeError, ValueError):
-        raise ValueError(f'--radio-loss expects a number in [0, {MAX_LOSS}], got {p!r}') from None
-    if not math.isfinite(value) or not 0.0 <= value <= MAX_LOSS:
-        raise ValueError(f'--radio-loss must be in [0, {MAX_LOSS}] (a fraction of the radio '
-                         f'packets), got {p!r}')
+        value = validate.nonnegative('--radio-loss', p)
+    except ValueError:
+        raise ValueError(msg) from None
+    if value > MAX_LOSS:
+        raise ValueError(msg)
     return value
 
 
@@ -86,13 +87,13 @@ def parse_outage(text: str, n_drones: int = 4) -> Outage:
         if not 1 <= drone <= n_drones:
             raise ValueError(f'--radio-outage {text!r}: drone index must be in 1..{n_drones}')
     try:
-        start, duration = float(parts[-2]), float(parts[-1])
+        start = validate.nonnegative('T', parts[-2].strip())
     except ValueError:
-        raise ValueError(f'--radio-outage {text!r}: T and D must be numbers (sim s)') from None
-    if not (math.isfinite(start) and start >= 0.0):
-        raise ValueError(f'--radio-outage {text!r}: start T must be >= 0 s')
-    if not (math.isfinite(duration) and duration > 0.0):
-        raise ValueError(f'--radio-outage {text!r}: duration D must be > 0 s')
+        raise ValueError(f'--radio-outage {text!r}: start T must be a number >= 0 s') from None
+    try:
+        duration = validate.positive('D', parts[-1].strip())
+    except ValueError:
+        raise ValueError(f'--radio-outage {text!r}: duration D must be a number > 0 s') from None
     return Outage(drone, start, duration)
 
 

@@ -131,7 +131,7 @@ class AmfcConfig:
     @functools.cached_property
     def _a_max(self):
         """Per-channel bounds as Python floats, or None (no projection: fast path as before)."""
-        if self.a_hat_max is None or not np.any(np.isfinite(self.a_hat_max)):
+        if self.a_hat_max is None or bool(np.isinf(self.a_hat_max).all()):  # inf: no bound
             return None
         return self.a_hat_max.tolist()
 

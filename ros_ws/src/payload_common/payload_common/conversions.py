@@ -9,9 +9,9 @@ Time is integer nanoseconds of sim time, so every process computes ``t = ns * 1e
 the same integer (bit-identical across modes). Quaternions are [x, y, z, w]. The message
 half (numpy -> message objects) is :mod:`payload_common.ros.conversions`.
 """
-import math
-
 import numpy as np
+
+from payload_common import validate
 
 
 class BadMessage(ValueError):
@@ -19,26 +19,23 @@ class BadMessage(ValueError):
 
 
 def finite_array(values, what: str, unit_norm: bool = False) -> np.ndarray:
-    """A decoded field (sequence of floats) -> float64 array, checked finite.
-
-    With ``unit_norm`` the values must be a unit quaternion (to 1e-6).
-    """
-    for v in values:
-        if not math.isfinite(v):
-            raise BadMessage(f'{what} is not finite: {values}')
-    arr = np.array(values, dtype=float)
-    if unit_norm:
-        norm = float(np.linalg.norm(arr))
-        if abs(norm - 1.0) > 1e-6:
-            raise BadMessage(f'{what} is not a unit quaternion (norm {norm:.9g})')
-    return arr
+    """A decoded field (sequence of floats) -> float64 array, checked finite
+    (``validate.finite_array``); with ``unit_norm`` a unit quaternion
+    (``validate.unit_quaternion``). BadMessage names the field."""
+    try:
+        if unit_norm:
+            return validate.unit_quaternion(what, values)
+        return validate.finite_array(what, values)
+    except ValueError as exc:
+        raise BadMessage(str(exc)) from None
 
 
 def finite_float(value, what: str) -> float:
-    value = float(value)
-    if not math.isfinite(value):
-        raise BadMessage(f'{what} is not finite: {value}')
-    return value
+    """A decoded scalar field -> float, checked finite (``validate.finite``)."""
+    try:
+        return validate.finite(what, value)
+    except ValueError as exc:
+        raise BadMessage(str(exc)) from None
 
 
 def ns_to_seconds(ns: int) -> float:

@@ -10,14 +10,14 @@ which is how the simulator re-requests a lost command).
 """
 from __future__ import annotations
 
+from payload_common import validate
+
 NEW, DUPLICATE, STALE = 'new', 'duplicate', 'stale'
 
 
 def dt_ns_from_rate(rate_hz: float) -> int:
     """Control period in integer nanoseconds (the one rounding used by every mode)."""
-    if not rate_hz > 0.0:
-        raise ValueError(f'rate_hz must be positive, got {rate_hz}')
-    return int(round(1e9 / float(rate_hz)))
+    return int(round(1e9 / validate.positive('rate_hz', rate_hz)))
 
 
 class StepCollector:

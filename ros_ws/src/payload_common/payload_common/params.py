@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import yaml
 
+from payload_common import validate
+
 SIM, CTRL, AGENT = 'sim', 'controller', 'agent'
 ALL = (SIM, CTRL, AGENT)
 CONTROLLERS = ('paper', 'tracking')
@@ -76,8 +78,11 @@ class ParamSpec:
                              f'({self.description}), got {value!r}') from None
         values = v if isinstance(v, list) else [v] if isinstance(v, (int, float)) else []
         for x in values:
-            if not math.isfinite(x):
-                raise ValueError(f'parameter {self.name!r} must be finite, got {value!r}')
+            try:
+                validate.finite(self.name, x)
+            except ValueError:
+                raise ValueError(f'parameter {self.name!r} must be finite, got {value!r}') \
+                    from None
             if (self.lo is not None and x < self.lo) or (self.hi is not None and x > self.hi):
                 raise ValueError(f'parameter {self.name!r} = {value!r} is out of its allowed '
                                  f'range {self.range_text()} ({self.description})')

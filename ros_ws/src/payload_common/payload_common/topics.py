@@ -39,6 +39,9 @@ def agent(index: int) -> str:
 
 
 AGENTS = tuple(agent(i) for i in range(1, N_DRONES + 1))
+# The simulator's lockstep partners: each announces on /graph/ready (GRAPH_READY) when its
+# own lockstep endpoints are matched (matches_needed); the simulator steps only then.
+PARTNERS = (CONTROLLER, *AGENTS)
 
 
 @dataclass(frozen=True)
@@ -73,6 +76,9 @@ LOCKSTEP = QosSpec('reliable', 'volatile', 1000)
 LATCHED = QosSpec('reliable', 'transient_local', 10)
 # Events of a node (its ~/rejected counter), watched by tools.
 EVENTS = QosSpec('reliable', 'volatile', 10)
+# The start-up handshake (/graph/ready): latched, and deep enough to hold one message of
+# every lockstep partner for a simulator that matches late.
+READY = QosSpec('reliable', 'transient_local', 100)
 
 
 @dataclass(frozen=True)
@@ -130,6 +136,7 @@ PAYLOAD_ODOM = '/sim/payload/odom'
 PAYLOAD_STATE = '/payload/state'
 REFERENCE = '/payload/reference'
 RECORDER_READY = '/recorder/ready'
+GRAPH_READY = '/graph/ready'
 # Relative names inside each drone's namespace.
 RELATIVE_MEASUREMENT = 'relative_measurement'
 IMU = 'imu'
@@ -177,6 +184,7 @@ def _registry() -> dict:
         Topic(rejected(SIM), 'payload_msgs/msg/RejectCount', EVENTS, (SIM,), rec),
         Topic(RECORDER_READY, 'std_msgs/msg/String', LATCHED, (RECORDER,), (SIM,),
               recorded=False),
+        Topic(GRAPH_READY, 'std_msgs/msg/String', READY, PARTNERS, (SIM,), recorded=False),
     ]
     for i in range(1, N_DRONES + 1):
         me = agent(i)
@@ -241,3 +249,33 @@ def start_gate(extra_subscribers: int) -> list:
         if subs or extra:
             need.append((t.name, 'sub', len(subs) + extra))
     return need
+
+
+def matches_needed(node: str, extra_subscribers: int = 0) -> dict:
+    """``{(topic name, 'pub' | 'sub'): n}``: the matches the lockstep endpoints of ``node``
+    must have before step 0 (the start-up handshake).
+
+    A publisher needs its topic's subscribers other than the recorder (plus
+    ``extra_subscribers`` on a recorded topic: the simulator waits for the recorders, a
+    partner does not), a subscription its topic's publishers. These are the endpoint's own
+    match counts: the graph's counts of :func:`start_gate` only say that ``node`` has
+    discovered the other side, not that the other side has matched it, and a volatile sample
+    sent in between is lost (docs/test_flakes.md, cause 1). Entries needing 0 are left out.
+    """
+    need = {}
+    for t in TOPICS.values():
+        if not t.lockstep:
+            continue
+        if node in t.publishers:
+            n = len([s for s in t.subscribers if s != RECORDER])
+            n += extra_subscribers if t.recorded else 0
+            if n:
+                need[(t.name, 'pub')] = n
+        if node in t.subscribers:
+            need[(t.name, 'sub')] = len(t.publishers)
+    return need
+
+
+def fully_qualified(node: str) -> str:
+    """The ROS fully qualified name of registry node ``node`` (``/drone_1/drone_agent``)."""
+    return '/' + node

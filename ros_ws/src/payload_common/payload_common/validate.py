@@ -10,7 +10,11 @@ ValueError naming the argument, with one wording everywhere:
 - :func:`one_of` -- a string among the allowed choices;
 - :func:`finite_array` -- a float64 array of a given shape with every element finite
   (optionally ``> 0`` or read-only); :func:`all_finite` -- the fast element check;
+- :func:`unit_quaternion` -- a finite 4-vector of norm 1 (to 1e-6);
 - :func:`spd` -- a symmetric positive-definite matrix (or a stack of them).
+
+Received messages are checked with the same functions: ``payload_common.conversions`` turns
+their ValueError into its ``BadMessage`` (a ValueError too), which a node counts and rejects.
 """
 import math
 
@@ -113,6 +117,15 @@ def finite_array(name: str, value, shape: tuple = None, positive: bool = False,
         raise ValueError(f'{name} must be positive, got {arr}')
     if readonly:
         arr.setflags(write=False)
+    return arr
+
+
+def unit_quaternion(name: str, value, tol: float = 1e-6) -> np.ndarray:
+    """``value`` as a finite float64 4-vector of norm 1 to ``tol``."""
+    arr = finite_array(name, value, (4,))
+    norm = float(np.linalg.norm(arr))
+    if abs(norm - 1.0) > tol:
+        raise ValueError(f'{name} must be a unit quaternion, got norm {norm:.9g}')
     return arr
 
 

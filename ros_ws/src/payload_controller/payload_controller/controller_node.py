@@ -7,6 +7,7 @@ Publishes:
     /drone_<i>/link_setpoint payload_msgs/LinkSetpoint  q_i^d, dq_i^d (world_ned), f_i^d [N]
     /payload/reference       geometry_msgs/PoseStamped  desired payload pose (world_ned)
     ~/rejected               payload_msgs/RejectCount   count of rejected input messages
+    /graph/ready             std_msgs/String            once, when its endpoints are matched
 Parameters: the ``controller`` role of payload_common.params (payload mass and inertia,
 joint offsets, link length, formation, reference, gains.<controller>.*).
 
@@ -22,7 +23,7 @@ from payload_common import topics
 from payload_common import wire
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role
-from payload_common.ros.topics import publisher, subscription
+from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
 from rclpy.node import Node
@@ -43,6 +44,7 @@ class PayloadControllerNode(Node):
         self._pub_ref = publisher(self, topics.REFERENCE)
         self._reject = RejectCounter(self)
         subscription(self, topics.PAYLOAD_STATE, self._on_state, raw=True)
+        self._ready = ReadyAnnouncer(self, topics.CONTROLLER)  # the simulator's start gate
 
     def _on_state(self, data: bytes) -> None:
         try:

@@ -102,10 +102,10 @@ class PinvConfig:
         inertia.setflags(write=False)
         object.__setattr__(self, 'inertia', inertia)
         for name, d in (('r_x_des', self.d1), ('r_y_des', self.d2)):
-            r = float(getattr(self, name))
+            r = validate.finite(name, getattr(self, name))
             upper = 2.0 * (d + self.link_length)
             lower = max(0.0, 2.0 * (d - self.link_length))
-            if not math.isfinite(r) or not (lower < r < upper):
+            if not lower < r < upper:
                 raise ValueError(
                     f'{name} = {r!r} violates Remark-2 (eq. 24): need '
                     f'{lower:g} < {name} < 2 (d + l) = {upper:g} [m]')

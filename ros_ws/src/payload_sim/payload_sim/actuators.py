@@ -28,9 +28,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-
 import numpy as np
-from payload_common import rotors
+from payload_common import rotors, validate
 
 N_DRONES = 4
 
@@ -60,9 +59,7 @@ class ActuatorConfig:
         if len(geo) != N_DRONES or not all(isinstance(g, rotors.RotorGeometry) for g in geo):
             raise ValueError('geometry must be 4 RotorGeometry (one per drone)')
         object.__setattr__(self, 'geometry', geo)
-        tau = float(self.time_constant)
-        if not math.isfinite(tau) or tau < 0.0:
-            raise ValueError(f'time_constant must be finite and >= 0 [s], got {tau!r}')
+        tau = validate.nonnegative('time_constant [s]', self.time_constant)
         object.__setattr__(self, 'time_constant', tau)
 
     def lag_factors(self, dt: float) -> tuple:

@@ -588,7 +588,7 @@ def step(params: SystemParams, state: SystemState, thrust, torque_body, dt: floa
         k1 *= sixth
         y = y + k1
         geo = None
-    if not np.isfinite(y).all():
+    if not validate.all_finite(y):
         raise ValueError('step: integration produced non-finite values')
     _project(y)
     new_state = _state_from_packed(y)
@@ -672,7 +672,7 @@ def initial_state(params: SystemParams, pos_world, q_link_world, R_world_payload
     if q.shape != (N_DRONES, 3):
         raise ValueError(f'q_link_world: expected shape (4, 3), got {q.shape}')
     norm = np.linalg.norm(q, axis=1)
-    if not (np.all(np.isfinite(norm)) and np.all(norm > 0.0)):
+    if not (validate.all_finite(norm) and np.all(norm > 0.0)):
         raise ValueError('q_link_world: rows must be finite and non-zero')
     q /= norm[:, None]
     w = np.zeros((N_DRONES, 3)) if w_link_world is None else np.array(w_link_world, float)

@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from payload_common import lockstep
+from payload_common import lockstep, validate
 from payload_sim import simulator
 
 N_DRONES = 4
@@ -59,8 +59,7 @@ class Policy:
     latency_every: int = 200      # [steps] a periodic status with latency statistics
 
     def __post_init__(self) -> None:
-        if not self.timeout_s > 0.0 or not math.isfinite(self.timeout_s):
-            raise ValueError(f'timeout_s must be positive, got {self.timeout_s}')
+        validate.positive('timeout_s', self.timeout_s)
         if int(self.max_timeouts) < 1:
             raise ValueError(f'max_timeouts must be >= 1, got {self.max_timeouts}')
         if not self.settle_s >= 0.0:

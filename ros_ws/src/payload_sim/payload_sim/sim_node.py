@@ -2,9 +2,11 @@
 give-up, divergence check, latency statistics; ``sim_messages`` encodes): converts, calls.
 
 A failed run (gave up, simulator error, divergence) ends with /sim/status ``finished=true``
-and its reason, and the node exits with code 1. The start gate opens when every lockstep
-topic has its endpoints (``payload_common.topics.start_gate``) and
-``sim.wait_extra_subscribers`` recorders have said so on ``/recorder/ready``.
+and its reason, and the node exits with code 1. The start gate
+(``payload_common.ros.topics.StartGate``) opens when every lockstep topic has its endpoints
+(``topics.start_gate``), the controller and the four agents have said on ``/graph/ready``
+that their own endpoints are matched, ``sim.wait_extra_subscribers`` recorders have said so
+on ``/recorder/ready``, and the simulator's own endpoints are matched.
 
 Topics, types and QoS: the registry (payload_common.topics), which lists this node's
 (``published_by`` / ``subscribed_by`` ``topics.SIM``). /clock goes out every
@@ -20,7 +22,7 @@ from payload_common import wire
 from payload_common.ros import conversions as rcv
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role, declare_int
-from payload_common.ros.topics import gate_open, publisher, subscription
+from payload_common.ros.topics import publisher, StartGate, subscription
 from payload_msgs.msg import SimStatus
 from payload_sim import lockstep_server as ls
 from payload_sim import simulator
@@ -54,20 +56,18 @@ class PayloadSimNode(Node):
         self._pub_params = publisher(self, topics.SIM_PARAMS)
         self._pub_tf = publisher(self, topics.TF_STATIC)
         self._reject = RejectCounter(self, lambda: rcv.ns_to_stamp(self._server.t_ns()))
-        self._recorders_ready = set()
-        subscription(self, topics.RECORDER_READY, lambda m: self._recorders_ready.add(m.data))
         for i in DRONES:
             subscription(self, topics.drone_cmd(i), lambda m, i=i: self._on_cmd(i, m),
                          raw=True)
+        self._gate = StartGate(self, self._extra)
         self.create_timer(0.05, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _on_timer(self) -> None:
         server = self._server
-        ready = server.started or (gate_open(self, self._extra)
-                                   and len(self._recorders_ready) >= self._extra)
-        if not ready:
-            self.get_logger().info('waiting for the graph (controller, four agents, '
-                                   'recorder)', throttle_duration_sec=5.0)
+        why = None if server.started else self._gate.why_closed()
+        if why:
+            self.get_logger().info(f'start gate closed: {why}', throttle_duration_sec=5.0)
+        ready = why is None
         self._do(server.on_tick(time.monotonic(), ready))
 
     def _on_cmd(self, index: int, data: bytes) -> None:

@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from payload_common import geometry
+from payload_common import geometry, validate
 from payload_common import params as schema
 from payload_common.lockstep import dt_ns_from_rate
 
@@ -184,10 +184,8 @@ def advance(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
     """
     rotor_thrust, applied = run.rotor_thrust, None
     if cfg.actuators.enabled:
-        thrust = np.asarray(thrust, dtype=float)
-        torque_body = np.asarray(torque_body, dtype=float)
-        if not (np.isfinite(thrust).all() and np.isfinite(torque_body).all()):
-            raise ValueError('thrust/torque_body: non-finite input')
+        thrust = validate.finite_array('thrust', thrust)
+        torque_body = validate.finite_array('torque_body', torque_body)
         rotor_thrust, applied = actuators.step(cfg.actuators, rotor_thrust, thrust,
                                                torque_body, cfg.dt)
         thrust, torque_body = applied.thrust, applied.torque_body

@@ -103,5 +103,5 @@ def test_switched_off_is_the_ideal_simulator_bit_for_bit():
 def test_non_finite_command_is_rejected_before_the_mixer():
     cfg = simulator.build(_flat_on())
     run = simulator.start(cfg)
-    with pytest.raises(ValueError, match='non-finite'):
+    with pytest.raises(ValueError, match='thrust must be finite'):
         simulator.advance(cfg, run, [float('nan'), 1.0, 1.0, 1.0], np.zeros((4, 3)))

@@ -3,10 +3,17 @@
 :func:`qos_profile` turns a registry :class:`~payload_common.topics.QosSpec` into an rclpy
 ``QoSProfile``; :func:`publisher` and :func:`subscription` create the endpoint of a registry
 topic with its type and QoS, so a node names only the topic.
+
+The start-up handshake: each lockstep partner (``topics.PARTNERS``) runs a
+:class:`ReadyAnnouncer`, which says once on ``/graph/ready`` that the node's own lockstep
+endpoints are matched (``topics.matches_needed``); the simulator's :class:`StartGate` opens
+when the graph's counts are met (:func:`gate_open`), its own endpoints are matched, every
+partner has announced and ``extra`` recorders have said so on ``/recorder/ready``.
 """
 import functools
 import importlib
 
+from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from payload_common import topics
@@ -56,3 +63,62 @@ def gate_open(node, extra_subscribers: int) -> bool:
         if count < n:
             return False
     return True
+
+
+def missing_matches(node, name: str, extra_subscribers: int = 0) -> list:
+    """The entries of ``topics.matches_needed(name)`` that the lockstep endpoints of ``node``
+    do not meet yet, as ``'/topic (pub): 0 of 5'`` strings (empty: all matched). Counts are
+    the endpoints' own (``get_subscription_count`` / ``get_publisher_count``)."""
+    need = topics.matches_needed(name, extra_subscribers)
+    have = {(p.topic_name, 'pub'): p.get_subscription_count() for p in node.publishers}
+    have.update({(s.topic_name, 'sub'): s.get_publisher_count() for s in node.subscriptions})
+    absent = [key for key in need if key not in have]
+    if absent:
+        raise ValueError(f'{name} has no endpoint for {absent} (payload_common.topics)')
+    return [f'{t} ({kind}): {have[(t, kind)]} of {n}' for (t, kind), n in need.items()
+            if have[(t, kind)] < n]
+
+
+class ReadyAnnouncer:
+    """Publishes the node's fully qualified name once on ``/graph/ready`` as soon as its own
+    lockstep endpoints are matched (:func:`missing_matches`), checked every 50 ms of wall
+    time. Create it after the node's lockstep endpoints."""
+
+    def __init__(self, node, name: str) -> None:
+        self._node, self._name = node, name
+        missing_matches(node, name)  # every endpoint the registry expects exists
+        self._pub = publisher(node, topics.GRAPH_READY)
+        self.sent = False
+        self._timer = node.create_timer(0.05, self._check,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _check(self) -> None:
+        if self.sent or missing_matches(self._node, self._name):
+            return
+        self.sent = True
+        self._pub.publish(msg_class(topics.topic(topics.GRAPH_READY).type)(
+            data=self._node.get_fully_qualified_name()))
+        self._timer.cancel()
+
+
+class StartGate:
+    """The simulator's gate before step 0 (module doc). Create it after the simulator's
+    lockstep endpoints; :meth:`why_closed` says what is still missing (None: open)."""
+
+    def __init__(self, node, extra_subscribers: int) -> None:
+        self._node, self._extra = node, int(extra_subscribers)
+        missing_matches(node, topics.SIM, self._extra)
+        self.recorders, self.partners = set(), set()
+        subscription(node, topics.RECORDER_READY, lambda m: self.recorders.add(m.data))
+        subscription(node, topics.GRAPH_READY, lambda m: self.partners.add(m.data))
+
+    def why_closed(self) -> str | None:
+        if not gate_open(self._node, self._extra):
+            return 'not every lockstep endpoint is in the graph yet'
+        waiting = [p for p in topics.PARTNERS if topics.fully_qualified(p) not in self.partners]
+        if waiting:
+            return f'waiting for /graph/ready from {", ".join(waiting)}'
+        if len(self.recorders) < self._extra:
+            return f'{len(self.recorders)} of {self._extra} recorders ready'
+        missing = missing_matches(self._node, topics.SIM, self._extra)
+        return f'own endpoints not matched: {"; ".join(missing)}' if missing else None

@@ -1,0 +1,133 @@
+"""The simulator's start gate waits for its partners' own word, not for the graph's counts.
+
+The flake this guards against (docs/test_flakes.md, cause 1): the simulator saw every
+endpoint of the graph (its discovery's counts), waited its settle time and sent step 0, but
+drone 1 had not yet matched one of its inputs; the step was lost, re-requested after
+``sim.command_timeout_s`` and its /clock went out twice. Here, in one process, a stand-in
+graph satisfies every count the old gate looked at (``topics.start_gate``): the gate must
+stay closed until the controller and the four agents have announced on /graph/ready.
+"""
+import time
+
+import pytest
+from payload_common import topics
+
+N = topics.N_DRONES
+
+
+def test_matches_needed_are_the_partners_own_endpoints():
+    """Pure registry: what each node's own endpoints must match before step 0."""
+    ctrl = topics.matches_needed(topics.CONTROLLER)
+    assert ctrl == {(topics.PAYLOAD_STATE, 'sub'): 1,
+                    **{(topics.link_setpoint(i), 'pub'): 1 for i in range(1, N + 1)}}
+    assert topics.matches_needed(topics.agent(2)) == {
+        (topics.PAYLOAD_STATE, 'sub'): 1, (topics.relative_measurement(2), 'sub'): 1,
+        (topics.imu(2), 'sub'): 1, (topics.link_setpoint(2), 'sub'): 1,
+        (topics.drone_cmd(2), 'pub'): 1}
+    sim = topics.matches_needed(topics.SIM, extra_subscribers=1)
+    assert sim[(topics.PAYLOAD_STATE, 'pub')] == 1 + N + 1   # controller, agents, recorder
+    assert sim[(topics.CLOCK, 'pub')] == 1                    # the recorder only
+    assert sim[(topics.drone_cmd(3), 'sub')] == 1
+    assert (topics.CLOCK, 'pub') not in topics.matches_needed(topics.SIM)  # nobody waits
+    ready = topics.topic(topics.GRAPH_READY)
+    assert set(ready.publishers) == set(topics.PARTNERS) and ready.subscribers == (topics.SIM,)
+    assert ready.qos.durability == 'transient_local' and ready.qos.depth >= len(topics.PARTNERS)
+    assert not ready.recorded
+
+
+def _spin_until(executor, cond, timeout_s=20.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.02)
+        if cond():
+            return True
+    return False
+
+
+def _old_gate(sim):
+    """The gate before the handshake: the graph's counts only."""
+    def gate() -> bool:
+        return all((sim.count_publishers(t) if k == 'pub' else sim.count_subscribers(t)) >= n
+                   for t, k, n in topics.start_gate(0))
+    return gate
+
+
+@pytest.mark.ros
+def test_gate_stays_closed_until_the_partners_have_announced(rclpy_context):
+    import rclpy
+    from payload_common.ros.topics import publisher, subscription
+    from payload_sim.sim_node import PayloadSimNode
+    from rclpy.executors import SingleThreadedExecutor
+    from std_msgs.msg import String
+    sim = PayloadSimNode(context=rclpy_context)
+    fake = rclpy.create_node('stand_in_graph', context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(sim)
+    ex.add_node(fake)
+    keep = []
+    try:
+        step0 = []   # what the simulator publishes once it steps
+        keep.append(subscription(fake, topics.PAYLOAD_STATE, step0.append, raw=True))
+        for _ in range(N):
+            keep.append(subscription(fake, topics.PAYLOAD_STATE, lambda _m: None))
+        keep.append(publisher(fake, topics.REFERENCE))
+        for i in range(1, N + 1):
+            for name in (topics.relative_measurement(i), topics.imu(i),
+                         topics.link_setpoint(i)):
+                keep.append(subscription(fake, name, lambda _m: None))
+            keep.append(publisher(fake, topics.link_setpoint(i)))
+            keep.append(publisher(fake, topics.drone_cmd(i)))
+        assert _spin_until(ex, _old_gate(sim)), 'the stand-in graph never matched'
+        _spin_until(ex, lambda: False, 3.0)   # three times the settle time (1 s)
+        assert not step0, 'stepped on the graph counts alone'
+        assert 'graph/ready' in sim._gate.why_closed()
+        ready = publisher(fake, topics.GRAPH_READY)
+        names = [topics.fully_qualified(p) for p in topics.PARTNERS]
+        for name in names[:-1]:
+            ready.publish(String(data=name))
+        _spin_until(ex, lambda: False, 1.5)
+        assert not step0, 'stepped with one agent not ready'
+        assert topics.PARTNERS[-1] in sim._gate.why_closed()
+        ready.publish(String(data=names[-1]))
+        assert _spin_until(ex, lambda: step0), 'did not step once every partner was ready'
+    finally:
+        ex.shutdown()
+        fake.destroy_node()
+        sim.destroy_node()
+
+
+@pytest.mark.ros
+def test_ready_announcer_waits_for_its_own_matches(rclpy_context):
+    """A partner announces once, when its own subscription has a publisher and its own
+    publisher its subscriber, not before."""
+    import rclpy
+    from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
+    from rclpy.executors import SingleThreadedExecutor
+    node = rclpy.create_node('payload_controller', context=rclpy_context)
+    other = rclpy.create_node('other', context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(node)
+    ex.add_node(other)
+    try:
+        heard = []
+        subscription(other, topics.GRAPH_READY, heard.append)
+        with pytest.raises(ValueError, match='no endpoint'):
+            ReadyAnnouncer(node, topics.CONTROLLER)   # its lockstep endpoints do not exist
+        sub = subscription(node, topics.PAYLOAD_STATE, lambda _m: None)
+        outs = [publisher(node, topics.link_setpoint(i)) for i in range(1, N + 1)]
+        announcer = ReadyAnnouncer(node, topics.CONTROLLER)
+        publisher(other, topics.PAYLOAD_STATE)
+        for i in range(1, N):   # every set-point but the last has its subscriber
+            subscription(other, topics.link_setpoint(i), lambda _m: None)
+        assert _spin_until(ex, lambda: sub.get_publisher_count() > 0
+                           and outs[N - 2].get_subscription_count() > 0)
+        _spin_until(ex, lambda: False, 0.5)
+        assert not announcer.sent and not heard
+        subscription(other, topics.link_setpoint(N), lambda _m: None)
+        assert _spin_until(ex, lambda: heard)
+        _spin_until(ex, lambda: False, 0.3)
+        assert [m.data for m in heard] == ['/payload_controller'] and announcer.sent
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        other.destroy_node()
