@@ -69,17 +69,17 @@ def test_bad_command_line_override_stops_the_node_with_or_without_a_file(
 @pytest.mark.parametrize('with_file', [False, True], ids=['no-file', 'params-file'])
 def test_integer_for_a_float_parameter_starts_the_node(node_env, processes, with_file):
     """``-p duration_s:=20`` (an integer, as ROS users type it) is accepted: the simulator
-    comes up and waits for the graph (it would exit 2 within a second otherwise)."""
+    comes up and waits at its start gate (it would exit 2 within a second otherwise)."""
     files = [_params_file(node_env)] if with_file else []
     proc = processes.start_node('payload_sim', 'payload_sim', 'payload_sim_node',
                                 ['--ros-args', *[a for f in files for a in
                                                  ('--params-file', str(f))],
                                  '-p', 'duration_s:=20', '-p', 'payload.inertia_diag:=[1, 1, 1]'])
     deadline = time.monotonic() + 30.0
-    while time.monotonic() < deadline and 'waiting for the graph' not in proc.log_text():
+    while time.monotonic() < deadline and 'start gate closed' not in proc.log_text():
         assert proc.popen.poll() is None, proc.log_text()
         time.sleep(0.2)
-    assert 'waiting for the graph' in proc.log_text(), proc.log_text()
+    assert 'start gate closed' in proc.log_text(), proc.log_text()
 
 
 def test_invalid_scheduling_policy_stops_the_node(node_env):
@@ -195,7 +195,7 @@ def test_agent_rejects_bad_inputs_and_keeps_flying(processes, rclpy_context):
                    + len(probe.got['/drone_1/cmd']) > k)
     rejected = probe.got['/drone_1/drone_agent/rejected']
     assert [r.rejected_messages for r in rejected] == [1, 2, 3]
-    assert 'not finite' in rejected[0].last_reason
+    assert 'must be finite' in rejected[0].last_reason
     assert 'force_des' in rejected[2].last_reason
     cmds = [wire.DRONE_COMMAND.decode(c) for c in probe.got['/drone_1/cmd']]
     assert [c['step'] for c in cmds] == [3]  # only the valid step produced a command

@@ -101,7 +101,8 @@ def test_ready_announcer_waits_for_its_own_matches(rclpy_context):
     """A partner announces once, when its own subscription has a publisher and its own
     publisher its subscriber, not before."""
     import rclpy
-    from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
+    from payload_common.ros.topics import missing_matches, publisher, ReadyAnnouncer
+    from payload_common.ros.topics import subscription
     from rclpy.executors import SingleThreadedExecutor
     node = rclpy.create_node('payload_controller', context=rclpy_context)
     other = rclpy.create_node('other', context=rclpy_context)
@@ -111,8 +112,8 @@ def test_ready_announcer_waits_for_its_own_matches(rclpy_context):
     try:
         heard = []
         subscription(other, topics.GRAPH_READY, heard.append)
-        with pytest.raises(ValueError, match='no endpoint'):
-            ReadyAnnouncer(node, topics.CONTROLLER)   # its lockstep endpoints do not exist
+        absent = missing_matches(node, topics.CONTROLLER)   # no lockstep endpoint yet
+        assert len(absent) == 1 + N and all('no such endpoint' in m for m in absent)
         sub = subscription(node, topics.PAYLOAD_STATE, lambda _m: None)
         outs = [publisher(node, topics.link_setpoint(i)) for i in range(1, N + 1)]
         announcer = ReadyAnnouncer(node, topics.CONTROLLER)

@@ -72,11 +72,9 @@ def missing_matches(node, name: str, extra_subscribers: int = 0) -> list:
     need = topics.matches_needed(name, extra_subscribers)
     have = {(p.topic_name, 'pub'): p.get_subscription_count() for p in node.publishers}
     have.update({(s.topic_name, 'sub'): s.get_publisher_count() for s in node.subscriptions})
-    absent = [key for key in need if key not in have]
-    if absent:
-        raise ValueError(f'{name} has no endpoint for {absent} (payload_common.topics)')
-    return [f'{t} ({kind}): {have[(t, kind)]} of {n}' for (t, kind), n in need.items()
-            if have[(t, kind)] < n]
+    return [f'{t} ({kind}): ' + (f'{have[(t, kind)]} of {n}' if (t, kind) in have else
+                                 'no such endpoint (is the node in its namespace?)')
+            for (t, kind), n in need.items() if have.get((t, kind), 0) < n]
 
 
 class ReadyAnnouncer:
@@ -86,14 +84,17 @@ class ReadyAnnouncer:
 
     def __init__(self, node, name: str) -> None:
         self._node, self._name = node, name
-        missing_matches(node, name)  # every endpoint the registry expects exists
         self._pub = publisher(node, topics.GRAPH_READY)
         self.sent = False
         self._timer = node.create_timer(0.05, self._check,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _check(self) -> None:
-        if self.sent or missing_matches(self._node, self._name):
+        missing = [] if self.sent else missing_matches(self._node, self._name)
+        if self.sent or missing:
+            if missing:
+                self._node.get_logger().info(
+                    f'not ready for step 0: {"; ".join(missing)}', throttle_duration_sec=5.0)
             return
         self.sent = True
         self._pub.publish(msg_class(topics.topic(topics.GRAPH_READY).type)(
@@ -107,7 +108,6 @@ class StartGate:
 
     def __init__(self, node, extra_subscribers: int) -> None:
         self._node, self._extra = node, int(extra_subscribers)
-        missing_matches(node, topics.SIM, self._extra)
         self.recorders, self.partners = set(), set()
         subscription(node, topics.RECORDER_READY, lambda m: self.recorders.add(m.data))
         subscription(node, topics.GRAPH_READY, lambda m: self.partners.add(m.data))
