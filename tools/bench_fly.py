@@ -4,6 +4,7 @@ Run from the repository root (under the shared lock: it measures speed)::
 
     .venv/bin/python tools/bench_fly.py [--baseline REV] [--repeats 3] [--duration 60]
     .venv/bin/python tools/bench_fly.py --bag-write [--repeats 5] [--duration 60]
+    .venv/bin/python tools/bench_fly.py --graph [--baseline REV] [--repeats 3] [--duration 20]
 
 Without ``--bag-write``: the whole command (flight, bag, metrics and figures) of the
 working tree's ``ros_ws/src`` and of ``ros_ws/src`` at git revision ``REV`` (``git
@@ -13,7 +14,10 @@ time of every run, the medians, their ratio, and whether both trees printed the 
 metrics. With ``--bag-write``: one in-process flight of ``--duration`` s, then
 :func:`payload_bringup.bagwrite.write_flight` of it with ``fast=True`` (records appended to
 rosbags' chunks) and ``fast=False`` (rosbags' public ``Writer.write`` per message),
-alternating.
+alternating. With ``--graph``: the whole ``./fly`` (graph mode: five node processes and the
+recorder over loopback DDS, bag, metrics; ``--no-figures``) of this checkout and of a clone of
+it at ``REV`` (``git clone --shared``, set up by its own ``./fly`` on a first 0.5 s warm-up
+flight that is not timed), alternating; the same figures as above.
 """
 from __future__ import annotations
 
@@ -69,12 +73,53 @@ def bench_fly(args) -> None:
                 walls[label].append(wall)
                 printed.setdefault(label, metrics)
                 print(f'{label:<28} run {r + 1}: {wall:6.2f} s', flush=True)
+    _summary(walls, printed)
+
+
+def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float) -> tuple:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(('AMENT', 'PAYLOAD_VENV',
+                                                                   'COLCON', 'PYTHONPATH'))}
+    t0 = time.perf_counter()
+    proc = subprocess.run([str(root / 'fly'), '--duration', str(duration), '--seed', '0',
+                           '--quiet', '--no-figures', '--bag', str(bag)], cwd=root, env=env,
+                          capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        sys.exit(f'./fly in {root} failed ({proc.returncode}):\n{proc.stderr[-3000:]}')
+    metrics = [ln for ln in proc.stdout.splitlines() if not ln.startswith('analyze:')]
+    return wall, metrics
+
+
+def bench_graph(args) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = pathlib.Path(tmp)
+        clone = tmp / 'baseline'
+        subprocess.run(['git', 'clone', '-q', '--shared', str(ROOT), str(clone)], check=True)
+        subprocess.run(['git', '-C', str(clone), 'checkout', '-q', args.baseline], check=True)
+        roots = {'working tree': ROOT, f'baseline {args.baseline}': clone}
+        for i, root in enumerate(roots.values()):  # set-up and warm caches, not timed
+            _fly_graph(root, tmp / f'warm_{i}', 0.5)
+        walls = {k: [] for k in roots}
+        printed = {}
+        for r in range(args.repeats):
+            for i, (label, root) in enumerate(roots.items()):
+                wall, metrics = _fly_graph(root, tmp / f'bag_{r}_{i}', args.duration)
+                walls[label].append(wall)
+                printed.setdefault(label, metrics)
+                print(f'{label:<28} run {r + 1}: {wall:6.2f} s', flush=True)
+    _summary(walls, printed)
+
+
+def _summary(walls: dict, printed: dict) -> None:
     med = {k: statistics.median(v) for k, v in walls.items()}
     a, b = med.values()
     print('medians: ' + ', '.join(f'{k} {v:.2f} s' for k, v in med.items())
           + f'; ratio working/baseline {a / b:.3f}')
     same = len({tuple(v) for v in printed.values()}) == 1
     print(f'same metrics printed: {"yes" if same else "NO"}')
+    if not same:
+        for k, v in printed.items():
+            print(f'--- {k}:', *v, sep='\n  ')
 
 
 def bench_bag_write(args) -> None:
@@ -107,8 +152,9 @@ def main(argv=None) -> int:
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--duration', type=float, default=60.0)
     ap.add_argument('--bag-write', action='store_true')
+    ap.add_argument('--graph', action='store_true', help='the graph mode of ./fly')
     args = ap.parse_args(argv)
-    (bench_bag_write if args.bag_write else bench_fly)(args)
+    (bench_bag_write if args.bag_write else bench_graph if args.graph else bench_fly)(args)
     return 0
 
 
