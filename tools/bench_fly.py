@@ -46,9 +46,25 @@ def _tree_at(rev: str, dest: pathlib.Path) -> pathlib.Path:
     return dest / 'ros_ws' / 'src'
 
 
+def _share_shim(src: pathlib.Path, where: pathlib.Path) -> pathlib.Path:
+    """An ament prefix whose ``payload_bringup`` share is ``src``'s own (its parameter file):
+    each tree flies with the parameters of its own schema."""
+    prefix = where / f'shim_{abs(hash(str(src)))}'
+    index = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages'
+    index.mkdir(parents=True, exist_ok=True)
+    (index / 'payload_bringup').touch()
+    share = prefix / 'share' / 'payload_bringup'
+    share.mkdir(parents=True, exist_ok=True)
+    if not (share / 'config').exists():
+        (share / 'config').symlink_to(src / 'payload_bringup' / 'config')
+    return prefix
+
+
 def _fly(src: pathlib.Path, bag: pathlib.Path, duration: float) -> tuple:
     paths = [str(src / p) for p in PACKAGES] + [os.environ.get('PYTHONPATH', '')]
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in paths if p))
+    ament = [str(_share_shim(src, bag.parent)), os.environ.get('AMENT_PREFIX_PATH', '')]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in paths if p),
+               AMENT_PREFIX_PATH=os.pathsep.join(p for p in ament if p))
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, '-m', 'payload_bringup.fly', '--mode', 'inprocess',
                            '--duration', str(duration), '--seed', '0', '--quiet',
@@ -63,7 +79,9 @@ def _fly(src: pathlib.Path, bag: pathlib.Path, duration: float) -> tuple:
 def bench_fly(args) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
-        trees = {'working tree': ROOT / 'ros_ws' / 'src',
+        (tmp / 'work').mkdir()
+        trees = {'working tree': _tree_at('HEAD', tmp / 'work') if args.committed else
+                 ROOT / 'ros_ws' / 'src',
                  f'baseline {args.baseline}': _tree_at(args.baseline, tmp)}
         walls = {k: [] for k in trees}
         printed = {}
@@ -153,6 +171,8 @@ def main(argv=None) -> int:
     ap.add_argument('--duration', type=float, default=60.0)
     ap.add_argument('--bag-write', action='store_true')
     ap.add_argument('--graph', action='store_true', help='the graph mode of ./fly')
+    ap.add_argument('--committed', action='store_true',
+                    help='in-process: fly HEAD (git archive) instead of the working tree')
     args = ap.parse_args(argv)
     (bench_bag_write if args.bag_write else bench_graph if args.graph else bench_fly)(args)
     return 0
