@@ -250,3 +250,13 @@ def test_flake8_clean():
                            '--exclude', 'build,install,log,__pycache__', *targets],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-5000:]
+
+
+def test_every_package_states_its_rule():
+    """Each package's ``__init__`` docstring says what may import ROS there (its rule)."""
+    missing = []
+    for pkg in PACKAGES:
+        doc = ast.get_docstring(ast.parse((SRC / pkg / pkg / '__init__.py').read_text()))
+        if not doc or 'Rule:' not in doc or 'rclpy' not in doc:
+            missing.append(pkg)
+    assert not missing, f'__init__ docstring without its rule: {missing}'
