@@ -193,3 +193,36 @@ def test_tracking_configuration_60s_targets():
     assert max(m.euler_max_abs) <= 0.02
     assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
     assert np.isfinite(m.torque_abs_max)
+
+
+# --- the model-based baseline of refs [8], [9] (docs/comparison.md) ---------------------------
+
+def test_baseline_flies_nominal_without_a_formation():
+    """baseline, 12 s, nominal drones (its model is right): it tracks, and without a
+    formation term its min-norm links turn vertical, so the drones close in from the
+    formation's 3 m separations (neighbours 2.1 m apart) towards sqrt(2) m."""
+    log = _fly('baseline', 12.0)
+    assert log.failure == ''
+    m = _metrics(log, t_from=10.0)
+    assert m.pos_err_max <= 0.03
+    assert max(m.euler_max_abs) <= 0.02
+    assert m.formation_err_x_max > 0.5 and m.formation_err_y_max > 0.5
+    assert 1.2 < m.drone_distance_min < 1.6
+    # the paper's scheme keeps them apart
+    m_t = _metrics(_fly('tracking', 3.0), t_from=0.0)
+    assert m_t.drone_distance_min > 2.0
+
+
+def test_baseline_with_a_wrong_drone_mass_sags_and_with_the_right_one_does_not():
+    """1.5 kg drones, 5 s (the 2 s hold, then the start of the blend): the nominal model
+    (1 kg) leaves 4 x 0.5 g of drone weight to the payload PD, which has no integral:
+    a steady sag of ~ 4 * 0.5 * 9.81 / (m_o k_p) = 1.96 m; told the true mass it holds."""
+    heavy = {'drones.mass': [1.5] * 4}
+    wrong = _fly('baseline', 5.0, **heavy)
+    right = _fly('baseline', 5.0, **heavy, **{'gains.baseline.assumed_drone_mass': [1.5] * 4})
+    assert wrong.failure == '' and right.failure == ''
+    sel = wrong.t >= 4.0
+    sag_wrong = float(np.mean(wrong.pos[sel, 2] - wrong.ref_pos[sel, 2]))
+    sag_right = float(np.max(np.abs(right.pos[sel] - right.ref_pos[sel])))
+    assert sag_wrong > 1.0          # NED: +z is down
+    assert sag_right < 0.05

@@ -174,3 +174,22 @@ def test_sigint_closes_the_bag(ros_domain_id, tmp_path):
     assert info['reader'] == 'rosbag2'
     assert series.t[-1] > 0.3
     _assert_all_ended(pids)
+
+
+def test_baseline_flies_through_the_graph_as_in_process(ros_domain_id, tmp_path):
+    """``controller: baseline`` selects the model-based law in the controller and agent
+    nodes (same nodes, same topics): 3 s through the graph equal the in-process run to
+    1e-9 (including the payload acceleration the baseline agents read)."""
+    flat = _flat(duration_s=3.0, controller='baseline', seed=3)
+    bag = tmp_path / 'bag'
+    assert graph.fly(flat, [], {}, bag, progress=False) == 0
+    series, info = analyze.load_series(bag)
+    log = inprocess.run(flat)
+    assert log.failure == ''
+    assert info['n_steps'] == log.steps == 601
+    for name, ref in (('pos_world', log.pos), ('pos_drone_world', log.drone_pos),
+                      ('thrust', log.thrust), ('torque_body', log.torque_body),
+                      ('q1_est_world', log.q_hat[:, 0])):
+        err = float(np.max(np.abs(getattr(series, name) - ref)))
+        assert err <= 1e-9, f'{name}: graph and in-process differ by {err:.3g}'
+    assert info['status']['command_timeouts'] == 0, info['status']

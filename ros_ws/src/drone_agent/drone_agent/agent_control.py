@@ -294,6 +294,9 @@ class AgentInputs:
         ``dq_i^d/dt``, ``world_ned`` [1/s] (zeros if not available).
     force_des : float
         ``f_i^d >= 0`` (eq. 13) [N].
+    acc_payload_world : (3,) array or None
+        ``ddp_o``, ``world_ned`` [m/s^2] (transmitted in the payload's state). Read only by
+        the model-based baseline (:mod:`drone_agent.baseline_agent`); None: not given.
     """
 
     rel_pos_world: np.ndarray
@@ -306,8 +309,12 @@ class AgentInputs:
     q_des_world: np.ndarray
     dq_des_world: np.ndarray
     force_des: float
+    acc_payload_world: np.ndarray = None
 
     def __post_init__(self):
+        if self.acc_payload_world is not None:
+            object.__setattr__(self, 'acc_payload_world', validate.finite_array(
+                'acc_payload_world', self.acc_payload_world, (3,)))
         for name, shape in _INPUT_SHAPES:
             object.__setattr__(self, name,
                                validate.finite_array(name, getattr(self, name), shape))

@@ -4,6 +4,7 @@ Pure: the node and the in-process runner both call :func:`build`, so a drone age
 configured the same way in every mode.
 """
 from drone_agent import agent_control as core
+from drone_agent import baseline_agent
 from drone_agent import link_kf
 import numpy as np
 from payload_common import amfc, geometry
@@ -41,18 +42,38 @@ def rotor_geometry(flat: dict, index: int):
                                 thrust_max=flat['actuators.rotor_thrust_max'][index - 1])
 
 
+def law(cfg):
+    """The core module of a configuration: ``agent_control`` (``paper``, ``tracking``) or
+    ``baseline_agent`` (``baseline``); both have ``initial_state(cfg)`` and
+    ``step(cfg, state, inputs, dt)`` with the same inputs and outputs."""
+    if isinstance(cfg, baseline_agent.BaselineAgentConfig):
+        return baseline_agent
+    if isinstance(cfg, core.AgentConfig):
+        return core
+    raise ValueError(f'not a drone agent configuration: {cfg!r}')
+
+
 def build(flat: dict, index: int) -> tuple:
-    """Return ``(AgentConfig, dt [s])`` for drone ``index`` from resolved parameters."""
+    """Return ``(config, dt [s])`` for drone ``index`` from resolved parameters: an
+    ``AgentConfig``, or a ``BaselineAgentConfig`` for ``controller: baseline`` (the only
+    configuration that reads an assumed drone mass and inertia; run it with :func:`law`)."""
     flat = schema.resolve(flat, schema.AGENT, strict=False)
     gains = schema.gains_view(flat)
+    dt = dt_ns_from_rate(flat['rate_hz']) * 1e-9
     kf = link_kf.LinkKfConfig(link_length=flat['link.length'],
                               rho_payload=joint_offset(flat, index),
                               sigma_pos=max(flat['noise.rel_position_std'], 1e-6),
                               sigma_acc=max(flat['noise.rel_acceleration_std'], 1e-6),
                               sigma_acc_model=gains['kf.sigma_acc_model'],
                               sigma_rate_init=gains['kf.sigma_rate_init'])
+    if flat['controller'] == 'baseline':
+        return baseline_agent.BaselineAgentConfig(
+            kf=kf, k_q=gains['k_q'], k_w=gains['k_w'], k_r=gains['k_r'],
+            k_omega=gains['k_omega'], mass=gains['assumed_drone_mass'][index - 1],
+            inertia=gains['assumed_drone_inertia_diag'], gravity=flat['gravity'],
+            rotors=rotor_geometry(flat, index)), dt
     cfg = core.AgentConfig(kf=kf, k_q=gains['k_q'], amfc3=amfc_config(gains, 'amfc3', 3),
                            amfc4=amfc_config(gains, 'amfc4', 6), ff3=_ff(gains, 'ff3'),
                            ff4_angle=_ff(gains, 'ff4_angle'), ff4_rate=_ff(gains, 'ff4_rate'),
                            u_par_mode=gains['u_par_mode'], rotors=rotor_geometry(flat, index))
-    return cfg, dt_ns_from_rate(flat['rate_hz']) * 1e-9
+    return cfg, dt

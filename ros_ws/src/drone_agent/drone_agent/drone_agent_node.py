@@ -1,4 +1,4 @@
-"""ROS wrapper of one drone agent (``drone_agent.agent_control.step``); no maths here.
+"""ROS wrapper of one drone agent (``agent_control`` or ``baseline_agent``); no maths here.
 
 Start one per drone, in its namespace, with its index::
 
@@ -16,8 +16,7 @@ Parameters: drone_index (1..4) and the ``agent`` role of payload_common.params.
 Lockstep: step k is computed once the four inputs stamped k are there; a repeat of the last
 step's inputs re-publishes the cached command (the simulator's re-request). Each input is
 decoded and checked when it arrives; a bad one is rejected then and never stored, so the
-step waits for a good copy (the simulator's re-request sends one).
-Messages travel as serialized CDR (raw subscriptions, payload_common.wire) for speed.
+step waits for a good copy. Messages travel as serialized CDR (payload_common.wire).
 """
 from drone_agent import agent_control as core
 from drone_agent import config as agent_config
@@ -50,7 +49,8 @@ class DroneAgentNode(Node):
                                   read_only=True)
         flat = declare_for_role(self, 'agent')
         self._cfg, self._dt = agent_config.build(flat, self._index)
-        self._state = core.initial_state(self._cfg)
+        self._law = agent_config.law(self._cfg)   # paper / tracking, or the baseline
+        self._state = self._law.initial_state(self._cfg)
         self._sync = lockstep.StepCollector(SLOTS)
         self._last_cmd = None
         self._frame = frames.drone_frame(self._index)
@@ -81,7 +81,7 @@ class DroneAgentNode(Node):
             return
         try:
             core_inputs = agent_inputs(part for _msg, part in inputs.values())
-            self._state, out = core.step(self._cfg, self._state, core_inputs, self._dt)
+            self._state, out = self._law.step(self._cfg, self._state, core_inputs, self._dt)
         except ValueError as exc:
             self._reject(slot, str(exc))
             return
@@ -106,7 +106,8 @@ def slot_fields(slot: str, msg: dict, index: int) -> dict:
                                                       'payload orientation', True)),
                 'omega_payload_frd': fa(msg['angular_velocity_body'], 'angular_velocity'),
                 'domega_payload_frd': fa(msg['angular_acceleration_body'],
-                                         'angular_acceleration')}
+                                         'angular_acceleration'),
+                'acc_payload_world': fa(msg['acceleration_world'], 'acceleration')}
     if slot == 'imu':
         return {'R_world_drone': so3.quat_to_rot(fa(msg['orientation'], 'imu orientation',
                                                     True)),

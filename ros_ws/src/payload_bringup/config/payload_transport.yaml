@@ -10,7 +10,7 @@
     duration_s: 60.0
     # seed of the one noise generator of the simulator; range [0, inf]; read by sim
     seed: 0
-    # controller configuration: paper | tracking (the simulator only records it); read by sim,controller,agent
+    # controller configuration: paper | tracking | baseline (model-based PD + pseudo-inverse of refs [8], [9], docs/comparison.md; the simulator only records it); read by sim,controller,agent
     controller: 'tracking'
     # gravity g_e [m/s^2] (NED: +z is down); range [0, inf]; read-only; read by sim,controller,agent
     gravity: 9.81
@@ -388,3 +388,35 @@
           beta1: 1.0
           # gains.tracking.amfc4 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by agent
           beta2: 100.0
+      baseline:
+        # hold the reference start point for this long [s] (as tracking); range [0, inf]; read by controller
+        reference_hold_s: 2.0
+        # smooth (C2) start over this long [s] (as tracking); range [0, inf]; read by controller
+        reference_blend_s: 6.0
+        # payload position P gain [1/s^2]; range [0, inf]; read by controller
+        kp_pos: 2.0
+        # payload position D gain [1/s]; range [0, inf]; read by controller
+        kd_pos: 2.0
+        # payload attitude P gain on the SO(3) error e_R (roll, pitch, yaw) [1/s^2]; range [0, inf]; read by controller
+        kp_att: [2.0, 2.0, 6.0]
+        # payload attitude D gain on omega_o (roll, pitch, yaw) [1/s]; range [0, inf]; read by controller
+        kd_att: [2.0, 2.0, 2.0]
+        # low-pass time constant of the published dq_i^d [s] (as tracking); range [1e-09, inf]; read by controller
+        link_rate_tau: 0.05
+        # link direction P gain [1/s^2] (w_n 6 rad/s); range [0, inf]; read by agent
+        k_q: 36.0
+        # link rate D gain [1/s] (damping 0.7); range [0, inf]; read by agent
+        k_w: 8.4
+        # drone attitude P gain on e_R (geometric, SO(3)) [1/s^2] (w_n 25 rad/s); range [0, inf]; read by agent
+        k_r: 625.0
+        # drone body-rate D gain [1/s] (damping 0.7); range [0, inf]; read by agent
+        k_omega: 35.0
+        # the baseline's model of the masses of drones 1..4 [kg] (nominal; NOT the simulator's drones.mass: a mistuned model when they differ); range [1e-06, inf]; read by agent
+        assumed_drone_mass: [1.0, 1.0, 1.0, 1.0]
+        # the baseline's model of every drone's inertia diagonal in base_link_frd [kg m^2] (nominal; not drones.inertia_*); range [1e-09, inf]; read by agent
+        assumed_drone_inertia_diag: [0.08, 0.08, 0.14]
+        kf:
+          # link KF extra process noise std [m/s^2] (as tracking); range [0, inf]; read by agent
+          sigma_acc_model: 0.0
+          # link KF initial std of dq [1/s] (as tracking); range [1e-12, inf]; read by agent
+          sigma_rate_init: 0.05

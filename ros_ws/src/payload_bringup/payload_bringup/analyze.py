@@ -266,6 +266,8 @@ def flight_metrics(series: metrics.FlightSeries, info: dict, t_from: float | Non
         fix['formation_err_x_max'] = None
     if missing & {drone_odom(3), drone_odom(4)}:
         fix['formation_err_y_max'] = None
+    if missing & {drone_odom(i) for i in range(1, N_DRONES + 1)}:
+        fix.update(drone_distance_min=None, drone_distance_min_settled=None)
     rows = info.get('present', {})
     groups = (('q1_est_world', ('q1_err_rms', 'dq1_err_rms')),
               ('thrust', ('thrust_min', 'thrust_max', 'torque_abs_max',

@@ -78,8 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--params', action='append', default=[], metavar='FILE',
                         help='ROS 2 parameter file overlaid on the default '
                              'payload_transport.yaml (repeatable; later files win)')
-    parser.add_argument('--controller', choices=('paper', 'tracking'), default=None,
-                        help='controller configuration (default: the parameter file\'s)')
+    parser.add_argument('--controller', choices=('paper', 'tracking', 'baseline'),
+                        default=None, help='controller configuration (default: the '
+                        'parameter file\'s; baseline: the model-based scheme of refs [8], [9])')
     parser.add_argument('--seed', type=int, default=None, help='noise seed')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override one parameter, e.g. --set payload.mass=7.0')

@@ -50,8 +50,8 @@ def build(flat: dict) -> Cores:
     ctrl_cfg, dt = ctrl_config.build(flat)
     agents = [agent_config.build(flat, i)[0] for i in range(1, N_DRONES + 1)]
     return Cores(sim_cfg, ctrl_cfg, agents, dt, simulator.start(sim_cfg),
-                 payload_control.initial_state(ctrl_cfg),
-                 [agent_control.initial_state(c) for c in agents])
+                 ctrl_config.law(ctrl_cfg).initial_state(ctrl_cfg),
+                 [agent_config.law(c).initial_state(c) for c in agents])
 
 
 def controller_inputs(meas) -> payload_control.PayloadMeasurement:
@@ -73,7 +73,7 @@ def agent_inputs(meas, link, i: int) -> agent_control.AgentInputs:
         R_world_drone=so3.quat_to_rot(meas.drones.quat_world_drone[i]),
         omega_drone_frd=meas.drones.omega_body[i],
         q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
-        force_des=float(link.force_des))
+        force_des=float(link.force_des), acc_payload_world=p.acc_world)
 
 
 def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_outs) -> None:
@@ -146,6 +146,8 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     start = time.perf_counter()
     bar = SimProgress(server.n_steps * cores.dt, progress)
     actions = server.start(start)
+    ctrl_step = ctrl_config.law(cores.ctrl_cfg).step
+    agent_steps = [agent_config.law(c).step for c in cores.agent_cfgs]
     while True:
         if any(type(a) is lockstep_server.Publish for a in actions):
             cores.sim = server.run
@@ -155,11 +157,11 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
             server.sent(time.perf_counter())
             t = ns_to_seconds(ns)
             try:
-                cores.ctrl_state, ctrl_out = payload_control.step(
+                cores.ctrl_state, ctrl_out = ctrl_step(
                     cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
                 outs = []
                 for i in range(N_DRONES):
-                    cores.agent_states[i], out = agent_control.step(
+                    cores.agent_states[i], out = agent_steps[i](
                         cores.agent_cfgs[i], cores.agent_states[i],
                         agent_inputs(meas, ctrl_out.links[i], i), cores.dt)
                     outs.append(out)

@@ -14,6 +14,10 @@ Metrics (fields of :class:`FlightMetrics`, units in :data:`UNITS`):
 - ``formation_err_x_max``: max over t >= t_from of ``| |x_B(p_1 - p_2)| - r_x^d |`` where
   ``x_B(.)`` is the x component in ``payload_frd`` (``R_o^T (p_1 - p_2)``);
   ``formation_err_y_max`` likewise for ``| |y_B(p_3 - p_4)| - r_y^d |``.
+- ``drone_distance_min``: the smallest distance between any two drones ``min_{i<j}
+  |p_i - p_j|`` over the whole run (start-up included: a collision is one whenever it
+  happens), ``drone_distance_min_settled`` over t >= t_from. The formation keeps drones
+  1-2 and 3-4 ``r^d`` apart; a scheme without a formation term may bring them closer.
 - ``q1_err_rms``, ``dq1_err_rms``: RMS of ``|q_1 - q_1_est|`` and ``|dq_1 - dq_1_est|``,
   t >= t_from (None if the series are missing).
 - ``thrust_min``, ``thrust_max``, ``torque_abs_max`` (whole run) and
@@ -30,6 +34,7 @@ UNITS = {
     'pos_err_rms': 'm', 'pos_err_max': 'm', 'pos_err_rms_axis': 'm',
     'euler_max_abs': 'rad', 'euler_max_abs_all': 'rad',
     'formation_err_x_max': 'm', 'formation_err_y_max': 'm',
+    'drone_distance_min': 'm', 'drone_distance_min_settled': 'm',
     'q1_err_rms': '-', 'dq1_err_rms': '1/s',
     'thrust_min': 'N', 'thrust_max': 'N', 'torque_abs_max': 'N m',
     'torque_abs_max_settled': 'N m',
@@ -132,6 +137,8 @@ class FlightMetrics:
     euler_max_abs_all: tuple
     formation_err_x_max: float
     formation_err_y_max: float
+    drone_distance_min: float
+    drone_distance_min_settled: float
     q1_err_rms: Optional[float] = None
     dq1_err_rms: Optional[float] = None
     thrust_min: Optional[float] = None
@@ -154,6 +161,17 @@ def relative_positions_payload(series: FlightSeries) -> tuple:
     d12 = np.einsum('nji,nj->ni', rot, p[:, 0] - p[:, 1])
     d34 = np.einsum('nji,nj->ni', rot, p[:, 2] - p[:, 3])
     return d12, d34
+
+
+def drone_distance_min(pos_drone_world: np.ndarray) -> np.ndarray:
+    """Per sample, the smallest distance between any two drones [m], (N,).
+
+    ``pos_drone_world`` (N, 4, 3) [m]; the minimum over the six pairs ``i < j``.
+    """
+    p = np.asarray(pos_drone_world, dtype=float)
+    n = p.shape[1]
+    d = [np.linalg.norm(p[:, i] - p[:, j], axis=1) for i in range(n) for j in range(i + 1, n)]
+    return np.min(np.stack(d, axis=1), axis=1)
 
 
 def _rms_norm(err: np.ndarray) -> float:
@@ -189,6 +207,7 @@ def compute_metrics(series: FlightSeries, r_x: float = 3.0, r_y: float = 3.0,
     d12, d34 = relative_positions_payload(series)
     form_x = np.abs(np.abs(d12[sel, 0]) - r_x)
     form_y = np.abs(np.abs(d34[sel, 1]) - r_y)
+    dmin = drone_distance_min(series.pos_drone_world)
     out = dict(
         t_from=float(t_from), duration=float(series.t[-1] - series.t[0]),
         n_samples=int(sel.sum()),
@@ -196,7 +215,8 @@ def compute_metrics(series: FlightSeries, r_x: float = 3.0, r_y: float = 3.0,
         pos_err_rms_axis=tuple(float(v) for v in np.sqrt(np.mean(err * err, axis=0))),
         euler_max_abs=tuple(float(v) for v in euler[sel].max(axis=0)),
         euler_max_abs_all=tuple(float(v) for v in euler.max(axis=0)),
-        formation_err_x_max=float(form_x.max()), formation_err_y_max=float(form_y.max()))
+        formation_err_x_max=float(form_x.max()), formation_err_y_max=float(form_y.max()),
+        drone_distance_min=float(dmin.min()), drone_distance_min_settled=float(dmin[sel].min()))
     if series.q1_world is not None and series.q1_est_world is not None:
         out['q1_err_rms'] = _rms_norm(series.q1_world[sel] - series.q1_est_world[sel])
     if series.dq1_world is not None and series.dq1_est_world is not None:
@@ -219,6 +239,8 @@ _LABELS = {
     'euler_max_abs_all': 'max |Euler| (phi, theta, psi), whole run',
     'formation_err_x_max': 'formation error drones 1-2 (x_B) max',
     'formation_err_y_max': 'formation error drones 3-4 (y_B) max',
+    'drone_distance_min': 'min distance between any two drones (whole run)',
+    'drone_distance_min_settled': 'min distance between any two drones, settled',
     'q1_err_rms': 'KF error RMS of q_1', 'dq1_err_rms': 'KF error RMS of dq_1',
     'thrust_min': 'thrust min (whole run)', 'thrust_max': 'thrust max (whole run)',
     'torque_abs_max': 'max |torque| (whole run)',

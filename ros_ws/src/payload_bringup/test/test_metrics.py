@@ -60,6 +60,18 @@ def test_known_answers():
     assert (m.thrust_min, m.thrust_max) == (20.0, 80.0)
     assert m.torque_abs_max == 12.0
     assert m.torque_abs_max_settled == 0.5
+    # closest pair: 1-3 (and 1-4, 2-3, 2-4): before 10 s sqrt(1^2 + 1.475^2), after
+    # sqrt(1.55^2 + 1.475^2); 1-2 (2 m, then 3.1 m) and 3-4 (2.95 m) are farther
+    assert m.drone_distance_min == pytest.approx(np.hypot(1.0, 1.475), rel=1e-12)
+    assert m.drone_distance_min_settled == pytest.approx(np.hypot(1.55, 1.475), rel=1e-12)
+
+
+def test_drone_distance_min_takes_every_pair():
+    p = np.zeros((3, 4, 3))
+    p[:, :, 0] = [0.0, 10.0, 20.0, 30.0]
+    p[1, 3] = [20.0, 0.5, 0.0]       # drones 3-4 (indices 2, 3) 0.5 m apart at sample 1
+    p[2, 1] = [0.0, 0.0, -0.3]       # drones 1-2 0.3 m apart at sample 2 (vertical)
+    np.testing.assert_allclose(metrics.drone_distance_min(p), [10.0, 0.5, 0.3], atol=1e-12)
 
 
 def test_rotation_matrix_input_and_frame_matters():

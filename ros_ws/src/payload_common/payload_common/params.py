@@ -13,9 +13,13 @@ The YAML file (``payload_bringup/config/payload_transport.yaml``) is a ROS 2 par
 (``payload.mass``), exactly as rclpy reads them. :func:`load_files` reads such files for the
 in-process mode and the tests; the nodes get the same values through ``--params-file``.
 
-Controller gains exist twice, as ``gains.paper.*`` and ``gains.tracking.*``; the string
+Controller gains exist three times, as ``gains.paper.*``, ``gains.tracking.*`` and
+``gains.baseline.*`` (the model-based scheme of the paper's refs [8], [9]); the string
 parameter ``controller`` selects one. :func:`gains_view` returns the selected group with the
-prefix removed.
+prefix removed, and it is the only way the cores read gains: so ``gains.baseline.
+assumed_drone_mass`` / ``assumed_drone_inertia_diag`` (the baseline's own model of the drones,
+role ``agent``) reach a drone agent only when ``controller`` is ``baseline``
+(``payload_common/test/test_params.py``). The simulator's ``drones.*`` stay sim-only.
 
 No ROS import here (``payload_common.ros.ros_params`` does the rclpy side).
 """
@@ -31,7 +35,10 @@ from payload_common import validate
 
 SIM, CTRL, AGENT = 'sim', 'controller', 'agent'
 ALL = (SIM, CTRL, AGENT)
-CONTROLLERS = ('paper', 'tracking')
+CONTROLLERS = ('paper', 'tracking', 'baseline')
+# Nominal drones (Sec. IV): the simulator's defaults and the baseline's assumed model.
+DRONE_MASS_NOMINAL = [1.0, 1.0, 1.0, 1.0]
+DRONE_INERTIA_NOMINAL = [0.08, 0.08, 0.14]
 TIMINGS = ('lockstep', 'realtime')
 
 
@@ -207,6 +214,54 @@ def _gains(name: str, tracking: bool) -> list:
     return specs
 
 
+def _baseline_gains() -> list:
+    """``gains.baseline.*``: the model-based scheme of refs [8], [9] (docs/comparison.md).
+
+    Tuning (nominal case only, then left alone): the payload loops have the closed-loop
+    poles of the ``tracking`` cascade linearised (P gain 1 around an AMFC velocity loop of
+    gain ~2: ``s^2 + 2 s + 2``, w_n 1.4 rad/s, damping 0.71; yaw with ``k_a_yaw = 3``:
+    ``s^2 + 2 s + 6``); each inner loop is about four times faster than the loop it serves,
+    damping 0.7: links w_n 6 rad/s, drone attitude w_n 25 rad/s.
+    """
+    g = 'gains.baseline'
+    return [
+        ParamSpec(f'{g}.reference_hold_s', 2.0, 'hold the reference start point for this '
+                  'long [s] (as tracking)', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.reference_blend_s', 6.0, 'smooth (C2) start over this long [s] (as '
+                  'tracking)', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.kp_pos', 2.0, 'payload position P gain [1/s^2]', 0.0, None,
+                  roles=(CTRL,)),
+        ParamSpec(f'{g}.kd_pos', 2.0, 'payload position D gain [1/s]', 0.0, None,
+                  roles=(CTRL,)),
+        ParamSpec(f'{g}.kp_att', [2.0, 2.0, 6.0], 'payload attitude P gain on the SO(3) '
+                  'error e_R (roll, pitch, yaw) [1/s^2]', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.kd_att', [2.0, 2.0, 2.0], 'payload attitude D gain on omega_o '
+                  '(roll, pitch, yaw) [1/s]', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.link_rate_tau', 0.05, 'low-pass time constant of the published '
+                  'dq_i^d [s] (as tracking)', 1e-9, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.k_q', 36.0, 'link direction P gain [1/s^2] (w_n 6 rad/s)', 0.0, None,
+                  roles=(AGENT,)),
+        ParamSpec(f'{g}.k_w', 8.4, 'link rate D gain [1/s] (damping 0.7)', 0.0, None,
+                  roles=(AGENT,)),
+        ParamSpec(f'{g}.k_r', 625.0, 'drone attitude P gain on e_R (geometric, SO(3)) '
+                  '[1/s^2] (w_n 25 rad/s)', 0.0, None, roles=(AGENT,)),
+        ParamSpec(f'{g}.k_omega', 35.0, 'drone body-rate D gain [1/s] (damping 0.7)', 0.0,
+                  None, roles=(AGENT,)),
+        ParamSpec(f'{g}.assumed_drone_mass', list(DRONE_MASS_NOMINAL), 'the baseline\'s '
+                  'model of the masses of drones 1..4 [kg] (nominal; NOT the simulator\'s '
+                  'drones.mass: a mistuned model when they differ)', 1e-6, None,
+                  roles=(AGENT,)),
+        ParamSpec(f'{g}.assumed_drone_inertia_diag', list(DRONE_INERTIA_NOMINAL),
+                  'the baseline\'s model of every drone\'s inertia diagonal in '
+                  'base_link_frd [kg m^2] (nominal; not drones.inertia_*)', 1e-9, None,
+                  roles=(AGENT,)),
+        ParamSpec(f'{g}.kf.sigma_acc_model', 0.0, 'link KF extra process noise std '
+                  '[m/s^2] (as tracking)', 0.0, None, roles=(AGENT,)),
+        ParamSpec(f'{g}.kf.sigma_rate_init', 0.05, 'link KF initial std of dq [1/s] (as '
+                  'tracking)', 1e-12, None, roles=(AGENT,)),
+    ]
+
+
 SCHEMA_LIST = [
     # Run
     ParamSpec('rate_hz', 200.0, 'control rate of the lockstep graph [Hz]', 1.0, 5000.0,
@@ -214,8 +269,9 @@ SCHEMA_LIST = [
     ParamSpec('duration_s', 60.0, 'flight duration [s] (sim time)', 0.0, None, roles=(SIM,)),
     ParamSpec('seed', 0, 'seed of the one noise generator of the simulator', 0, None,
               roles=(SIM,)),
-    ParamSpec('controller', 'tracking', 'controller configuration: paper | tracking (the '
-              'simulator only records it)', choices=CONTROLLERS),
+    ParamSpec('controller', 'tracking', 'controller configuration: paper | tracking | '
+              'baseline (model-based PD + pseudo-inverse of refs [8], [9], docs/comparison.md; '
+              'the simulator only records it)', choices=CONTROLLERS),
     # Physics (the simulator's truth; the controller is told the payload's values)
     ParamSpec('gravity', 9.81, 'gravity g_e [m/s^2] (NED: +z is down)', 0.0, None,
               read_only=True),
@@ -230,9 +286,9 @@ SCHEMA_LIST = [
               'payload_frd [m]', 1e-6, None, read_only=True),
     ParamSpec('link.length', 2.0, 'length l of every rigid link [m]', 1e-6, None,
               read_only=True),
-    ParamSpec('drones.mass', [1.0, 1.0, 1.0, 1.0], 'mass m_i of drones 1..4 [kg] (sim only)',
+    ParamSpec('drones.mass', list(DRONE_MASS_NOMINAL), 'mass m_i of drones 1..4 [kg] (sim only)',
               1e-6, None, read_only=True, roles=(SIM,)),
-    ParamSpec('drones.inertia_diag', [0.08, 0.08, 0.14],
+    ParamSpec('drones.inertia_diag', list(DRONE_INERTIA_NOMINAL),
               'drone inertia J_i diagonal in base_link_frd [kg m^2] (sim only)', 1e-9, None,
               read_only=True, roles=(SIM,)),
     ParamSpec('drones.inertia_scale', [1.0, 1.0, 1.0, 1.0],
@@ -336,7 +392,7 @@ SCHEMA_LIST = [
     ParamSpec('radio.deadline_s', 0.02, 'QoS deadline of the radio topics /drone_<i>/radio '
               '(a few periods); each miss is counted by the controller (offered) and the '
               'agent (requested) [s]', 0.001, 10.0, roles=(CTRL, AGENT)),
-] + _gains('paper', False) + _gains('tracking', True)
+] + _gains('paper', False) + _gains('tracking', True) + _baseline_gains()
 
 SCHEMA = {spec.name: spec for spec in SCHEMA_LIST}
 

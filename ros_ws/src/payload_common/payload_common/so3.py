@@ -73,6 +73,16 @@ def vee(m: np.ndarray) -> np.ndarray:
     return np.stack([m[..., 2, 1], m[..., 0, 2], m[..., 1, 0]], axis=-1)
 
 
+def attitude_error(r_des: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``e_R = vee(R_d^T R - R^T R_d) / 2`` (Lee, Leok, McClamroch 2010), body frame [-].
+
+    Zero at ``R = R_d``; for ``R = R_d exp(theta^)`` it is ``sin|theta| theta/|theta|``
+    (``~ theta`` for small errors). The error of the geometric attitude PD on SO(3).
+    """
+    m = np.asarray(r_des, dtype=float).T @ np.asarray(r, dtype=float)
+    return 0.5 * vee(m - m.T)
+
+
 def exp_so3(phi: np.ndarray) -> np.ndarray:
     """Rodrigues' formula: rotation matrix of the rotation vector ``phi`` [rad], shape (3,)."""
     phi = np.asarray(phi, dtype=float)

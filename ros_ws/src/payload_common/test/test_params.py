@@ -52,3 +52,24 @@ def test_gains_view_selects_the_controller():
     assert view['vel_ff_gain'] == 0.0 and view['amfc2.beta2'] == 1e-3
     flat['controller'] = 'tracking'
     assert params.gains_view(flat)['vel_ff_gain'] == 1.0
+
+
+def test_only_the_baseline_agent_can_read_an_assumed_drone_mass_or_inertia():
+    """The paper's claim: ``paper`` and ``tracking`` need no drone mass or inertia. The
+    baseline's own model (``gains.baseline.assumed_*``) reaches an agent only through
+    ``gains_view`` with ``controller: baseline`` (how every core reads its gains)."""
+    assumed = {'gains.baseline.assumed_drone_mass', 'gains.baseline.assumed_drone_inertia_diag'}
+    agent = {s.name for s in params.specs_for(params.AGENT)}
+    assert assumed <= agent
+    assert not assumed & {s.name for s in params.specs_for(params.CTRL)}
+    assert not assumed & {s.name for s in params.specs_for(params.SIM)}
+    for ctrl in ('paper', 'tracking'):
+        view = params.gains_view(params.resolve({'controller': ctrl}, params.AGENT))
+        names = ' '.join(view)
+        assert 'mass' not in names and 'inertia' not in names, ctrl
+    view = params.gains_view(params.resolve({'controller': 'baseline'}, params.AGENT))
+    assert view['assumed_drone_mass'] == params.DRONE_MASS_NOMINAL
+    assert view['assumed_drone_inertia_diag'] == params.DRONE_INERTIA_NOMINAL
+    # the simulator's truth and the baseline's default model are the same nominal drones
+    assert params.SCHEMA['drones.mass'].default == params.DRONE_MASS_NOMINAL
+    assert params.SCHEMA['drones.inertia_diag'].default == params.DRONE_INERTIA_NOMINAL

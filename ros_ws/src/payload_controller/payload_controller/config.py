@@ -9,6 +9,7 @@ from payload_common.levant import LevantConfig
 from payload_common.lockstep import dt_ns_from_rate
 from payload_common.reference import ReferenceConfig
 
+from payload_controller import baseline_control
 from payload_controller import payload_control as core
 from payload_controller.pinv import PinvConfig
 
@@ -47,15 +48,34 @@ def reference_config(flat: dict, gains: dict) -> ReferenceConfig:
                            euler_des=(0.0, 0.0, flat['reference.yaw']))
 
 
+def law(cfg):
+    """The core module of a configuration: ``payload_control`` (``paper``, ``tracking``) or
+    ``baseline_control`` (``baseline``); both have ``initial_state(cfg)`` and
+    ``step(cfg, state, measurement, t, dt)`` with the same outputs."""
+    if isinstance(cfg, baseline_control.BaselineControlConfig):
+        return baseline_control
+    if isinstance(cfg, core.PayloadControlConfig):
+        return core
+    raise ValueError(f'not a payload controller configuration: {cfg!r}')
+
+
 def build(flat: dict) -> tuple:
-    """Return ``(PayloadControlConfig, dt [s])`` from resolved parameters."""
+    """Return ``(config, dt [s])`` from resolved parameters: a ``PayloadControlConfig``, or
+    a ``BaselineControlConfig`` for ``controller: baseline`` (run it with :func:`law`)."""
     flat = schema.resolve(flat, schema.CTRL, strict=False)
     gains = schema.gains_view(flat)
     pinv = PinvConfig(mass=flat['payload.mass'], inertia=flat['payload.inertia_diag'],
                       d1=flat['payload.joint_offset_x'], d2=flat['payload.joint_offset_y'],
                       link_length=flat['link.length'], r_x_des=flat['formation.r_x'],
                       r_y_des=flat['formation.r_y'], gravity=flat['gravity'],
-                      formation_mode=gains['formation_mode'])
+                      formation_mode=gains.get('formation_mode', 'paper'))  # baseline: unused
+    dt = dt_ns_from_rate(flat['rate_hz']) * 1e-9
+    if flat['controller'] == 'baseline':
+        cfg = baseline_control.BaselineControlConfig(
+            pinv=pinv, reference=reference_config(flat, gains), kp_pos=gains['kp_pos'],
+            kd_pos=gains['kd_pos'], kp_att=gains['kp_att'], kd_att=gains['kd_att'],
+            link_rate_tau=gains['link_rate_tau'])
+        return cfg, dt
     cfg = core.PayloadControlConfig(
         pinv=pinv, reference=reference_config(flat, gains), k_p=gains['k_p'],
         k_a=gains['k_a'], k_a_yaw=gains.get('k_a_yaw') or None,   # 0 = k_a
@@ -65,4 +85,4 @@ def build(flat: dict) -> tuple:
         levant=LevantConfig(k1=gains['levant.k1'], k2=gains['levant.k2'],
                             eps=gains['levant.smoothing']),
         link_rate_ff=gains['link_rate_ff'], link_rate_tau=gains['link_rate_tau'])
-    return cfg, dt_ns_from_rate(flat['rate_hz']) * 1e-9
+    return cfg, dt

@@ -1,4 +1,4 @@
-"""ROS wrapper of the payload-level controller (``payload_control.step``); no maths here.
+"""ROS wrapper of the payload controller (``payload_control`` / ``baseline_control``); no maths.
 
 Topics, types and QoS from the registry (payload_common.topics; RELIABLE, KEEP_LAST 1000):
 Subscribes:
@@ -36,7 +36,8 @@ class PayloadControllerNode(Node):
         super().__init__('payload_controller', **kwargs)
         flat = declare_for_role(self, 'controller')
         self._cfg, self._dt = ctrl_config.build(flat)
-        self._state = core.initial_state(self._cfg)
+        self._law = ctrl_config.law(self._cfg)   # paper / tracking, or the baseline
+        self._state = self._law.initial_state(self._cfg)
         self._sync = lockstep.StepCollector(('payload',))
         self._last = None
         self._pubs = [publisher(self, topics.link_setpoint(i))
@@ -60,8 +61,8 @@ class PayloadControllerNode(Node):
             return
         try:
             meas = to_measurement(msg)
-            self._state, out = core.step(self._cfg, self._state, meas, cv.ns_to_seconds(ns),
-                                         self._dt)
+            self._state, out = self._law.step(self._cfg, self._state, meas,
+                                              cv.ns_to_seconds(ns), self._dt)
         except ValueError as exc:
             self._reject(topics.PAYLOAD_STATE, str(exc))
             return

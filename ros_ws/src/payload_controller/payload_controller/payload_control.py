@@ -226,6 +226,18 @@ def initial_state(cfg: PayloadControlConfig) -> PayloadControlState:
                                levant=None, q_des_prev=None, dq_des=np.zeros((4, 3)))
 
 
+def link_rate_update(tau: float, q_des_prev: np.ndarray, q_des: np.ndarray,
+                     dq_des: np.ndarray, dt: float) -> np.ndarray:
+    """One step of the ``dq_i^d`` filter (module doc): backward difference over ``dt``,
+    first-order low-pass (time constant ``tau`` [s]), projected tangent to ``q_i^d``.
+
+    Arrays (4, 3), world_ned; returns the new filtered ``dq_i^d`` [1/s].
+    """
+    raw = (q_des - q_des_prev) / dt
+    dq = dq_des + (dt / (tau + dt)) * (raw - dq_des)
+    return dq - np.einsum('ij,ij->i', dq, q_des)[:, None] * q_des  # tangent to |q| = 1
+
+
 def _wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
 
@@ -289,9 +301,7 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
 
     dq = state.dq_des
     if cfg.link_rate_ff and state.q_des_prev is not None:
-        raw = (q_des - state.q_des_prev) / dt
-        dq = dq + (dt / (cfg.link_rate_tau + dt)) * (raw - dq)
-        dq = dq - np.einsum('ij,ij->i', dq, q_des)[:, None] * q_des  # tangent to |q| = 1
+        dq = link_rate_update(cfg.link_rate_tau, state.q_des_prev, q_des, dq, dt)
     links = tuple(LinkSetpoint(q_des_world=q_des[i], dq_des_world=dq[i],
                                force_des=float(res.force[i])) for i in range(pinv.N_LINKS))
     nxt = PayloadControlState(amfc1=amfc1_state, amfc2=amfc2_state, levant=levant_state,
