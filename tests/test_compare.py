@@ -20,8 +20,8 @@ def _row(ctrl, case, label, failure='', **m):
 
 
 def test_table_has_every_metric_and_marks_failures():
-    rows = [_row('tracking', 0, 'nominal'), _row('baseline', 0, 'nominal', form=1.003,
-                                                   dmin=1.36),
+    rows = [_row('tracking', 0, 'nominal'),
+            _row('baseline', 0, 'nominal', form=1.003, dmin=1.36),
             _row('paper', 1, 'drones 1.3 kg', failure='diverged', t_end=3.58)]
     text = compare.table(rows)
     lines = text.splitlines()
