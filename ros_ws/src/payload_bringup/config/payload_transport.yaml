@@ -121,6 +121,17 @@
     radio:
       # QoS deadline of the radio topics /drone_<i>/radio (a few periods); each miss is counted by the controller (offered) and the agent (requested) [s]; range [0.001, 10]; read by controller,agent
       deadline_s: 0.02
+    viz:
+      # publish /tf and /viz/scene every this many control steps; 10 is 20 Hz of sim time at 200 Hz [steps]; range [1, 10000]; read by sim,controller
+      period_steps: 10
+      # length of the payload trail in /viz/scene, and half width of the reference path window around now [s]; range [0, 600]; read by sim,controller
+      trail_s: 10.0
+      # drawn distance from a drone centre to each rotor (X configuration) [m]; range [0.001, 10]; read by sim,controller
+      drone_arm_length: 0.3
+      # drawn rotor disc radius [m]; range [0.001, 10]; read by sim,controller
+      rotor_radius: 0.12
+      # width of the drawn links, arms and paths [m]; range [0.0001, 1]; read by sim,controller
+      line_width: 0.03
     gains:
       paper:
         # position P gain k_p [1/s]; range [0, inf]; read by controller

@@ -323,6 +323,17 @@ SCHEMA_LIST = [
     ParamSpec('radio.deadline_s', 0.02, 'QoS deadline of the radio topics /drone_<i>/radio '
               '(a few periods); each miss is counted by the controller (offered) and the '
               'agent (requested) [s]', 0.001, 10.0, roles=(CTRL, AGENT)),
+    # Visualization (/tf and /viz/scene, payload_common/scene.py)
+    ParamSpec('viz.period_steps', 10, 'publish /tf and /viz/scene every this many control '
+              'steps; 10 is 20 Hz of sim time at 200 Hz [steps]', 1, 10000, roles=(SIM, CTRL)),
+    ParamSpec('viz.trail_s', 10.0, 'length of the payload trail in /viz/scene, and half width '
+              'of the reference path window around now [s]', 0.0, 600.0, roles=(SIM, CTRL)),
+    ParamSpec('viz.drone_arm_length', 0.3, 'drawn distance from a drone centre to each rotor '
+              '(X configuration) [m]', 1e-3, 10.0, roles=(SIM, CTRL)),
+    ParamSpec('viz.rotor_radius', 0.12, 'drawn rotor disc radius [m]', 1e-3, 10.0,
+              roles=(SIM, CTRL)),
+    ParamSpec('viz.line_width', 0.03, 'width of the drawn links, arms and paths [m]', 1e-4,
+              1.0, roles=(SIM, CTRL)),
 ] + _gains('paper', False) + _gains('tracking', True)
 
 SCHEMA = {spec.name: spec for spec in SCHEMA_LIST}

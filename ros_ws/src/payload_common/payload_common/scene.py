@@ -1,0 +1,293 @@
+"""The flight as a viewer sees it: TF frames and scene markers as plain data (pure, no ROS).
+
+Both the graph (simulator and controller nodes) and ``./fly --mode inprocess`` (the bag
+writer) build ``/tf`` and ``/viz/scene`` with these functions, so every bag has the same
+scene; :mod:`payload_common.scene_cdr` encodes it. Everything is in ``world_ned`` [m];
+quaternions are [x, y, z, w].
+
+Rate: every ``viz.period_steps`` control steps (10: 20 Hz of sim time at 200 Hz), stamped
+with the sim time of the state drawn (step k, ``k % period == 0``).
+
+``/tf`` (the simulator, ground truth): ``world_ned`` -> ``payload_frd`` and ``world_ned`` ->
+``drone_<i>/base_link_frd`` (translation = the child's origin, rotation = its orientation).
+
+``/viz/scene`` (visualization_msgs/MarkerArray) comes in two parts, each published by the
+node that knows it (one topic, disjoint marker namespaces; each message is complete in
+itself, so a viewer that jumps into a bag draws it at once):
+
+- actual (the simulator, ground truth; :func:`actual_markers`): the payload as the uniform
+  box of its mass and inertia (:func:`payload_box_size`), its four joints (rigid arms from
+  its centre), the four links joint -> drone, each drone (body, two arms, four rotor discs
+  of ``viz.rotor_radius`` at ``viz.drone_arm_length``, X configuration, in its
+  body FRD frame), and the payload's trail over the last ``viz.trail_s``;
+- desired (the controller; :func:`desired_markers`): each desired link direction ``q_i^d``
+  drawn from the joint where the controller measures it (payload state) to where the drone
+  should be, ``joint - l q_i^d``; the reference position and the reference path over
+  ``[t - viz.trail_s, t + viz.trail_s]`` (:func:`reference_window`).
+
+Colours separate actual (blue payload and trail, dark links, one colour per drone) from
+desired (orange, half transparent). Sizes come from the parameters (box from
+``payload.mass`` and ``payload.inertia_diag``, joints from ``payload.joint_offset_x/_y``,
+links ``link.length``, drone and line sizes ``viz.*``), never from constants.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from payload_common import frames, so3
+
+N_DRONES = 4
+# visualization_msgs/Marker types used here
+CUBE, SPHERE, CYLINDER, LINE_STRIP, LINE_LIST, SPHERE_LIST = 1, 2, 3, 4, 5, 7
+
+ACTUAL_PAYLOAD = (0.20, 0.45, 0.90, 0.65)
+ACTUAL_TRAIL = (0.20, 0.45, 0.90, 1.00)
+ACTUAL_LINK = (0.10, 0.10, 0.10, 1.00)
+ACTUAL_JOINT = (0.10, 0.10, 0.10, 1.00)
+ROTOR = (0.35, 0.35, 0.35, 0.60)
+DESIRED = (1.00, 0.50, 0.00, 0.60)
+DESIRED_PATH = (1.00, 0.50, 0.00, 0.90)
+# One colour per drone (matplotlib's tab10 C0..C3), so that drone i is found at a glance.
+DRONE_COLOURS = ((0.12, 0.47, 0.71, 1.0), (1.00, 0.50, 0.05, 1.0), (0.17, 0.63, 0.17, 1.0),
+                 (0.84, 0.15, 0.16, 1.0))
+MIN_BOX_FRACTION = 0.01   # a box edge no smaller than this fraction of the largest one
+
+
+@dataclass(frozen=True)
+class Transform:
+    """One TF transform: ``child`` in ``parent`` (translation [m], rotation [x, y, z, w])."""
+
+    parent: str
+    child: str
+    translation: np.ndarray
+    rotation: np.ndarray
+
+
+@dataclass(frozen=True)
+class Marker:
+    """One visualization_msgs/Marker (action ADD, lifetime 0, frame ``world_ned``).
+
+    ``points`` (n, 3) is used by the line and list types; ``position`` and
+    ``orientation`` by the shapes (CUBE, SPHERE, CYLINDER); ``scale`` as in the message
+    (line width in ``scale[0]`` for lines).
+    """
+
+    ns: str
+    id: int
+    type: int
+    scale: tuple
+    color: tuple
+    position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    orientation: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    frame_id: str = frames.WORLD_NED
+
+
+@dataclass(frozen=True, eq=False)
+class SceneConfig:
+    """Geometry and sizes of the scene (from parameters, :meth:`from_params`).
+
+    Attributes
+    ----------
+    joint_offsets_payload : (4, 3) array
+        ``rho_i`` in payload_frd [m].
+    link_length : float
+        ``l`` [m].
+    payload_size : (3,) array
+        Edges of the payload box along payload_frd x, y, z [m].
+    drone_arm_length, rotor_radius, line_width : float
+        [m].
+    period_steps : int
+        Publish every this many control steps.
+    trail_s : float
+        Length of the payload trail and half width of the reference window [s].
+    """
+
+    joint_offsets_payload: np.ndarray
+    link_length: float
+    payload_size: np.ndarray
+    drone_arm_length: float
+    rotor_radius: float
+    line_width: float
+    period_steps: int
+    trail_s: float
+
+    @classmethod
+    def from_params(cls, flat: dict) -> 'SceneConfig':
+        """From resolved parameters (roles ``sim`` or ``controller``)."""
+        d1, d2 = float(flat['payload.joint_offset_x']), float(flat['payload.joint_offset_y'])
+        rho = np.array([[d1, 0.0, 0.0], [-d1, 0.0, 0.0], [0.0, d2, 0.0], [0.0, -d2, 0.0]])
+        size = payload_box_size(flat['payload.mass'], flat['payload.inertia_diag'])
+        return cls(joint_offsets_payload=rho, link_length=float(flat['link.length']),
+                   payload_size=size, drone_arm_length=float(flat['viz.drone_arm_length']),
+                   rotor_radius=float(flat['viz.rotor_radius']),
+                   line_width=float(flat['viz.line_width']),
+                   period_steps=int(flat['viz.period_steps']),
+                   trail_s=float(flat['viz.trail_s']))
+
+    def is_scene_step(self, k: int) -> bool:
+        """True at the steps that are drawn (``k % period_steps == 0``)."""
+        return k % self.period_steps == 0
+
+    def window_samples(self, dt_ns: int) -> int:
+        """Samples of the trail behind the payload (the current one included)."""
+        period_s = self.period_steps * dt_ns * 1e-9
+        return 1 + int(math.floor(self.trail_s / period_s + 1e-9))
+
+
+def payload_box_size(mass: float, inertia_diag) -> np.ndarray:
+    """Edges (a, b, c) [m] of the uniform box with this mass [kg] and principal inertia
+    [kg m^2]: ``J_xx = m (b^2 + c^2) / 12`` and so on, so ``a^2 = 6 (J_yy + J_zz - J_xx) / m``.
+
+    An inertia that no box has (one moment larger than the sum of the others) gives edges
+    clipped to ``MIN_BOX_FRACTION`` of the largest one: a drawing, not a physics check.
+    """
+    m = float(mass)
+    j = np.asarray(inertia_diag, dtype=float)
+    if not (m > 0.0 and j.shape == (3,) and np.all(np.isfinite(j)) and np.all(j > 0.0)):
+        raise ValueError(f'payload box: mass {mass!r} and inertia {inertia_diag!r} must be '
+                         'positive (kg, kg m^2)')
+    sq = 6.0 * (j.sum() - 2.0 * j) / m
+    edges = np.sqrt(np.clip(sq, 0.0, None))
+    return np.maximum(edges, MIN_BOX_FRACTION * max(edges.max(), math.sqrt(6.0 * j.max() / m)))
+
+
+def joints_world(cfg: SceneConfig, pos_world, R_world_payload) -> np.ndarray:
+    """Joint positions ``p_o + R_o rho_i`` (4, 3) [m]."""
+    return np.asarray(pos_world, dtype=float) + cfg.joint_offsets_payload @ np.asarray(
+        R_world_payload).T
+
+
+def rotor_offsets_body(cfg: SceneConfig) -> np.ndarray:
+    """Rotor centres in the drone's body FRD frame (4, 3): X configuration, arm length."""
+    a = cfg.drone_arm_length * math.sqrt(0.5)
+    return np.array([[a, a, 0.0], [-a, -a, 0.0], [a, -a, 0.0], [-a, a, 0.0]])
+
+
+def truth_transforms(pos_world, quat_world_payload, drone_pos_world,
+                     drone_quat_world) -> list:
+    """The five moving frames of ``/tf`` (module doc), from ground truth."""
+    out = [Transform(frames.WORLD_NED, frames.PAYLOAD_FRD, np.asarray(pos_world, dtype=float),
+                     np.asarray(quat_world_payload, dtype=float))]
+    for i in range(N_DRONES):
+        out.append(Transform(frames.WORLD_NED, frames.drone_frame(i + 1),
+                             np.asarray(drone_pos_world[i], dtype=float),
+                             np.asarray(drone_quat_world[i], dtype=float)))
+    return out
+
+
+def _segments(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """LINE_LIST points: start_0, end_0, start_1, end_1, ..."""
+    return np.stack([starts, ends], axis=1).reshape(-1, 3)
+
+
+def actual_markers(cfg: SceneConfig, pos_world, quat_world_payload, drone_pos_world,
+                   drone_quat_world, trail_world) -> list:
+    """The ground-truth part of the scene (module doc), all in world_ned.
+
+    ``trail_world`` (n, 3): past payload positions, oldest first (the current one last).
+    """
+    pos = np.asarray(pos_world, dtype=float)
+    quat = np.asarray(quat_world_payload, dtype=float)
+    r_o = so3.quat_to_rot(quat)
+    joints = joints_world(cfg, pos, r_o)
+    drones = np.asarray(drone_pos_world, dtype=float).reshape(N_DRONES, 3)
+    w = cfg.line_width
+    out = [
+        Marker('payload', 0, CUBE, tuple(float(s) for s in cfg.payload_size), ACTUAL_PAYLOAD,
+               position=pos, orientation=quat),
+        Marker('payload_joints', 0, SPHERE_LIST, (3 * w, 3 * w, 3 * w), ACTUAL_JOINT,
+               points=joints),
+        Marker('payload_arms', 0, LINE_LIST, (w, 0.0, 0.0), ACTUAL_LINK,
+               points=_segments(np.repeat(pos[None], N_DRONES, axis=0), joints)),
+        Marker('links', 0, LINE_LIST, (w, 0.0, 0.0), ACTUAL_LINK,
+               points=_segments(joints, drones)),
+    ]
+    rotors = rotor_offsets_body(cfg)
+    a = cfg.drone_arm_length
+    arms = []
+    for i in range(N_DRONES):
+        q_i = np.asarray(drone_quat_world[i], dtype=float)
+        r_i = so3.quat_to_rot(q_i)
+        centres = drones[i] + rotors @ r_i.T
+        arms.append(_segments(centres[[0, 2]], centres[[1, 3]]))
+        out.append(Marker('drones', i + 1, CUBE, (0.5 * a, 0.5 * a, 0.25 * a),
+                          DRONE_COLOURS[i], position=drones[i], orientation=q_i))
+        for j in range(4):
+            out.append(Marker('rotors', 4 * i + j + 1, CYLINDER,
+                              (2.0 * cfg.rotor_radius, 2.0 * cfg.rotor_radius, w),
+                              ROTOR, position=centres[j], orientation=q_i))
+    out.append(Marker('drone_arms', 0, LINE_LIST, (w, 0.0, 0.0), ACTUAL_LINK,
+                      points=np.concatenate(arms)))
+    trail = np.asarray(trail_world, dtype=float).reshape(-1, 3)
+    out.append(Marker('payload_trail', 0, LINE_STRIP, (w, 0.0, 0.0), ACTUAL_TRAIL,
+                      points=trail))
+    return out
+
+
+def reference_window(reference_at, k: int, dt_ns: int, cfg: SceneConfig) -> np.ndarray:
+    """Reference positions (n, 3) at the scene steps ``k + j period`` within
+    ``[t_k - trail_s, t_k + trail_s]`` (not before t = 0), oldest first.
+
+    ``reference_at(t)`` -> (3,) position [m] at time t [s] (e.g.
+    ``lambda t: reference.sample(cfg, t).pos_world``); times are exact integer ns.
+    """
+    n = cfg.window_samples(dt_ns) - 1
+    p = cfg.period_steps
+    steps = [k + j * p for j in range(-n, n + 1) if k + j * p >= 0]
+    return np.array([reference_at(s * dt_ns * 1e-9) for s in steps], dtype=float)
+
+
+def desired_markers(cfg: SceneConfig, pos_world, quat_world_payload, q_des_world,
+                    ref_pos_world, ref_path_world) -> list:
+    """The controller's part of the scene (module doc), all in world_ned.
+
+    ``pos_world``, ``quat_world_payload``: the payload as the controller measures it;
+    ``q_des_world`` (4, 3) the desired link directions; ``ref_pos_world`` (3,) the
+    reference now; ``ref_path_world`` (n, 3) the reference window.
+    """
+    r_o = so3.quat_to_rot(np.asarray(quat_world_payload, dtype=float))
+    joints = joints_world(cfg, pos_world, r_o)
+    q_des = np.asarray(q_des_world, dtype=float).reshape(N_DRONES, 3)
+    drones_des = joints - cfg.link_length * q_des
+    w = cfg.line_width
+    a = cfg.drone_arm_length
+    return [
+        Marker('links_desired', 0, LINE_LIST, (w, 0.0, 0.0), DESIRED,
+               points=_segments(joints, drones_des)),
+        Marker('drones_desired', 0, SPHERE_LIST, (a, a, a), DESIRED, points=drones_des),
+        Marker('reference', 0, SPHERE, (6 * w, 6 * w, 6 * w), DESIRED_PATH,
+               position=np.asarray(ref_pos_world, dtype=float)),
+        Marker('reference_path', 0, LINE_STRIP, (w, 0.0, 0.0), DESIRED_PATH,
+               points=np.asarray(ref_path_world, dtype=float).reshape(-1, 3)),
+    ]
+
+
+class Trail:
+    """The payload trail of the simulator: positions at the scene steps, the last
+    :meth:`SceneConfig.window_samples` of them (a step is added once, also when the
+    simulator re-publishes it)."""
+
+    def __init__(self, cfg: SceneConfig, dt_ns: int) -> None:
+        self._n = cfg.window_samples(dt_ns)
+        self._points: list = []
+        self._last_k = None
+
+    def add(self, k: int, pos_world) -> np.ndarray:
+        """Add the position of step ``k`` (if new); return the trail (n, 3), oldest first."""
+        if self._last_k is None or k > self._last_k:
+            self._points.append(np.array(pos_world, dtype=float))
+            del self._points[:-self._n]
+            self._last_k = k
+        return np.array(self._points)
+
+
+def trail_from_positions(cfg: SceneConfig, dt_ns: int, scene_positions: np.ndarray,
+                         j: int) -> np.ndarray:
+    """The trail at the ``j``-th scene step from all scene-step positions (m, 3): what
+    :class:`Trail` holds then (the in-process bag writer)."""
+    n = cfg.window_samples(dt_ns)
+    return np.asarray(scene_positions[max(0, j + 1 - n):j + 1], dtype=float)

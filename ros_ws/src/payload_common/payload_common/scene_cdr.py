@@ -1,0 +1,110 @@
+"""CDR bytes of ``tf2_msgs/TFMessage`` and ``visualization_msgs/MarkerArray`` (no ROS import).
+
+The scene (:mod:`payload_common.scene`) is encoded here, the same bytes in the graph (the
+nodes publish them serialized, as the lockstep topics) and in the in-process bag writer.
+These messages have sequences and nested strings, so they do not fit the fixed layouts of
+:mod:`payload_common.wire`; the same XCDR1 little-endian rules apply (alignment of each
+primitive to its size relative to the first byte after the 4-byte encapsulation header,
+strings as uint32 length with the NUL, sequences as a uint32 count then the elements).
+``tests/test_scene.py`` checks byte equality with rclpy's serializer and a round trip
+through rosbags.
+
+Marker fields of Jazzy (visualization_msgs 5.3): header, ns, id, type, action, pose,
+scale, color (float32 RGBA), lifetime, frame_locked, points, colors, texture_resource,
+texture (sensor_msgs/CompressedImage), uv_coordinates, text, mesh_resource, mesh_file
+(MeshFile), mesh_use_embedded_materials. Unused ones are empty.
+"""
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+
+ENCAPSULATION = b'\x00\x01\x00\x00'
+ADD = 0
+_U32 = struct.Struct('<I')
+
+
+class _Writer:
+    """Append CDR primitives with their alignment (offsets after the encapsulation)."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray(ENCAPSULATION)
+
+    def _align(self, n: int) -> None:
+        pad = (-(len(self.buf) - 4)) % n
+        if pad:
+            self.buf += bytes(pad)
+
+    def pack(self, align: int, fmt: str, *values) -> None:
+        self._align(align)
+        self.buf += struct.pack('<' + fmt, *values)
+
+    def u32(self, value: int) -> None:
+        self._align(4)
+        self.buf += _U32.pack(value)
+
+    def string(self, text: str) -> None:
+        data = text.encode() + b'\x00'
+        self.u32(len(data))
+        self.buf += data
+
+    def header(self, sec: int, nanosec: int, frame_id: str) -> None:
+        self.pack(4, 'iI', sec, nanosec)
+        self.string(frame_id)
+
+    def f64_array(self, values: np.ndarray) -> None:
+        self._align(8)
+        self.buf += np.ascontiguousarray(values, dtype='<f8').tobytes()
+
+
+def _stamp(t_ns: int) -> tuple:
+    t_ns = int(t_ns)
+    return t_ns // 1_000_000_000, t_ns % 1_000_000_000
+
+
+def encode_tf_message(transforms, t_ns: int) -> bytes:
+    """TFMessage of :class:`payload_common.scene.Transform` s, all stamped ``t_ns``."""
+    sec, nsec = _stamp(t_ns)
+    w = _Writer()
+    w.u32(len(transforms))
+    for tf in transforms:
+        w.header(sec, nsec, tf.parent)
+        w.string(tf.child)
+        w.f64_array(np.concatenate([np.asarray(tf.translation, dtype=float).reshape(3),
+                                    np.asarray(tf.rotation, dtype=float).reshape(4)]))
+    return bytes(w.buf)
+
+
+def encode_marker_array(markers, t_ns: int) -> bytes:
+    """MarkerArray of :class:`payload_common.scene.Marker` s (action ADD, lifetime 0),
+    every header stamped ``t_ns``."""
+    sec, nsec = _stamp(t_ns)
+    w = _Writer()
+    w.u32(len(markers))
+    for m in markers:
+        w.header(sec, nsec, m.frame_id)
+        w.string(m.ns)
+        w.pack(4, 'iii', int(m.id), int(m.type), ADD)
+        w.f64_array(np.concatenate([np.asarray(m.position, dtype=float).reshape(3),
+                                    np.asarray(m.orientation, dtype=float).reshape(4),
+                                    np.asarray(m.scale, dtype=float).reshape(3)]))
+        w.pack(4, 'ffff', *(float(c) for c in m.color))
+        w.pack(4, 'iI', 0, 0)           # lifetime 0: until replaced
+        w.pack(1, 'B', 0)               # frame_locked
+        points = np.asarray(m.points, dtype=float).reshape(-1, 3)
+        w.u32(points.shape[0])
+        if points.shape[0]:
+            w.f64_array(points)
+        w.u32(0)                        # colors
+        w.string('')                    # texture_resource
+        w.header(0, 0, '')              # texture: CompressedImage header,
+        w.string('')                    # format,
+        w.u32(0)                        # data
+        w.u32(0)                        # uv_coordinates
+        w.string('')                    # text
+        w.string('')                    # mesh_resource
+        w.string('')                    # mesh_file.filename
+        w.u32(0)                        # mesh_file.data
+        w.pack(1, 'B', 0)               # mesh_use_embedded_materials
+    return bytes(w.buf)

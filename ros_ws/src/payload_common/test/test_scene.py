@@ -1,0 +1,193 @@
+"""The scene core (payload_common.scene) and its CDR encoding (payload_common.scene_cdr):
+geometry from the parameters, and bytes equal to rclpy's serializer / readable by rosbags."""
+import math
+
+import numpy as np
+import pytest
+from payload_common import frames, params, scene, scene_cdr, so3
+
+
+def _cfg(**over):
+    return scene.SceneConfig.from_params({**params.defaults(), **over})
+
+
+def _pose(seed=0):
+    rng = np.random.default_rng(seed)
+    pos = rng.normal(size=3)
+    quat = so3.rot_to_quat(so3.euler_zyx_to_rot(rng.uniform(-0.5, 0.5, 3)))
+    drones = rng.normal(size=(4, 3))
+    dquat = np.array([so3.rot_to_quat(so3.euler_zyx_to_rot(rng.uniform(-0.5, 0.5, 3)))
+                      for _ in range(4)])
+    return pos, quat, drones, dquat
+
+
+def _by_ns(markers):
+    return {(m.ns, m.id): m for m in markers}
+
+
+def test_payload_box_has_the_mass_and_inertia_of_the_parameters():
+    m, a, b, c = 5.0, 0.6, 1.0, 0.3
+    j = [m * (b * b + c * c) / 12, m * (a * a + c * c) / 12, m * (a * a + b * b) / 12]
+    np.testing.assert_allclose(scene.payload_box_size(m, j), [a, b, c], rtol=1e-12)
+    # the paper's 5 kg, 0.83 kg m^2 payload is a cube of about 1 m
+    np.testing.assert_allclose(scene.payload_box_size(5.0, [0.83] * 3),
+                               [math.sqrt(6 * 0.83 / 5)] * 3)
+    # no box has these moments: edges clipped, still positive and finite
+    edges = scene.payload_box_size(1.0, [1.0, 0.1, 0.1])
+    assert np.all(edges > 0) and np.all(np.isfinite(edges))
+    with pytest.raises(ValueError, match='positive'):
+        scene.payload_box_size(0.0, [1.0, 1.0, 1.0])
+
+
+def test_actual_markers_follow_the_ground_truth_and_the_parameters():
+    cfg = _cfg(**{'payload.joint_offset_x': 0.7, 'payload.joint_offset_y': 0.4,
+                  'viz.drone_arm_length': 0.25, 'viz.rotor_radius': 0.1,
+                  'viz.line_width': 0.02})
+    pos, quat, drones, dquat = _pose()
+    trail = np.arange(12.0).reshape(4, 3)
+    ms = _by_ns(scene.actual_markers(cfg, pos, quat, drones, dquat, trail))
+    r_o = so3.quat_to_rot(quat)
+    rho = np.array([[0.7, 0, 0], [-0.7, 0, 0], [0, 0.4, 0], [0, -0.4, 0]])
+    joints = pos + rho @ r_o.T
+    links = ms[('links', 0)].points.reshape(4, 2, 3)
+    np.testing.assert_allclose(links[:, 0], joints, atol=1e-15)
+    np.testing.assert_array_equal(links[:, 1], drones)
+    np.testing.assert_allclose(ms[('payload_joints', 0)].points, joints, atol=1e-15)
+    box = ms[('payload', 0)]
+    np.testing.assert_array_equal(box.position, pos)
+    np.testing.assert_array_equal(box.orientation, quat)
+    assert box.type == scene.CUBE
+    np.testing.assert_allclose(box.scale, scene.payload_box_size(5.0, [0.83] * 3))
+    for i in range(4):
+        body = ms[('drones', i + 1)]
+        np.testing.assert_array_equal(body.position, drones[i])
+        r_i = so3.quat_to_rot(dquat[i])
+        for j in range(4):
+            rotor = ms[('rotors', 4 * i + j + 1)]
+            rel = r_i.T @ (rotor.position - drones[i])   # in the drone's FRD frame
+            assert abs(np.linalg.norm(rel) - 0.25) < 1e-12 and abs(rel[2]) < 1e-12
+            assert rotor.scale[0] == pytest.approx(0.2)
+            np.testing.assert_array_equal(rotor.orientation, dquat[i])
+    np.testing.assert_array_equal(ms[('payload_trail', 0)].points, trail)
+    assert all(m.frame_id == frames.WORLD_NED for m in ms.values())
+    assert ms[('links', 0)].scale[0] == 0.02
+    assert len({(m.ns, m.id) for m in ms.values()}) == len(ms)   # ids unique per ns
+
+
+def test_desired_links_point_from_the_joints_along_minus_q_des():
+    cfg = _cfg()
+    pos, quat, _drones, _ = _pose(1)
+    q_des = np.array([[0.2, 0.0, 0.98], [-0.2, 0.0, 0.98], [0.0, 0.2, 0.98],
+                      [0.0, -0.2, 0.98]])
+    q_des /= np.linalg.norm(q_des, axis=1, keepdims=True)
+    path = np.ones((5, 3))
+    ms = _by_ns(scene.desired_markers(cfg, pos, quat, q_des, [1.0, 2.0, 3.0], path))
+    seg = ms[('links_desired', 0)].points.reshape(4, 2, 3)
+    np.testing.assert_allclose(seg[:, 0] - seg[:, 1], 2.0 * q_des, atol=1e-14)  # l = 2 m
+    np.testing.assert_allclose(ms[('drones_desired', 0)].points, seg[:, 1])
+    np.testing.assert_array_equal(ms[('reference', 0)].position, [1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(ms[('reference_path', 0)].points, path)
+    actual = {m.color for m in scene.actual_markers(cfg, *_pose(), np.zeros((1, 3)))}
+    assert not actual & {m.color for m in ms.values()}   # colours separate the two
+
+
+def test_trail_and_reference_window():
+    cfg = _cfg(**{'viz.period_steps': 10, 'viz.trail_s': 0.2})     # 20 Hz: 5 samples
+    dt_ns = 5_000_000
+    assert cfg.window_samples(dt_ns) == 5
+    trail = scene.Trail(cfg, dt_ns)
+    positions = np.arange(30.0).reshape(10, 3)
+    for j, p in enumerate(positions):
+        got = trail.add(10 * j, p)
+        trail.add(10 * j, p + 100.0)          # a re-published step is not added twice
+        np.testing.assert_array_equal(got, scene.trail_from_positions(cfg, dt_ns, positions, j))
+    assert got.shape == (5, 3)
+    np.testing.assert_array_equal(got[-1], positions[-1])
+    win = scene.reference_window(lambda t: [t, 0.0, 0.0], 20, dt_ns, cfg)
+    np.testing.assert_allclose(win[:, 0], [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3])
+
+
+def test_transforms_of_the_moving_frames():
+    pos, quat, drones, dquat = _pose()
+    tfs = scene.truth_transforms(pos, quat, drones, dquat)
+    children = ['payload_frd'] + [f'drone_{i}/base_link_frd' for i in range(1, 5)]
+    assert [(t.parent, t.child) for t in tfs] == [('world_ned', c) for c in children]
+    np.testing.assert_array_equal(tfs[3].translation, drones[2])
+    np.testing.assert_array_equal(tfs[3].rotation, dquat[2])
+
+
+def _scene_bytes():
+    cfg = _cfg()
+    pos, quat, drones, dquat = _pose()
+    markers = scene.actual_markers(cfg, pos, quat, drones, dquat, np.zeros((0, 3))) + \
+        scene.desired_markers(cfg, pos, quat, np.eye(3)[[2, 2, 2, 2]], pos, np.ones((3, 3)))
+    t_ns = 12_345_000_000 + 5_000_000
+    return (cfg, markers, scene.truth_transforms(pos, quat, drones, dquat), t_ns,
+            scene_cdr.encode_marker_array(markers, t_ns),
+            scene_cdr.encode_tf_message(scene.truth_transforms(pos, quat, drones, dquat),
+                                        t_ns))
+
+
+def test_cdr_reads_back_with_rosbags():
+    from rosbags.typesys import get_typestore, Stores
+    store = get_typestore(Stores.ROS2_JAZZY)
+    _cfg_, markers, tfs, t_ns, data, tf_data = _scene_bytes()
+    arr = store.deserialize_cdr(data, 'visualization_msgs/msg/MarkerArray')
+    assert len(arr.markers) == len(markers)
+    for got, want in zip(arr.markers, markers):
+        assert (got.ns, got.id, got.type, got.action) == (want.ns, want.id, want.type, 0)
+        assert got.header.frame_id == 'world_ned'
+        assert got.header.stamp.sec * 10 ** 9 + got.header.stamp.nanosec == t_ns
+        np.testing.assert_array_equal(
+            [got.pose.position.x, got.pose.position.y, got.pose.position.z], want.position)
+        np.testing.assert_array_equal(
+            np.array([[p.x, p.y, p.z] for p in got.points]).reshape(-1, 3), want.points)
+        np.testing.assert_allclose([got.color.r, got.color.g, got.color.b, got.color.a],
+                                   want.color, rtol=1e-7)
+    tf = store.deserialize_cdr(tf_data, 'tf2_msgs/msg/TFMessage')
+    assert [t.child_frame_id for t in tf.transforms] == [t.child for t in tfs]
+    r = tf.transforms[1].transform.rotation
+    np.testing.assert_array_equal([r.x, r.y, r.z, r.w], tfs[1].rotation)
+
+
+@pytest.mark.ros
+def test_cdr_equals_rclpy_serialization():
+    """Same length as rclpy's bytes and the same message when rclpy reads them (rclpy
+    leaves its alignment padding uninitialised, so the padding bytes themselves differ)."""
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import Point, TransformStamped
+    from rclpy.serialization import deserialize_message, serialize_message
+    from std_msgs.msg import ColorRGBA
+    from tf2_msgs.msg import TFMessage
+    from visualization_msgs.msg import Marker, MarkerArray
+    _cfg_, markers, tfs, t_ns, data, tf_data = _scene_bytes()
+    stamp = Time(sec=t_ns // 10 ** 9, nanosec=t_ns % 10 ** 9)
+    msgs = []
+    for m in markers:
+        msg = Marker(ns=m.ns, id=m.id, type=m.type, action=Marker.ADD)
+        msg.header.stamp = stamp
+        msg.header.frame_id = m.frame_id
+        (msg.pose.position.x, msg.pose.position.y, msg.pose.position.z) = map(float, m.position)
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = map(float, m.orientation)
+        msg.scale.x, msg.scale.y, msg.scale.z = map(float, m.scale)
+        msg.color = ColorRGBA(**{k: float(np.float32(c)) for k, c in zip('rgba', m.color)})
+        msg.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+                      for p in np.asarray(m.points).reshape(-1, 3)]
+        msgs.append(msg)
+    want = MarkerArray(markers=msgs)
+    assert len(serialize_message(want)) == len(data)
+    assert deserialize_message(data, MarkerArray) == want
+    out = []
+    for t in tfs:
+        msg = TransformStamped(child_frame_id=t.child)
+        msg.header.stamp = stamp
+        msg.header.frame_id = t.parent
+        tr = msg.transform.translation
+        tr.x, tr.y, tr.z = map(float, t.translation)
+        r = msg.transform.rotation
+        r.x, r.y, r.z, r.w = map(float, t.rotation)
+        out.append(msg)
+    want = TFMessage(transforms=out)
+    assert len(serialize_message(want)) == len(tf_data)
+    assert deserialize_message(tf_data, TFMessage) == want
