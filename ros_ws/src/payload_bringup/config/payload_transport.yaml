@@ -126,10 +126,8 @@
       period_steps: 10
       # length of the payload trail in /viz/scene, and half width of the reference path window around now [s]; range [0, 600]; read by sim,controller
       trail_s: 10.0
-      # drawn distance from a drone centre to each rotor (X configuration) [m]; range [0.001, 10]; read by sim,controller
-      drone_arm_length: 0.3
-      # drawn rotor disc radius [m]; range [0.001, 10]; read by sim,controller
-      rotor_radius: 0.12
+      # drawn rotor disc radius [m] (the rotors are drawn at actuators.arm_length in actuators.layout); range [0.001, 10]; read by sim,controller
+      rotor_radius: 0.15
       # width of the drawn links, arms and paths [m]; range [0.0001, 1]; read by sim,controller
       line_width: 0.03
     gains:

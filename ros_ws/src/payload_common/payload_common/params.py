@@ -328,9 +328,8 @@ SCHEMA_LIST = [
               'steps; 10 is 20 Hz of sim time at 200 Hz [steps]', 1, 10000, roles=(SIM, CTRL)),
     ParamSpec('viz.trail_s', 10.0, 'length of the payload trail in /viz/scene, and half width '
               'of the reference path window around now [s]', 0.0, 600.0, roles=(SIM, CTRL)),
-    ParamSpec('viz.drone_arm_length', 0.3, 'drawn distance from a drone centre to each rotor '
-              '(X configuration) [m]', 1e-3, 10.0, roles=(SIM, CTRL)),
-    ParamSpec('viz.rotor_radius', 0.12, 'drawn rotor disc radius [m]', 1e-3, 10.0,
+    ParamSpec('viz.rotor_radius', 0.15, 'drawn rotor disc radius [m] (the rotors are drawn at '
+              'actuators.arm_length in actuators.layout)', 1e-3, 10.0,
               roles=(SIM, CTRL)),
     ParamSpec('viz.line_width', 0.03, 'width of the drawn links, arms and paths [m]', 1e-4,
               1.0, roles=(SIM, CTRL)),

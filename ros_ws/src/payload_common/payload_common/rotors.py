@@ -52,6 +52,16 @@ _SPIN = (1.0, -1.0, 1.0, -1.0)
 AXES = ('thrust', 'roll', 'pitch', 'yaw')
 
 
+def rotor_offsets(layout: str, arm_length: float) -> np.ndarray:
+    """Rotor centres ``r_j = L [cos a_j, sin a_j, 0]`` (4, 3) [m] in body FRD (module doc)."""
+    if layout not in LAYOUTS:
+        raise ValueError(f'layout must be one of {LAYOUTS}, got {layout!r}')
+    length = float(arm_length)
+    start = 0.25 * math.pi if layout == 'x' else 0.0
+    ang = [start + 0.5 * math.pi * j for j in range(N_ROTORS)]
+    return np.array([[length * math.cos(a), length * math.sin(a), 0.0] for a in ang])
+
+
 @dataclass(frozen=True, eq=False)
 class RotorGeometry:
     """One vehicle's rotors as its flight controller knows them (module doc).
@@ -78,11 +88,8 @@ class RotorGeometry:
             raise ValueError(f'layout must be one of {LAYOUTS}, got {self.layout!r}')
         for name in ('arm_length', 'yaw_coefficient', 'thrust_max'):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
-        start = 0.25 * math.pi if self.layout == 'x' else 0.0
-        ang = [start + 0.5 * math.pi * j for j in range(N_ROTORS)]
-        mat = np.array([[1.0] * N_ROTORS,
-                        [-self.arm_length * math.sin(a) for a in ang],
-                        [self.arm_length * math.cos(a) for a in ang],
+        r = rotor_offsets(self.layout, self.arm_length)
+        mat = np.array([[1.0] * N_ROTORS, [-y for y in r[:, 1].tolist()], r[:, 0].tolist(),
                         [s * self.yaw_coefficient for s in _SPIN]])
         inv = np.linalg.inv(mat)
         mat.setflags(write=False)

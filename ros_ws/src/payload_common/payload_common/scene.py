@@ -18,8 +18,9 @@ itself, so a viewer that jumps into a bag draws it at once):
 - actual (the simulator, ground truth; :func:`actual_markers`): the payload as the uniform
   box of its mass and inertia (:func:`payload_box_size`), its four joints (rigid arms from
   its centre), the four links joint -> drone, each drone (body, two arms, four rotor discs
-  of ``viz.rotor_radius`` at ``viz.drone_arm_length``, X configuration, in its
-  body FRD frame), and the payload's trail over the last ``viz.trail_s``;
+  of ``viz.rotor_radius`` where the rotor model puts them, ``actuators.arm_length`` in
+  ``actuators.layout``, in its body FRD frame), and the payload's trail over the last
+  ``viz.trail_s``;
 - desired (the controller; :func:`desired_markers`): each desired link direction ``q_i^d``
   drawn from the joint where the controller measures it (payload state) to where the drone
   should be, ``joint - l q_i^d``; the reference position and the reference path over
@@ -27,8 +28,9 @@ itself, so a viewer that jumps into a bag draws it at once):
 
 Colours separate actual (blue payload and trail, dark links, one colour per drone) from
 desired (orange, half transparent). Sizes come from the parameters (box from
-``payload.mass`` and ``payload.inertia_diag``, joints from ``payload.joint_offset_x/_y``,
-links ``link.length``, drone and line sizes ``viz.*``), never from constants.
+``payload.mass`` and ``payload.inertia_diag``, joints from ``payload.joint_offset_x/_y``
+(:func:`payload_common.geometry.joint_offsets`), links ``link.length``, rotors
+``actuators.*``, discs and lines ``viz.*``), never from constants.
 """
 from __future__ import annotations
 
@@ -37,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from payload_common import frames, so3
+from payload_common import frames, geometry, rotors, so3
 
 N_DRONES = 4
 # visualization_msgs/Marker types used here
@@ -98,7 +100,10 @@ class SceneConfig:
         ``l`` [m].
     payload_size : (3,) array
         Edges of the payload box along payload_frd x, y, z [m].
-    drone_arm_length, rotor_radius, line_width : float
+    rotor_offsets_body : (4, 3) array or None
+        Rotor centres in a drone's body FRD frame [m] (:func:`payload_common.rotors.
+        rotor_offsets`); None where the rotors are not known (the controller's role).
+    rotor_radius, line_width : float
         [m].
     period_steps : int
         Publish every this many control steps.
@@ -109,7 +114,7 @@ class SceneConfig:
     joint_offsets_payload: np.ndarray
     link_length: float
     payload_size: np.ndarray
-    drone_arm_length: float
+    rotor_offsets_body: np.ndarray | None
     rotor_radius: float
     line_width: float
     period_steps: int
@@ -117,12 +122,16 @@ class SceneConfig:
 
     @classmethod
     def from_params(cls, flat: dict) -> 'SceneConfig':
-        """From resolved parameters (roles ``sim`` or ``controller``)."""
-        d1, d2 = float(flat['payload.joint_offset_x']), float(flat['payload.joint_offset_y'])
-        rho = np.array([[d1, 0.0, 0.0], [-d1, 0.0, 0.0], [0.0, d2, 0.0], [0.0, -d2, 0.0]])
+        """From resolved parameters (roles ``sim`` or ``controller``; the rotors only
+        where ``actuators.layout`` and ``actuators.arm_length`` are known)."""
+        rho = geometry.joint_offsets(flat['payload.joint_offset_x'],
+                                     flat['payload.joint_offset_y'])
         size = payload_box_size(flat['payload.mass'], flat['payload.inertia_diag'])
+        rotor = None
+        if 'actuators.layout' in flat and 'actuators.arm_length' in flat:
+            rotor = rotors.rotor_offsets(flat['actuators.layout'], flat['actuators.arm_length'])
         return cls(joint_offsets_payload=rho, link_length=float(flat['link.length']),
-                   payload_size=size, drone_arm_length=float(flat['viz.drone_arm_length']),
+                   payload_size=size, rotor_offsets_body=rotor,
                    rotor_radius=float(flat['viz.rotor_radius']),
                    line_width=float(flat['viz.line_width']),
                    period_steps=int(flat['viz.period_steps']),
@@ -157,14 +166,8 @@ def payload_box_size(mass: float, inertia_diag) -> np.ndarray:
 
 def joints_world(cfg: SceneConfig, pos_world, R_world_payload) -> np.ndarray:
     """Joint positions ``p_o + R_o rho_i`` (4, 3) [m]."""
-    return np.asarray(pos_world, dtype=float) + cfg.joint_offsets_payload @ np.asarray(
-        R_world_payload).T
-
-
-def rotor_offsets_body(cfg: SceneConfig) -> np.ndarray:
-    """Rotor centres in the drone's body FRD frame (4, 3): X configuration, arm length."""
-    a = cfg.drone_arm_length * math.sqrt(0.5)
-    return np.array([[a, a, 0.0], [-a, -a, 0.0], [a, -a, 0.0], [-a, a, 0.0]])
+    return np.asarray(pos_world, dtype=float) + geometry.joint_positions_rel(
+        R_world_payload, cfg.joint_offsets_payload)
 
 
 def truth_transforms(pos_world, quat_world_payload, drone_pos_world,
@@ -206,13 +209,16 @@ def actual_markers(cfg: SceneConfig, pos_world, quat_world_payload, drone_pos_wo
         Marker('links', 0, LINE_LIST, (w, 0.0, 0.0), ACTUAL_LINK,
                points=_segments(joints, drones)),
     ]
-    rotors = rotor_offsets_body(cfg)
-    a = cfg.drone_arm_length
+    if cfg.rotor_offsets_body is None:
+        raise ValueError('scene: the rotor layout (actuators.layout, actuators.arm_length) '
+                         'is needed to draw the drones')
+    offsets = cfg.rotor_offsets_body
+    a = float(np.linalg.norm(offsets[0]))
     arms = []
     for i in range(N_DRONES):
         q_i = np.asarray(drone_quat_world[i], dtype=float)
         r_i = so3.quat_to_rot(q_i)
-        centres = drones[i] + rotors @ r_i.T
+        centres = drones[i] + offsets @ r_i.T
         arms.append(_segments(centres[[0, 2]], centres[[1, 3]]))
         out.append(Marker('drones', i + 1, CUBE, (0.5 * a, 0.5 * a, 0.25 * a),
                           DRONE_COLOURS[i], position=drones[i], orientation=q_i))
@@ -252,9 +258,10 @@ def desired_markers(cfg: SceneConfig, pos_world, quat_world_payload, q_des_world
     r_o = so3.quat_to_rot(np.asarray(quat_world_payload, dtype=float))
     joints = joints_world(cfg, pos_world, r_o)
     q_des = np.asarray(q_des_world, dtype=float).reshape(N_DRONES, 3)
-    drones_des = joints - cfg.link_length * q_des
+    drones_des = geometry.drone_positions(pos_world, r_o, cfg.joint_offsets_payload,
+                                          cfg.link_length, q_des)
     w = cfg.line_width
-    a = cfg.drone_arm_length
+    a = 2.0 * cfg.rotor_radius
     return [
         Marker('links_desired', 0, LINE_LIST, (w, 0.0, 0.0), DESIRED,
                points=_segments(joints, drones_des)),

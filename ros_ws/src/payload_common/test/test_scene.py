@@ -41,14 +41,14 @@ def test_payload_box_has_the_mass_and_inertia_of_the_parameters():
 
 def test_actual_markers_follow_the_ground_truth_and_the_parameters():
     cfg = _cfg(**{'payload.joint_offset_x': 0.7, 'payload.joint_offset_y': 0.4,
-                  'viz.drone_arm_length': 0.25, 'viz.rotor_radius': 0.1,
+                  'actuators.arm_length': 0.25, 'viz.rotor_radius': 0.1,
                   'viz.line_width': 0.02})
     pos, quat, drones, dquat = _pose()
     trail = np.arange(12.0).reshape(4, 3)
     ms = _by_ns(scene.actual_markers(cfg, pos, quat, drones, dquat, trail))
     r_o = so3.quat_to_rot(quat)
     rho = np.array([[0.7, 0, 0], [-0.7, 0, 0], [0, 0.4, 0], [0, -0.4, 0]])
-    joints = pos + rho @ r_o.T
+    joints = pos + rho @ r_o.T     # Assumption-1, written out independently
     links = ms[('links', 0)].points.reshape(4, 2, 3)
     np.testing.assert_allclose(links[:, 0], joints, atol=1e-15)
     np.testing.assert_array_equal(links[:, 1], drones)
@@ -66,6 +66,7 @@ def test_actual_markers_follow_the_ground_truth_and_the_parameters():
             rotor = ms[('rotors', 4 * i + j + 1)]
             rel = r_i.T @ (rotor.position - drones[i])   # in the drone's FRD frame
             assert abs(np.linalg.norm(rel) - 0.25) < 1e-12 and abs(rel[2]) < 1e-12
+            assert abs(abs(rel[0]) - abs(rel[1])) < 1e-12      # 'x' layout: at 45 deg
             assert rotor.scale[0] == pytest.approx(0.2)
             np.testing.assert_array_equal(rotor.orientation, dquat[i])
     np.testing.assert_array_equal(ms[('payload_trail', 0)].points, trail)
