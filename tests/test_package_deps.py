@@ -38,6 +38,7 @@ TEST_HELPERS = {p.stem for p in (ROOT / 'tests').glob('*.py')}
 PYPI_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm', 'pytest': 'python3-pytest',
+    'PIL': 'python3-pil',
     # no rosdep key in the base list: pip-key convention
     'rosbags': 'python3-rosbags-pip', 'mcap': 'python3-mcap-pip',
     'filterpy': 'python3-filterpy-pip',

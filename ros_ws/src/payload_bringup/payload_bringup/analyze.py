@@ -368,11 +368,17 @@ def load_series(bag) -> tuple:
         warnings.append(f'no {REFERENCE}: position-error metrics skipped')
     drones = np.full((t_common.size, N_DRONES, 3), np.nan)
     drone_vel = np.full((t_common.size, N_DRONES, 3), np.nan)
+    # for the 3D figures (payload_bringup.animation): drone attitudes, desired links
+    info['scene'] = {'drone_quat': np.full((t_common.size, N_DRONES, 4), np.nan),
+                     'q_des': np.full((t_common.size, N_DRONES, 3), np.nan)}
     for i in range(1, N_DRONES + 1):
+        if link_setpoint(i) in dec:
+            info['scene']['q_des'][:, i - 1], _ = get(link_setpoint(i), 'q_des')
         topic = drone_odom(i)
         if topic in dec:
             drones[:, i - 1], _ = get(topic, 'position')
             q_d, _ = get(topic, 'orientation')
+            info['scene']['drone_quat'][:, i - 1] = q_d
             drone_vel[:, i - 1] = np.einsum('nij,nj->ni', _rot(q_d), get(topic, 'linear')[0])
     for pair, axis in (((1, 2), 'x'), ((3, 4), 'y')):
         gone = [i for i in pair if drone_odom(i) not in dec]
@@ -527,8 +533,12 @@ def _summary_lines(series, info: dict, t_from: float) -> list:
 def write_markdown(path: pathlib.Path, series, info: dict, m, t_from: float,
                    figures: list) -> pathlib.Path:
     name = pathlib.Path(info['bag']).name
-    lines = [f'# Flight report: {name}', '', *_summary_lines(series, info, t_from), '',
-             '## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '', '## Figures', '']
+    lines = [f'# Flight report: {name}', '', *_summary_lines(series, info, t_from), '']
+    shown = [p for p in figures if p.name in ('flight.gif', 'overview3d.png')]
+    if shown:   # payload_bringup.animation: the flight in 3D
+        lines += ['## The flight in 3D', '']
+        lines += [f'![{p.stem}]({p.name})' for p in shown] + ['']
+    lines += ['## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '', '## Figures', '']
     lines += [f'- [{p.name}]({p.name})' for p in figures] or ['- none']
     lines += ['', '## Warnings', '']
     lines += [f'- {w}' for w in info['warnings']] or ['- none']
@@ -577,6 +587,12 @@ def report(bag, figures: bool = True, out_dir=None):
         except Exception as exc:  # noqa: BLE001 - a plotting failure must not lose the report
             info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
             _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
+        try:
+            from payload_bringup import animation
+            written += animation.write_all(series, info, out)
+        except Exception as exc:  # noqa: BLE001 - the same for the 3D figures
+            info['warnings'].append(f'3D figures failed: {type(exc).__name__}: {exc}')
+            _err(f'warning: 3D figures failed: {type(exc).__name__}: {exc}')
     path = write_markdown(out / 'report.md', series, info, m, t_from, written)
     _append_radio(path, bag)
     print(f'analyze: report {path}' + (f', {len(written)} figures' if written else ''))

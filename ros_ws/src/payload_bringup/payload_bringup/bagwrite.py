@@ -49,7 +49,7 @@ import numpy as np
 from payload_common import frames, params, so3
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from payload_bringup import bagio
+from payload_bringup import bagio, scene_bag
 
 N_DRONES = 4
 NS_PER_S = 1_000_000_000
@@ -427,7 +427,8 @@ class _ChunkAppender:
             self._writer.counts[cid] += count
 
 
-def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = True) -> dict:
+def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = True,
+                 scene: bool = True) -> dict:
     """Write ``log`` (the first ``log.steps`` rows) as a contract bag at ``bag_path``.
 
     Parameters
@@ -443,6 +444,9 @@ def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = Tru
         ``Writer.write`` per message (same bytes, ~7x slower).
     clock : bool
         Also write /clock per step.
+    scene : bool
+        Also write /tf and /viz/scene every ``viz.period_steps`` steps
+        (:mod:`payload_bringup.scene_bag`).
 
     Returns
     -------
@@ -467,17 +471,29 @@ def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = Tru
             conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
         for topic, spec, _lay, _vals in topics:
             conns[topic] = writer.add_connection(topic, spec.msgtype, typestore=store)
+        # /tf and /viz/scene at the scene steps (payload_bringup.scene_bag), as the graph
+        viz = scene_bag.scene_messages(log, flat) if scene else []
+        for topic in dict.fromkeys(t for t, _ts, _d in viz):
+            conns[topic] = writer.add_connection(topic, scene_bag.TYPES[topic],
+                                                 typestore=store)
         for topic, msgtype, msg in once:
             writer.write(conns[topic], t0, store.serialize_cdr(msg, msgtype))
         use_fast = fast and _fast_path_ok(writer)
         appender = _ChunkAppender(writer) if use_fast else None
+        j = 0
         for a in range(0, n, BLOCK_STEPS):
             b = min(a + BLOCK_STEPS, n)
             _write_block(writer, appender, conns, topics, t_ns, a, b)
+            while j < len(viz) and viz[j][1] <= t_ns[b - 1]:
+                topic, ts, data = viz[j]
+                writer.write(conns[topic], ts, data)
+                j += 1
     finally:
         writer.close()
     counts = {'/sim/params': 1, '/tf_static': 1}
     counts.update({topic: n for topic, *_ in topics})
+    for topic, _ts, _data in viz:
+        counts[topic] = counts.get(topic, 0) + 1
     return counts
 
 
