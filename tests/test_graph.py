@@ -52,6 +52,9 @@ def test_lockstep_flight_matches_inprocess_and_meets_metrics(ros_domain_id, tmp_
     # /clock every sim.clock_period_steps steps and at the last step.
     period, n = flat['sim.clock_period_steps'], info['n_steps'] - 1
     assert period > 1 and info['topics']['/clock'] == n // period + 1 + (n % period != 0)
+    # /tf and /viz/scene every viz.period_steps, equal to the ground truth to 1e-9
+    from test_scene_bags import check_scene_bag
+    check_scene_bag(bag, log, flat)
     # Every contract topic is in the bag, /tf_static and /sim/params once.
     for topic in ('/sim/payload/odom', '/payload/reference', '/clock', '/tf_static',
                   '/sim/params', '/sim/status', *(f'/sim/drone_{i}/odom' for i in range(1, 5))):

@@ -11,6 +11,7 @@
   <exec_depend>payload_common</exec_depend>
   <exec_depend>payload_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

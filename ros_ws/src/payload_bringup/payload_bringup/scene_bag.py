@@ -18,13 +18,12 @@ desired links start at the true joints instead.
 from __future__ import annotations
 
 import numpy as np
-from payload_common import reference, scene, scene_cdr
+from payload_common import reference, scene, scene_cdr, topics
 from payload_common.lockstep import dt_ns_from_rate
 from payload_controller import config as ctrl_config
 
-TF = '/tf'
-SCENE = '/viz/scene'
-TYPES = {TF: 'tf2_msgs/msg/TFMessage', SCENE: 'visualization_msgs/msg/MarkerArray'}
+TF, SCENE = topics.TF, topics.SCENE
+TYPES = {name: topics.topic(name).type for name in (TF, SCENE)}
 
 
 def scene_messages(log, flat: dict) -> list:

@@ -1,6 +1,6 @@
 """Tests of payload_bringup.bagwrite: CDR templates, the bag contract, fast == slow writer."""
 import numpy as np
-from payload_bringup import bagio, bagwrite, graph, scene_bag
+from payload_bringup import bagio, bagwrite, graph
 from payload_common import frames, params, so3
 import pytest
 from rosbags.rosbag2 import Reader
@@ -97,7 +97,6 @@ def test_bag_follows_the_contract(tmp_path, log, flat, store):
     counts = bagwrite.write_flight(bag, log, flat)
     contract = dict(entry.split(':') for entry in graph.contract_topics())
     contract['/sim/params'] = 'std_msgs/msg/String'
-    contract.update(scene_bag.TYPES)        # /tf, /viz/scene (payload_bringup.scene_bag)
     with Reader(bag) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
         for topic, msgtype in types.items():

@@ -124,6 +124,8 @@ def rejected(node: str) -> str:
 # Names outside the drones' namespaces.
 CLOCK = '/clock'
 TF_STATIC = '/tf_static'
+TF = '/tf'
+SCENE = '/viz/scene'
 SIM_STATUS = '/sim/status'
 SIM_PARAMS = '/sim/params'
 PAYLOAD_ODOM = '/sim/payload/odom'
@@ -164,6 +166,12 @@ def _registry() -> dict:
     topics = [
         Topic(CLOCK, 'rosgraph_msgs/msg/Clock', ls, (SIM,), rec, wire.CLOCK, lockstep=True),
         Topic(TF_STATIC, 'tf2_msgs/msg/TFMessage', LATCHED, (SIM,), rec),
+        # every viz.period_steps steps (payload_common.scene): the moving frames (ground
+        # truth) and the scene, ground-truth part from the simulator, desired part from the
+        # controller; in the start gate so that the recorder has them from step 0
+        Topic(TF, 'tf2_msgs/msg/TFMessage', ls, (SIM,), rec, lockstep=True),
+        Topic(SCENE, 'visualization_msgs/msg/MarkerArray', ls, (SIM, CONTROLLER), rec,
+              lockstep=True),
         Topic(SIM_STATUS, 'payload_msgs/msg/SimStatus', ls, (SIM,), rec),
         Topic(SIM_PARAMS, 'std_msgs/msg/String', LATCHED, (SIM,), rec, recorded=False),
         Topic(PAYLOAD_ODOM, 'nav_msgs/msg/Odometry', ls, (SIM,), rec, wire.ODOMETRY,

@@ -6,6 +6,8 @@ Subscribes:
 Publishes:
     /drone_<i>/link_setpoint payload_msgs/LinkSetpoint  q_i^d, dq_i^d (world_ned), f_i^d [N]
     /payload/reference       geometry_msgs/PoseStamped  desired payload pose (world_ned)
+    /viz/scene               visualization_msgs/MarkerArray, every viz.period_steps steps:
+                             desired links and reference (payload_common.scene)
     ~/rejected               payload_msgs/RejectCount   count of rejected input messages
 Parameters: the ``controller`` role of payload_common.params (payload mass and inertia,
 joint offsets, link length, formation, reference, gains.<controller>.*).
@@ -17,6 +19,10 @@ serialized CDR (raw subscription, payload_common.wire) for speed.
 from payload_common import conversions as cv
 from payload_common import frames
 from payload_common import lockstep
+from payload_common.lockstep import dt_ns_from_rate
+from payload_common import reference
+from payload_common import scene
+from payload_common import scene_cdr
 from payload_common import so3
 from payload_common import topics
 from payload_common import wire
@@ -41,6 +47,9 @@ class PayloadControllerNode(Node):
         self._pubs = [publisher(self, topics.link_setpoint(i))
                       for i in range(1, topics.N_DRONES + 1)]
         self._pub_ref = publisher(self, topics.REFERENCE)
+        self._scene = scene.SceneConfig.from_params(flat)
+        self._dt_ns = dt_ns_from_rate(flat['rate_hz'])
+        self._pub_scene = publisher(self, topics.SCENE)
         self._reject = RejectCounter(self)
         subscription(self, topics.PAYLOAD_STATE, self._on_state, raw=True)
 
@@ -73,6 +82,17 @@ class PayloadControllerNode(Node):
             'orientation': so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des))})
         self._last = (setpoints, ref)
         self._publish(setpoints, ref)
+        if self._scene.is_scene_step(msg['step']):   # after the lockstep outputs
+            self._pub_scene.publish(self._desired_scene(msg['step'], ns, meas, out))
+
+    def _desired_scene(self, k: int, ns: int, meas, out) -> bytes:
+        window = scene.reference_window(
+            lambda t: reference.sample(self._cfg.reference, t).pos_world, k, self._dt_ns,
+            self._scene)
+        markers = scene.desired_markers(
+            self._scene, meas.pos_world, meas.quat_world_payload,
+            [link.q_des_world for link in out.links], out.ref.pos_world, window)
+        return scene_cdr.encode_marker_array(markers, ns)
 
     def _publish(self, setpoints, ref) -> None:
         for pub, sp in zip(self._pubs, setpoints):

@@ -8,6 +8,8 @@ and angular velocity in the child frame.
 """
 from payload_common import conversions as cv
 from payload_common import frames
+from payload_common import scene
+from payload_common import scene_cdr
 from payload_common import so3
 from payload_common import topics
 from payload_common import wire
@@ -71,3 +73,26 @@ def decode_command(data: bytes, index: int) -> tuple:
         raise cv.BadMessage(f'drone_index {msg["drone_index"]} on {topics.drone_cmd(index)}')
     return (wire.stamp_ns(msg), cv.finite_float(msg['thrust'], 'thrust'),
             cv.finite_array(msg['torque_body'], 'torque_body'))
+
+
+class SceneMessages:
+    """/tf and the ground-truth part of /viz/scene at the scene steps (payload_common.scene):
+    ``(tf, markers)`` CDR bytes, or None between scene steps. Holds the payload trail."""
+
+    def __init__(self, flat: dict, cfg: simulator.SimConfig) -> None:
+        self.cfg = scene.SceneConfig.from_params(flat)
+        self._trail = scene.Trail(self.cfg, cfg.dt_ns)
+        self._sim_cfg = cfg
+
+    def __call__(self, run: simulator.SimRun):
+        if not self.cfg.is_scene_step(run.k):
+            return None
+        st, t_ns = run.state, run.t_ns(self._sim_cfg)
+        quat = so3.rot_to_quat(st.R_world_payload)
+        drone_pos = simulator.truth(self._sim_cfg, run).pos_world
+        drone_quat = [so3.rot_to_quat(r) for r in st.R_world_drone]
+        tfs = scene.truth_transforms(st.pos_world, quat, drone_pos, drone_quat)
+        markers = scene.actual_markers(self.cfg, st.pos_world, quat, drone_pos, drone_quat,
+                                       self._trail.add(run.k, st.pos_world))
+        return (scene_cdr.encode_tf_message(tfs, t_ns),
+                scene_cdr.encode_marker_array(markers, t_ns))

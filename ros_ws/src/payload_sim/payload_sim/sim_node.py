@@ -2,14 +2,11 @@
 give-up, divergence check, latency statistics; ``sim_messages`` encodes): converts, calls.
 
 A failed run (gave up, simulator error, divergence) ends with /sim/status ``finished=true``
-and its reason, and the node exits with code 1. The start gate opens when every lockstep
-topic has its endpoints (``payload_common.topics.start_gate``) and
-``sim.wait_extra_subscribers`` recorders have said so on ``/recorder/ready``.
+and its reason, and exit code 1. The start gate opens when every lockstep topic has its
+endpoints (``topics.start_gate``) and ``sim.wait_extra_subscribers`` recorders are ready.
 
-Topics, types and QoS: the registry (payload_common.topics), which lists this node's
-(``published_by`` / ``subscribed_by`` ``topics.SIM``). /clock goes out every
-sim.clock_period_steps steps and at the last step.
-"""
+Topics, types, QoS: the registry (payload_common.topics, ``published_by(topics.SIM)``). /clock
+every sim.clock_period_steps steps and at the last; /tf, /viz/scene every viz.period_steps."""
 import time
 
 from payload_common import conversions as cv
@@ -25,6 +22,7 @@ from payload_msgs.msg import SimStatus
 from payload_sim import lockstep_server as ls
 from payload_sim import simulator
 from payload_sim.sim_messages import decode_command, lockstep_messages, truth_messages
+from payload_sim.sim_messages import SceneMessages
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
@@ -53,6 +51,8 @@ class PayloadSimNode(Node):
         self._pub_status = publisher(self, topics.SIM_STATUS)
         self._pub_params = publisher(self, topics.SIM_PARAMS)
         self._pub_tf = publisher(self, topics.TF_STATIC)
+        self._scene, self._pub_viz = SceneMessages(self._flat, self._cfg), (
+            publisher(self, topics.TF), publisher(self, topics.SCENE))  # every viz.period_steps
         self._reject = RejectCounter(self, lambda: rcv.ns_to_stamp(self._server.t_ns()))
         self._recorders_ready = set()
         subscription(self, topics.RECORDER_READY, lambda m: self._recorders_ready.add(m.data))
@@ -88,6 +88,8 @@ class PayloadSimNode(Node):
                 self._step_msgs = lockstep_messages(self._cfg, self._server.run)
                 self._truth_msgs = None  # encoded after the inputs are out (_send)
                 self._send()
+                for pub, data in zip(self._pub_viz, self._scene(self._server.run) or ()):
+                    pub.publish(data)  # last: nothing waits for /tf, /viz/scene
             elif kind is ls.Resend:
                 self._send()
             elif kind is ls.Start:
@@ -139,8 +141,7 @@ class PayloadSimNode(Node):
 
     @property
     def done(self) -> bool:
-        """True once the run failed and /sim/status had time to reach its subscribers
-        (node_runtime.run then exits with :attr:`exit_code`); a successful run stays up."""
+        """A failed run ends 0.5 s after /sim/status said so (a successful one stays up)."""
         return bool(self.exit_code) and time.monotonic() - self._server.finished_at > 0.5
 
 
