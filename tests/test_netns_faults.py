@@ -70,7 +70,7 @@ def test_parse_outage(text, expected):
 
 @pytest.mark.parametrize('text, match', [
     ('20', r'\[I:\]T:D'), ('1:2:3:4', r'\[I:\]T:D'), ('5:20:1', 'drone index'),
-    ('0:20:1', 'drone index'), ('x:1', 'numbers'), ('-1:1', 'start'), ('1:0', 'duration'),
+    ('0:20:1', 'drone index'), ('x:1', 'must be a number'), ('-1:1', 'start'), ('1:0', 'duration'),
     ('1:nan', 'duration'),
 ])
 def test_parse_outage_rejects(text, match):
@@ -158,3 +158,13 @@ def test_fly_hosts_netns_needs_root(monkeypatch, capsys):
     assert fly.main(['--hosts', 'netns', '--duration', '1']) == fly.EXIT_USAGE
     assert 'needs root' in capsys.readouterr().err
     assert netns.main([]) == 2
+
+
+def test_process_group_runs_the_wrapped_command_and_keeps_the_plain_one(tmp_path):
+    from payload_bringup.processes import ProcessGroup
+    group = ProcessGroup(env=dict(netns.os.environ), log_dir=tmp_path)
+    group.wrap = lambda name, argv: ['sh', '-c', f'echo on-{name}; exec "$@"', 'x', *argv]
+    proc = group.start('drone_1', ['echo', 'hi'])
+    assert proc.popen.wait(10) == 0
+    assert proc.log_text().split() == ['on-drone_1', 'hi']
+    assert proc.argv == ['echo', 'hi']          # a restart wraps it once again, not twice

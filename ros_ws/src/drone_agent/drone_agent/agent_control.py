@@ -19,12 +19,12 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
    force along the link is ``q^T u`` and the tension is ``f_i = -q^T u + m_i q^T (ddp_i - G)``
    (drone Newton law with the link force ``+f_i q_i`` on the drone), so a tension ``f_i^d``
    needs ``u_par = -f_i^d q`` (the drone weight is not known onboard: the payload controller's
-   integral action takes it up, errata 13). ``u_par_mode='projected'`` (the core's default,
-   the literal eq. 2 reading) uses the component of the desired link force along the actual
-   link, ``u_par = q q^T mu_i^d = -f_i^d (q . q_des) q`` (as refs [8], [9]; ``q . q_des``
-   clipped at 0 so the drone never pushes); ``'along_link'`` uses ``-f_i^d q``;
-   ``'desired'`` (the default of both parameter gain sets, docs/decisions.md "u_par")
-   pulls along the *desired* link, ``u_par = -f_i^d q_des``.
+   integral action takes it up, errata 13). ``u_par_mode='projected'`` (the literal eq. 2
+   reading, which ``tests/test_closed_loop.py`` shows diverges) uses the component of the
+   desired link force along the actual link, ``u_par = q q^T mu_i^d = -f_i^d (q . q_des) q``
+   (as refs [8], [9]; ``q . q_des`` clipped at 0 so the drone never pushes);
+   ``'along_link'`` uses ``-f_i^d q``; ``'desired'`` (both parameter gain sets,
+   docs/decisions.md "u_par") pulls along the *desired* link, ``u_par = -f_i^d q_des``.
 
    Why ``'desired'``: the drone sits *above* its joint, so in the perpendicular dynamics
    ``m l P ddq = m P (ddp_joint - G) - u_perp`` its own weight is an inverted-pendulum
@@ -77,9 +77,10 @@ from). Each AMFC has its own :class:`FeedForwardConfig`:
   ``d(dq_des)/dt = 0``: ``d/dt dq_ref = -(dq (q.w) + q (dq.w)) + k_q P_q (dq_des - dq)``,
   ``w = dq_des + k_q (q_des - q)``. It is built from the filter's smooth ``dq``, so it adds
   the ``k_q`` rate damping of the link without differentiating noise.
-* ``'levant'``: first-order super-twisting (Levant) differentiator, ``s = z0 - f``,
-  ``v = z1 - k1 |s|^1/2 sat(s/eps)``, ``dz0 = v``, ``dz1 = -k2 sat(s/eps)``, output ``v``
-  (explicit Euler); the authors' constants ``k1 = 10``, ``k2 = 1``, ``eps = 0.01``.
+* ``'levant'``: first-order super-twisting (Levant) differentiator of
+  :mod:`payload_common.levant` (the project's one; ``s = z0 - f``,
+  ``v = z1 - k1 |s|^1/2 sat(s/eps)``, ``dz0 = v``, ``dz1 = -k2 sat(s/eps)``, output ``v``,
+  explicit Euler); the authors' constants ``k1 = 10``, ``k2 = 1``, ``eps = 0.01``.
   Default for the AMFC-4 angle channels (``dPhi_d/dt``), which the attitude loop needs to
   keep up with the links (inverted-pendulum-like, ``sqrt(g/l) ~ 2.2 rad/s``).
 * ``'filtered'``: dirty derivative of the first-order low-pass ``z0`` (time constant
@@ -98,43 +99,15 @@ import math
 from drone_agent import link_kf
 import numpy as np
 from payload_common import amfc
+from payload_common import levant as levant_diff
+from payload_common import validate
 from payload_common.rotors import allocate, RotorGeometry
 from payload_common.so3 import rot_to_euler_zyx
-from payload_common.validate import positive
+from payload_common.validate import check_dt, positive
 
 FF_MODES = ('none', 'analytic', 'levant', 'filtered')
 U_PAR_MODES = ('projected', 'along_link', 'desired')
 THRUST_EPS = 1e-9  # [N] below this |u| the direction of eq. (5) is undefined: Phi_d = 0
-
-
-def _array(name: str, value, shape: tuple) -> np.ndarray:
-    if type(value) is np.ndarray and value.dtype == np.float64:
-        arr = value
-    else:
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f'{name} must be a float array of shape {shape}') from None
-    if arr.shape != shape:
-        raise ValueError(f'{name} must have shape {shape}, got {arr.shape}')
-    # fast path: a sum over Python floats is finite iff every element is (unless it
-    # overflows, which the exact check below then clears)
-    if not math.isfinite(sum(arr.ravel().tolist())) and not np.all(np.isfinite(arr)):
-        raise ValueError(f'{name} must be finite, got {arr}')
-    return arr
-
-
-def _default_amfc3() -> amfc.AmfcConfig:
-    """Table I, AMFC-3: Q = R = I3, gamma1 = gamma2 = 0.01 I3, beta1 = beta2 = 1."""
-    return amfc.AmfcConfig.uniform(3, q=1.0, r=1.0, gamma1=0.01, gamma2=0.01,
-                                   beta1=1.0, beta2=1.0)
-
-
-def _default_amfc4() -> amfc.AmfcConfig:
-    """Table I / errata 8, AMFC-4: Q = R = I6, gamma = diag(1, 1, 1, 1e3, 1e3, 1e3)."""
-    gamma = np.array([1.0, 1.0, 1.0, 1e3, 1e3, 1e3])
-    return amfc.AmfcConfig(n=6, q=np.ones(6), r=np.ones(6), gamma1=gamma, gamma2=gamma,
-                           beta1=1.0, beta2=1.0)
 
 
 def _sub_amfc(cfg: amfc.AmfcConfig, sl: slice) -> amfc.AmfcConfig:
@@ -155,27 +128,32 @@ class FeedForwardConfig:
     k2 : float
         Levant integral gain [unit / s^2].
     eps : float
-        Levant boundary layer of ``sign`` [unit of the signal].
+        Levant boundary layer: ``sign`` becomes ``sat(s / eps)`` [unit of the signal].
     tau : float
         Time constant of the filtered derivative [s].
+    levant : payload_common.levant.LevantConfig
+        Derived (not an init argument): ``(k1, k2, eps)``.
     """
 
-    mode: str = 'levant'
-    k1: float = 10.0
-    k2: float = 1.0
-    eps: float = 0.01
-    tau: float = 0.02
+    mode: str
+    k1: float
+    k2: float
+    eps: float
+    tau: float
+
+    levant: levant_diff.LevantConfig = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if self.mode not in FF_MODES:
-            raise ValueError(f'mode must be one of {FF_MODES}, got {self.mode!r}')
+        validate.one_of('mode', self.mode, FF_MODES)
         for name in ('k1', 'k2', 'eps', 'tau'):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
+        object.__setattr__(self, 'levant', levant_diff.LevantConfig(self.k1, self.k2, self.eps))
 
 
 @dataclass(frozen=True)
 class AgentConfig:
-    """Configuration of one drone agent.
+    """Configuration of one drone agent (no defaults: :func:`drone_agent.config.build` makes
+    it from the parameter schema, the one home of every default).
 
     Attributes
     ----------
@@ -198,16 +176,15 @@ class AgentConfig:
         Derived (not init arguments): the two diagonal halves of ``amfc4``.
     """
 
-    kf: link_kf.LinkKfConfig = field(default_factory=link_kf.LinkKfConfig)
-    k_q: float = 10.0
-    amfc3: amfc.AmfcConfig = field(default_factory=_default_amfc3)
-    amfc4: amfc.AmfcConfig = field(default_factory=_default_amfc4)
-    ff3: FeedForwardConfig = field(default_factory=lambda: FeedForwardConfig(mode='analytic'))
-    ff4_angle: FeedForwardConfig = field(
-        default_factory=lambda: FeedForwardConfig(mode='levant'))
-    ff4_rate: FeedForwardConfig = field(default_factory=lambda: FeedForwardConfig(mode='none'))
-    u_par_mode: str = 'projected'
-    rotors: RotorGeometry = None
+    kf: link_kf.LinkKfConfig
+    k_q: float
+    amfc3: amfc.AmfcConfig
+    amfc4: amfc.AmfcConfig
+    ff3: FeedForwardConfig
+    ff4_angle: FeedForwardConfig
+    ff4_rate: FeedForwardConfig
+    u_par_mode: str
+    rotors: RotorGeometry
     amfc4_angle: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
     amfc4_rate: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
 
@@ -225,9 +202,7 @@ class AgentConfig:
                 raise ValueError(f'{name} must be a FeedForwardConfig, got {val!r}')
             if name != 'ff3' and val.mode == 'analytic':
                 raise ValueError(f"{name}.mode 'analytic' exists only for ff3")
-        if self.u_par_mode not in U_PAR_MODES:
-            raise ValueError(f'u_par_mode must be one of {U_PAR_MODES}, '
-                             f'got {self.u_par_mode!r}')
+        validate.one_of('u_par_mode', self.u_par_mode, U_PAR_MODES)
         if self.rotors is not None and not isinstance(self.rotors, RotorGeometry):
             raise ValueError(f'rotors must be a RotorGeometry or None, got {self.rotors!r}')
         object.__setattr__(self, 'amfc4_angle', _sub_amfc(self.amfc4, slice(0, 3)))
@@ -334,14 +309,9 @@ class AgentInputs:
 
     def __post_init__(self):
         for name, shape in _INPUT_SHAPES:
-            object.__setattr__(self, name, _array(name, getattr(self, name), shape))
-        try:
-            f_d = float(self.force_des)
-        except (TypeError, ValueError):
-            raise ValueError(f'force_des must be a float, got {self.force_des!r}') from None
-        if not math.isfinite(f_d) or f_d < 0.0:
-            raise ValueError(f'force_des must be finite and >= 0, got {f_d!r}')
-        object.__setattr__(self, 'force_des', f_d)
+            object.__setattr__(self, name,
+                               validate.finite_array(name, getattr(self, name), shape))
+        object.__setattr__(self, 'force_des', validate.nonnegative('force_des', self.force_des))
         if not float(self.q_des_world @ self.q_des_world) > 0.0:
             raise ValueError('q_des_world must be non-zero')
 
@@ -426,17 +396,7 @@ def differentiate(cfg: FeedForwardConfig, state: DiffState, signal: np.ndarray,
         z0n = [f + decay * (z - f) for f, z in zip(fs, z0s)]
         return DiffState(z0=np.array(z0n), z1=state.z1, initialized=True), np.array(deriv)
     if cfg.mode == 'levant':
-        k1, inv_eps, k2dt = cfg.k1, 1.0 / cfg.eps, dt * cfg.k2
-        deriv = [0.0, 0.0, 0.0]
-        z0n = [0.0, 0.0, 0.0]
-        z1n = [0.0, 0.0, 0.0]
-        for j, (f, z0, z1) in enumerate(zip(fs, z0s, state.z1.tolist())):
-            s = z0 - f
-            sat = max(-1.0, min(1.0, s * inv_eps))
-            v = z1 - k1 * math.sqrt(abs(s)) * sat
-            deriv[j] = v
-            z0n[j] = z0 + dt * v
-            z1n[j] = z1 - k2dt * sat
+        deriv, z0n, z1n = levant_diff.update(cfg.levant, z0s, state.z1.tolist(), fs, dt)
         return (DiffState(z0=np.array(z0n), z1=np.array(z1n), initialized=True),
                 np.array(deriv))
     raise ValueError(f'differentiate: unsupported mode {cfg.mode!r}')
@@ -573,9 +533,7 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     next_state : AgentState
     outputs : AgentOutputs
     """
-    dt = float(dt)
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise ValueError(f'dt must be positive and finite, got {dt!r}')
+    dt = check_dt(dt)
     kf_state, est = link_kf.step(cfg.kf, state.kf, inputs.rel_pos_world, inputs.rel_acc_world,
                                  inputs.R_world_payload, inputs.omega_payload_frd,
                                  inputs.domega_payload_frd, dt)

@@ -97,6 +97,14 @@
       payload_angular_velocity_std: 0.0
       # payload angular acceleration noise std [rad/s^2]; range [0, inf]; read by sim
       payload_angular_acceleration_std: 0.0
+      # payload attitude noise std (body rotation vector) [rad]; range [0, inf]; read by sim
+      payload_attitude_std: 0.0
+      # payload acceleration noise std [m/s^2]; range [0, inf]; read by sim
+      payload_acceleration_std: 0.0
+      # drone attitude noise std (body rotation vector) [rad]; range [0, inf]; read by sim
+      drone_attitude_std: 0.0
+      # drone body-rate noise std [rad/s]; range [0, inf]; read by sim
+      drone_angular_velocity_std: 0.0
     sim:
       # integrator sub-steps per control period [-]; range [1, 1000]; read by sim
       substeps: 1
@@ -151,7 +159,7 @@
           k1: 10.0
           # controller Levant gain k2; range [1e-12, inf]; read by controller
           k2: 1.0
-          # controller Levant boundary layer; range [1e-12, inf]; read by controller
+          # controller Levant boundary layer eps of sat(s/eps) (payload_common.levant); range [1e-12, inf]; read by controller
           smoothing: 0.01
         # publish a filtered finite-difference dq_i^d (else zeros); tracking: on, removes the link lag behind the rotating q_i^d (docs/decisions.md section 7); read by controller
         link_rate_ff: false
@@ -179,7 +187,7 @@
           k1: 10.0
           # ff3 Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff3 Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff3 Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff3 filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -188,7 +196,7 @@
           k1: 10.0
           # ff4_angle Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff4_angle Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff4_angle Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff4_angle filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -197,7 +205,7 @@
           k1: 10.0
           # ff4_rate Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff4_rate Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff4_rate Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -280,7 +288,7 @@
           k1: 10.0
           # controller Levant gain k2; range [1e-12, inf]; read by controller
           k2: 1.0
-          # controller Levant boundary layer; range [1e-12, inf]; read by controller
+          # controller Levant boundary layer eps of sat(s/eps) (payload_common.levant); range [1e-12, inf]; read by controller
           smoothing: 0.01
         # publish a filtered finite-difference dq_i^d (else zeros); tracking: on, removes the link lag behind the rotating q_i^d (docs/decisions.md section 7); read by controller
         link_rate_ff: true
@@ -308,7 +316,7 @@
           k1: 10.0
           # ff3 Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff3 Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff3 Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff3 filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -317,7 +325,7 @@
           k1: 10.0
           # ff4_angle Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff4_angle Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff4_angle Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff4_angle filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
@@ -326,7 +334,7 @@
           k1: 10.0
           # ff4_rate Levant gain k2 [unit/s^2]; range [1e-12, inf]; read by agent
           k2: 1.0
-          # ff4_rate Levant boundary layer [unit]; range [1e-12, inf]; read by agent
+          # ff4_rate Levant boundary layer eps of sat(s/eps) [unit]; range [1e-12, inf]; read by agent
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02

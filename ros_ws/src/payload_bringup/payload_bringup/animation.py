@@ -1,6 +1,6 @@
 """The flight in 3D for the report: an animated GIF and one overview figure (no ROS, no pyplot).
 
-Made by :func:`payload_bringup.analyze.report` (``./fly`` and ``./fly analyze BAG``) from the
+Made by :func:`payload_bringup.report.report` (``./fly`` and ``./fly analyze BAG``) from the
 bag's ground truth, link set-points and reference, with the geometry of
 :mod:`payload_common.scene` (the same payload box, joints, links, drones and rotors that
 ``/viz/scene`` carries), drawn in the ``world`` (ENU) frame so that up is up:
@@ -24,7 +24,7 @@ import pathlib
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
-from payload_common import frames, scene, so3
+from payload_common import frames, scene, so3, validate
 
 GIF_FRAMES = 60
 GIF_FPS = 10
@@ -76,10 +76,10 @@ class FlightScene:
         """``{(ns, id): Marker}`` of step k: the ground-truth part of /viz/scene (no trail)
         and, when the set-points are there, the desired links."""
         dq = self.drone_quat[k]
-        dq = np.where(np.isfinite(dq), dq, np.array([0.0, 0.0, 0.0, 1.0]))
+        dq = np.where(validate.finite_mask(dq), dq, np.array([0.0, 0.0, 0.0, 1.0]))
         out = scene.actual_markers(self.cfg, self.pos[k], self.quat[k], self.drone_pos[k],
                                    dq, np.zeros((0, 3)))
-        if np.all(np.isfinite(self.q_des[k])):
+        if np.all(validate.finite_mask(self.q_des[k])):
             out += scene.desired_markers(self.cfg, self.pos[k], self.quat[k], self.q_des[k],
                                          self.ref[k], np.zeros((0, 3)))
         return {(m.ns, m.id): m for m in out}
@@ -102,10 +102,10 @@ def from_series(series, info: dict) -> FlightScene:
 
 def _limits(fs: FlightScene) -> tuple:
     pts = [fs.pos, fs.drone_pos.reshape(-1, 3)]
-    if np.any(np.isfinite(fs.ref)):
+    if np.any(validate.finite_mask(fs.ref)):
         pts.append(fs.ref)
     allp = _enu(np.concatenate(pts))
-    allp = allp[np.all(np.isfinite(allp), axis=1)]
+    allp = allp[np.all(validate.finite_mask(allp), axis=1)]
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     centre = 0.5 * (lo + hi)
     half = 0.5 * float(max(hi - lo)) + 0.5
@@ -199,7 +199,7 @@ def write_gif(fs: FlightScene, path, n_frames: int = GIF_FRAMES, fps: int = GIF_
     canvas = FigureCanvasAgg(fig)
     ax = _axes(fig, fs, '')
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.93)
-    if np.any(np.isfinite(fs.ref)):
+    if np.any(validate.finite_mask(fs.ref)):
         r = _enu(fs.ref)
         ax.plot(r[:, 0], r[:, 1], r[:, 2], color=_rgb(scene.DESIRED_PATH), linewidth=1.0,
                 alpha=0.8, label='reference')
@@ -213,8 +213,8 @@ def write_gif(fs: FlightScene, path, n_frames: int = GIF_FRAMES, fps: int = GIF_
     dt = float(np.median(np.diff(fs.t))) if fs.t.size > 1 else 1.0
     n_trail = max(1, int(round(fs.cfg.trail_s / dt)))
     spread = np.linalg.norm(fs.drone_pos - fs.pos[:, None], axis=2)
-    half = float(np.nanmax(spread)) + GIF_VIEW_MARGIN_M if np.any(np.isfinite(spread)) \
-        else 5.0
+    seen = np.any(validate.finite_mask(spread))
+    half = float(np.nanmax(spread)) + GIF_VIEW_MARGIN_M if seen else 5.0
     images = []
     for k in _frame_steps(fs, n_frames):
         art.update(k)
@@ -243,7 +243,7 @@ def write_overview(fs: FlightScene, path, snapshots: int = OVERVIEW_SNAPSHOTS) -
     ax = _axes(fig, fs, f'Whole flight in 3D (world, ENU), t = {fs.t[0]:.1f} .. '
                         f'{fs.t[-1]:.1f} s; formation every '
                         f'{(fs.t[-1] - fs.t[0]) / max(snapshots - 1, 1):.1f} s')
-    if np.any(np.isfinite(fs.ref)):
+    if np.any(validate.finite_mask(fs.ref)):
         r = _enu(fs.ref)
         ax.plot(r[:, 0], r[:, 1], r[:, 2], '--', color=_rgb(scene.DESIRED_PATH),
                 linewidth=1.2, label='reference')

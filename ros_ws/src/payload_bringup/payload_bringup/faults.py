@@ -19,11 +19,12 @@ Faults (radio only):
 - ``--radio-outage [I:]T:D``: from sim time T [s] for D [s] everything on drone I's radio
   link (both directions; every link without I) is dropped: the drone's port is an element of
   the set ``outage`` while the outage lasts. The fault scheduler
-  (:mod:`payload_bringup.fault_scheduler`) follows sim time on ``/clock`` and adds/removes
-  the element; sim time is seen every ``sim.clock_period_steps`` steps (50 ms of sim time by
-  default), so an outage starts and ends up to one clock period late. In lockstep an outage
-  stalls sim time, so it ends after D seconds of wall time (:class:`OutageSchedule`). The
-  sim times at which each outage really started and ended are logged and reported.
+  (:mod:`payload_bringup.fault_scheduler_node`) follows sim time on ``/clock`` and adds or
+  removes the element; sim time is seen every ``sim.clock_period_steps`` steps (50 ms of sim
+  time by default), so an outage starts and ends up to one clock period late. In lockstep
+  an outage stalls sim time, so it ends after D seconds of wall time
+  (:class:`OutageSchedule`). The sim times at which each outage really started and ended
+  are logged and reported.
 
 Counters (named nftables counters, read back with ``nft -j list counters``): per radio
 direction ``packets`` (all frames seen), ``loss_drops``, ``outage_drops``; per wiring link
@@ -33,8 +34,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import re
+
+from payload_common import validate
 
 TABLE = 'payload_radio'
 FAMILY = 'bridge'
@@ -61,13 +63,13 @@ class Outage:
 
 def check_loss(p) -> float:
     """``p`` as a float in [0, 0.5], or ValueError naming the option."""
+    msg = f'--radio-loss must be in [0, {MAX_LOSS}] (a fraction of the radio packets), got {p!r}'
     try:
-        value = float(p)
-    except (TypeError, ValueError):
-        raise ValueError(f'--radio-loss expects a number in [0, {MAX_LOSS}], got {p!r}') from None
-    if not math.isfinite(value) or not 0.0 <= value <= MAX_LOSS:
-        raise ValueError(f'--radio-loss must be in [0, {MAX_LOSS}] (a fraction of the radio '
-                         f'packets), got {p!r}')
+        value = validate.nonnegative('--radio-loss', p)
+    except ValueError:
+        raise ValueError(msg) from None
+    if value > MAX_LOSS:
+        raise ValueError(msg)
     return value
 
 
@@ -85,13 +87,13 @@ def parse_outage(text: str, n_drones: int = 4) -> Outage:
         if not 1 <= drone <= n_drones:
             raise ValueError(f'--radio-outage {text!r}: drone index must be in 1..{n_drones}')
     try:
-        start, duration = float(parts[-2]), float(parts[-1])
+        start = validate.nonnegative('T', parts[-2].strip())
     except ValueError:
-        raise ValueError(f'--radio-outage {text!r}: T and D must be numbers (sim s)') from None
-    if not (math.isfinite(start) and start >= 0.0):
-        raise ValueError(f'--radio-outage {text!r}: start T must be >= 0 s')
-    if not (math.isfinite(duration) and duration > 0.0):
-        raise ValueError(f'--radio-outage {text!r}: duration D must be > 0 s')
+        raise ValueError(f'--radio-outage {text!r}: start T must be a number >= 0 s') from None
+    try:
+        duration = validate.positive('D', parts[-1].strip())
+    except ValueError:
+        raise ValueError(f'--radio-outage {text!r}: duration D must be a number > 0 s') from None
     return Outage(drone, start, duration)
 
 

@@ -26,6 +26,7 @@ from payload_sim import lockstep_server
 from payload_sim import simulator
 
 from payload_bringup.flightlog import FlightBuffer, FlightLog
+from payload_bringup.progress import SimProgress
 
 N_DRONES = 4
 
@@ -143,7 +144,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
         sim_cfg, lockstep_server.Policy.from_params(flat), n_steps=max_steps)
     log = FlightBuffer(server.n_steps + 1)
     start = time.perf_counter()
-    last_print = start
+    bar = SimProgress(server.n_steps * cores.dt, progress)
     actions = server.start(start)
     while True:
         if any(type(a) is lockstep_server.Publish for a in actions):
@@ -180,16 +181,9 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
             actions = server.on_command(i + 1, ns, thrust[i], torque[i], now)
         if server.run.k == k + 1:  # integrated (a simulator error leaves the run at k)
             _log_applied(log, k, server.run, thrust, torque)
-        if progress and now - last_print > 0.25:
-            last_print = now
-            frac = (k + 1) / server.n_steps
-            sys.stderr.write(f'\r[{"#" * int(30 * frac):<30}] {t:6.1f}/'
-                             f'{server.n_steps * cores.dt:.0f} s sim  '
-                             f'{t / (now - start):4.1f}x real time ')
-            sys.stderr.flush()
+        bar.update(t)
     cores.sim = server.run
-    if progress:
-        sys.stderr.write('\n')
+    bar.close()
     log.wall_s = time.perf_counter() - start
     return log.finish()
 

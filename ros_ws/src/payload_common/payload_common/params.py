@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import yaml
 
+from payload_common import validate
+
 SIM, CTRL, AGENT = 'sim', 'controller', 'agent'
 ALL = (SIM, CTRL, AGENT)
 CONTROLLERS = ('paper', 'tracking')
@@ -76,8 +78,11 @@ class ParamSpec:
                              f'({self.description}), got {value!r}') from None
         values = v if isinstance(v, list) else [v] if isinstance(v, (int, float)) else []
         for x in values:
-            if not math.isfinite(x):
-                raise ValueError(f'parameter {self.name!r} must be finite, got {value!r}')
+            try:
+                validate.finite(self.name, x)
+            except ValueError:
+                raise ValueError(f'parameter {self.name!r} must be finite, got {value!r}') \
+                    from None
             if (self.lo is not None and x < self.lo) or (self.hi is not None and x > self.hi):
                 raise ValueError(f'parameter {self.name!r} = {value!r} is out of its allowed '
                                  f'range {self.range_text()} ({self.description})')
@@ -132,8 +137,8 @@ def _gains(name: str, tracking: bool) -> list:
                   roles=(CTRL,)),
         ParamSpec(f'{g}.levant.k2', 1.0, 'controller Levant gain k2', 1e-12, None,
                   roles=(CTRL,)),
-        ParamSpec(f'{g}.levant.smoothing', 0.01, 'controller Levant boundary layer', 1e-12,
-                  None, roles=(CTRL,)),
+        ParamSpec(f'{g}.levant.smoothing', 0.01, 'controller Levant boundary layer eps of '
+                  'sat(s/eps) (payload_common.levant)', 1e-12, None, roles=(CTRL,)),
         ParamSpec(f'{g}.link_rate_ff', tracking, 'publish a filtered finite-difference dq_i^d '
                   '(else zeros); tracking: on, removes the link lag behind the rotating q_i^d '
                   '(docs/decisions.md section 7)', roles=(CTRL,)),
@@ -168,8 +173,8 @@ def _gains(name: str, tracking: bool) -> list:
                       roles=(AGENT,)),
             ParamSpec(f'{g}.{ff}.k2', 1.0, f'{ff} Levant gain k2 [unit/s^2]', 1e-12, None,
                       roles=(AGENT,)),
-            ParamSpec(f'{g}.{ff}.eps', 0.01, f'{ff} Levant boundary layer [unit]', 1e-12, None,
-                      roles=(AGENT,)),
+            ParamSpec(f'{g}.{ff}.eps', 0.01, f'{ff} Levant boundary layer eps of sat(s/eps) '
+                      '[unit]', 1e-12, None, roles=(AGENT,)),
             ParamSpec(f'{g}.{ff}.tau', 0.02, f'{ff} filtered-derivative time constant [s]',
                       1e-12, None, roles=(AGENT,)),
         ]
@@ -292,6 +297,14 @@ SCHEMA_LIST = [
               'payload angular velocity noise std [rad/s]', 0.0, None, roles=(SIM,)),
     ParamSpec('noise.payload_angular_acceleration_std', 0.0,
               'payload angular acceleration noise std [rad/s^2]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.payload_attitude_std', 0.0, 'payload attitude noise std (body rotation '
+              'vector) [rad]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.payload_acceleration_std', 0.0, 'payload acceleration noise std '
+              '[m/s^2]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.drone_attitude_std', 0.0, 'drone attitude noise std (body rotation '
+              'vector) [rad]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.drone_angular_velocity_std', 0.0, 'drone body-rate noise std [rad/s]',
+              0.0, None, roles=(SIM,)),
     # Simulator
     ParamSpec('sim.substeps', 1, 'integrator sub-steps per control period [-]', 1, 1000,
               roles=(SIM,)),

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from payload_common import frames, geometry, rotors, so3
+from payload_common import frames, geometry, rotors, so3, validate
 
 N_DRONES = 4
 # visualization_msgs/Marker types used here
@@ -154,11 +154,9 @@ def payload_box_size(mass: float, inertia_diag) -> np.ndarray:
     An inertia that no box has (one moment larger than the sum of the others) gives edges
     clipped to ``MIN_BOX_FRACTION`` of the largest one: a drawing, not a physics check.
     """
-    m = float(mass)
-    j = np.asarray(inertia_diag, dtype=float)
-    if not (m > 0.0 and j.shape == (3,) and np.all(np.isfinite(j)) and np.all(j > 0.0)):
-        raise ValueError(f'payload box: mass {mass!r} and inertia {inertia_diag!r} must be '
-                         'positive (kg, kg m^2)')
+    m = validate.positive('payload.mass [kg]', mass)
+    j = validate.finite_array('payload.inertia_diag [kg m^2]', inertia_diag, (3,),
+                              positive=True)
     sq = 6.0 * (j.sum() - 2.0 * j) / m
     edges = np.sqrt(np.clip(sq, 0.0, None))
     return np.maximum(edges, MIN_BOX_FRACTION * max(edges.max(), math.sqrt(6.0 * j.max() / m)))

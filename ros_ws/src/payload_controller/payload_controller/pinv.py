@@ -42,16 +42,15 @@ import math
 
 import numpy as np
 from payload_common import geometry, so3
-from payload_common.validate import positive
+from payload_common import validate
 
-GRAVITY = 9.81  # [m/s^2] the paper's g_e, G = [0, 0, g_e] in world_ned
 N_LINKS = 4
 _MIN_FORCE = 1e-9  # [N] below this a link direction is undefined (nominal one is used)
 
 
 @dataclass(frozen=True, eq=False)
 class PinvConfig:
-    """Payload parameters known to the payload controller (Sec. IV defaults).
+    """Payload parameters known to the payload controller (values from the parameter schema).
 
     Attributes
     ----------
@@ -80,37 +79,33 @@ class PinvConfig:
     ``r_y^d`` with ``d2``. A violation raises ValueError naming the bound.
     """
 
-    mass: float = 5.0
-    inertia: np.ndarray = (0.83, 0.83, 0.83)
-    d1: float = 1.0
-    d2: float = 1.0
-    link_length: float = 2.0
-    r_x_des: float = 3.0
-    r_y_des: float = 3.0
-    gravity: float = GRAVITY
-    formation_mode: str = 'paper'
+    mass: float
+    inertia: np.ndarray
+    d1: float
+    d2: float
+    link_length: float
+    r_x_des: float
+    r_y_des: float
+    gravity: float
+    formation_mode: str
 
     def __post_init__(self):
-        if self.formation_mode not in ('paper', 'exact'):
-            raise ValueError(f"formation_mode must be 'paper' or 'exact', "
-                             f'got {self.formation_mode!r}')
+        validate.one_of('formation_mode', self.formation_mode, ('paper', 'exact'))
         for name in ('mass', 'd1', 'd2', 'link_length', 'gravity'):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
-        inertia = np.array(self.inertia, dtype=float)
+            object.__setattr__(self, name, validate.positive(name, getattr(self, name)))
+        inertia = validate.finite_array('inertia', self.inertia)
         if inertia.shape == (3,):
             inertia = np.diag(inertia)
-        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
-            raise ValueError(f'inertia must be (3,) or (3, 3) and finite, got {inertia.shape}')
-        if (not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-12)
-                or np.min(np.linalg.eigvalsh(inertia)) <= 0.0):
-            raise ValueError('inertia must be symmetric positive definite')
+        if inertia.shape != (3, 3):
+            raise ValueError(f'inertia must have shape (3,) or (3, 3), got {inertia.shape}')
+        inertia = validate.spd('inertia', inertia).copy()
         inertia.setflags(write=False)
         object.__setattr__(self, 'inertia', inertia)
         for name, d in (('r_x_des', self.d1), ('r_y_des', self.d2)):
-            r = float(getattr(self, name))
+            r = validate.finite(name, getattr(self, name))
             upper = 2.0 * (d + self.link_length)
             lower = max(0.0, 2.0 * (d - self.link_length))
-            if not math.isfinite(r) or not (lower < r < upper):
+            if not lower < r < upper:
                 raise ValueError(
                     f'{name} = {r!r} violates Remark-2 (eq. 24): need '
                     f'{lower:g} < {name} < 2 (d + l) = {upper:g} [m]')

@@ -32,7 +32,7 @@ Quaternions are ``[x, y, z, w]`` (scalar last, ``w >= 0``), via :mod:`payload_co
 from dataclasses import dataclass, fields
 
 import numpy as np
-from payload_common import so3
+from payload_common import so3, validate
 
 from payload_sim.dynamics import Accelerations, N_DRONES, SystemParams, SystemState
 
@@ -41,7 +41,7 @@ N_NOISE = 66
 
 @dataclass(frozen=True)
 class SensorConfig:
-    """Noise standard deviations (per axis, >= 0, finite).
+    """Noise standard deviations (per axis, >= 0, finite; from the schema, no defaults).
 
     Parameters
     ----------
@@ -63,27 +63,20 @@ class SensorConfig:
         [rad/s] drone body rates.
     """
 
-    sigma_rel_pos: float = 0.01
-    sigma_rel_acc: float = 0.01
-    sigma_payload_pos: float = 0.0
-    sigma_payload_vel: float = 0.0
-    sigma_payload_att: float = 0.0
-    sigma_payload_acc: float = 0.0
-    sigma_payload_omega: float = 0.0
-    sigma_payload_domega: float = 0.0
-    sigma_drone_att: float = 0.0
-    sigma_drone_omega: float = 0.0
+    sigma_rel_pos: float
+    sigma_rel_acc: float
+    sigma_payload_pos: float
+    sigma_payload_vel: float
+    sigma_payload_att: float
+    sigma_payload_acc: float
+    sigma_payload_omega: float
+    sigma_payload_domega: float
+    sigma_drone_att: float
+    sigma_drone_omega: float
 
     def __post_init__(self):
         for f in fields(self):
-            val = getattr(self, f.name)
-            try:
-                val = float(val)
-            except (TypeError, ValueError):
-                raise ValueError(f'{f.name}: must be a real number, got {val!r}') from None
-            if not (np.isfinite(val) and val >= 0.0):
-                raise ValueError(f'{f.name}: must be finite and >= 0, got {val}')
-            object.__setattr__(self, f.name, val)
+            object.__setattr__(self, f.name, validate.nonnegative(f.name, getattr(self, f.name)))
 
 
 @dataclass(frozen=True, eq=False)

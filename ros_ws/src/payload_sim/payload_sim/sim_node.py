@@ -2,11 +2,13 @@
 give-up, divergence check, latency statistics; ``sim_messages`` encodes): converts, calls.
 
 A failed run (gave up, simulator error, divergence) ends with /sim/status ``finished=true``
-and its reason, and exit code 1. The start gate opens when every lockstep topic has its
-endpoints (``topics.start_gate``) and ``sim.wait_extra_subscribers`` recorders are ready.
+and its reason, exit code 1. The start gate (``ros.topics.StartGate``) opens when every
+lockstep topic has its endpoints (``topics.start_gate``), the controller and the agents have
+said on ``/graph/ready`` that their own endpoints are matched, ``sim.wait_extra_subscribers``
+recorders on ``/recorder/ready``, and the simulator's own endpoints are matched.
 
-Topics, types, QoS: the registry (payload_common.topics, ``published_by(topics.SIM)``). /clock
-every sim.clock_period_steps steps and at the last; /tf, /viz/scene every viz.period_steps."""
+Topics, types, QoS: the registry (``payload_common.topics``). /clock every
+sim.clock_period_steps steps and the last; /tf, /viz/scene every viz.period_steps."""
 import time
 
 from payload_common import conversions as cv
@@ -17,12 +19,12 @@ from payload_common import wire
 from payload_common.ros import conversions as rcv
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role, declare_int
-from payload_common.ros.topics import gate_open, publisher, subscription
+from payload_common.ros.topics import publisher, StartGate, subscription
 from payload_msgs.msg import SimStatus
 from payload_sim import lockstep_server as ls
 from payload_sim import simulator
-from payload_sim.sim_messages import decode_command, lockstep_messages, truth_messages
-from payload_sim.sim_messages import SceneMessages
+from payload_sim.sim_messages import (decode_command, lockstep_messages, SceneMessages,
+                                      truth_messages)
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
@@ -51,23 +53,21 @@ class PayloadSimNode(Node):
         self._pub_status = publisher(self, topics.SIM_STATUS)
         self._pub_params = publisher(self, topics.SIM_PARAMS)
         self._pub_tf = publisher(self, topics.TF_STATIC)
-        self._scene, self._pub_viz = SceneMessages(self._flat, self._cfg), (
-            publisher(self, topics.TF), publisher(self, topics.SCENE))  # every viz.period_steps
+        self._scene = SceneMessages(self._flat, self._cfg)  # /tf, /viz/scene: module doc
+        self._pub_viz = (publisher(self, topics.TF), publisher(self, topics.SCENE))
         self._reject = RejectCounter(self, lambda: rcv.ns_to_stamp(self._server.t_ns()))
-        self._recorders_ready = set()
-        subscription(self, topics.RECORDER_READY, lambda m: self._recorders_ready.add(m.data))
         for i in DRONES:
             subscription(self, topics.drone_cmd(i), lambda m, i=i: self._on_cmd(i, m),
                          raw=True)
+        self._gate = StartGate(self, self._extra)
         self.create_timer(0.05, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _on_timer(self) -> None:
         server = self._server
-        ready = server.started or (gate_open(self, self._extra)
-                                   and len(self._recorders_ready) >= self._extra)
-        if not ready:
-            self.get_logger().info('waiting for the graph (controller, four agents, '
-                                   'recorder)', throttle_duration_sec=5.0)
+        why = None if server.started else self._gate.why_closed()
+        if why:
+            self.get_logger().info(f'start gate closed: {why}', throttle_duration_sec=5.0)
+        ready = why is None
         self._do(server.on_tick(time.monotonic(), ready))
 
     def _on_cmd(self, index: int, data: bytes) -> None:

@@ -6,7 +6,7 @@ pure :class:`payload_bringup.faults.OutageSchedule` which radio links must be ou
 the ``nft`` commands in the run's bridge namespace; each change is appended (sim time,
 drone, start/end, wall time) as one JSON line to ``--log``. Runs until SIGINT/SIGTERM.
 
-Usage: ``python -m payload_bringup.fault_scheduler --bridge-ns NS --log FILE
+Usage: ``python -m payload_bringup.fault_scheduler_node --bridge-ns NS --log FILE
 --outage [I:]T:D [--outage ...]``
 """
 from __future__ import annotations
@@ -19,6 +19,7 @@ import sys
 import time
 
 from payload_bringup import faults
+from payload_common import topics
 
 
 class Nft:
@@ -60,8 +61,7 @@ def main(argv=None) -> int:
 
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rosgraph_msgs.msg import Clock
+    from payload_common.ros.topics import subscription
 
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node('fault_scheduler')
@@ -88,8 +88,7 @@ def main(argv=None) -> int:
         sim['t_s'] = msg.clock.sec + msg.clock.nanosec * 1e-9
         check()
 
-    node.create_subscription(Clock, '/clock', on_clock,
-                             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    subscription(node, topics.CLOCK, on_clock)   # the registry's /clock (type and QoS)
     stop = {'now': False}
 
     def on_signal(*_):
