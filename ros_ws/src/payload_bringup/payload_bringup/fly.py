@@ -86,7 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--bag', default=None, metavar='DIR',
                         help='rosbag2 output folder (must not exist; default: a new folder '
                              'under bags/)')
-    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--no-figures', action='store_true',
+                        help='skip the figures (PNGs, flight.gif)')
     parser.add_argument('--quiet', action='store_true',
                         help='no progress bar (it is shown only when stderr is a terminal)')
     parser.add_argument('--hosts', choices=('single', 'netns'), default='single',
@@ -114,7 +115,8 @@ def add_analyze_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     parser.add_argument('bag', help='rosbag2 folder (or its .mcap file)')
     parser.add_argument('--out', default=None, metavar='DIR',
                         help='output folder (default: <bag>_report beside the bag)')
-    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--no-figures', action='store_true',
+                        help='skip the figures (PNGs, flight.gif)')
     return parser
 
 

@@ -91,6 +91,20 @@ def test_metrics_from_bag_equal_metrics_from_log(bag, log, flat, tmp_path, capsy
                  'thrust.png'):
         assert (tmp_path / 'rep' / name).stat().st_size > 1000
         assert f'({name})' in text
+    # the flight in 3D (payload_bringup.animation), shown in the report: an animated GIF of
+    # GIF_FRAMES frames that are not all alike, small, and the overview figure
+    from PIL import Image, ImageChops
+    from payload_bringup import animation
+    gif = tmp_path / 'rep' / 'flight.gif'
+    assert '![flight](flight.gif)' in text and '![overview3d](overview3d.png)' in text
+    assert 10_000 < gif.stat().st_size < 3_000_000
+    with Image.open(gif) as im:
+        assert im.format == 'GIF' and im.n_frames == animation.GIF_FRAMES
+        assert im.size == animation.GIF_SIZE_PX
+        first = im.convert('RGB')
+        im.seek(im.n_frames - 1)
+        assert ImageChops.difference(first, im.convert('RGB')).getbbox() is not None
+    assert (tmp_path / 'rep' / 'overview3d.png').stat().st_size > 10_000
 
 
 def test_default_report_dir_is_beside_the_bag(bag):
