@@ -106,6 +106,17 @@ def test_trail_and_reference_window():
     np.testing.assert_array_equal(got[-1], positions[-1])
     win = scene.reference_window(lambda t: [t, 0.0, 0.0], 20, dt_ns, cfg)
     np.testing.assert_allclose(win[:, 0], [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3])
+    calls = []
+
+    def at(t):
+        calls.append(t)
+        return [t, 2.0 * t, -t]
+    sliding = scene.ReferenceWindow(at, dt_ns, cfg)
+    for k in (0, 10, 20, 20, 30, 200, 210, 190):   # a repeated step, a jump, a step back
+        np.testing.assert_array_equal(sliding(k), scene.reference_window(at, k, dt_ns, cfg))
+    n_calls = len(calls)
+    sliding(220)                    # steps 180..260: only 260 is new
+    assert len(calls) == n_calls + 1
 
 
 def test_transforms_of_the_moving_frames():

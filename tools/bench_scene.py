@@ -8,9 +8,9 @@ on a quiet machine)::
 For each mode, ``./fly --mode MODE --duration D --seed 0 --no-figures --quiet`` runs
 alternately with the scene (``viz.period_steps`` = 10, the default: 20 Hz of sim time) and
 "without" it (``--set viz.period_steps=10000``: the scene of step 0 only); prints every
-run's wall time, the medians and their ratio. Then the 3D figures of the last bag with the
-scene (:func:`payload_bringup.animation.write_gif` and ``write_overview``): render time and
-file size.
+run's wall time (after one untimed warm-up run), the medians and their ratio. Then the 3D
+figures of the last bag with the scene (:func:`payload_bringup.animation.write_gif` and
+``write_overview``): render time and file size.
 """
 from __future__ import annotations
 
@@ -45,6 +45,8 @@ def main() -> None:
     parser.add_argument('--modes', nargs='+', default=['inprocess', 'graph'])
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
+        # warm-up, not timed: ./fly first rebuilds ros_ws/install if the sources changed
+        _fly('inprocess', 0.1, pathlib.Path(tmp) / 'warm_up', [])
         last_bag = None
         for mode in args.modes:
             walls = {name: [] for name, _ in VARIANTS}

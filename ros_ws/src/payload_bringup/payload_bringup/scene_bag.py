@@ -34,6 +34,8 @@ def scene_messages(log, flat: dict) -> list:
     n = int(log.steps)
     steps = [k for k in range(n) if cfg.is_scene_step(k)]
     positions = np.asarray(log.pos[:n])[steps]
+    window = scene.ReferenceWindow(lambda t: reference.sample(ref_cfg, t).pos_world, dt_ns,
+                                   cfg)
     out = []
     for j, k in enumerate(steps):
         t_ns = int(log.t_ns[k])
@@ -42,10 +44,8 @@ def scene_messages(log, flat: dict) -> list:
         actual = scene.actual_markers(cfg, log.pos[k], log.quat[k], log.drone_pos[k],
                                       log.drone_quat[k],
                                       scene.trail_from_positions(cfg, dt_ns, positions, j))
-        window = scene.reference_window(
-            lambda t: reference.sample(ref_cfg, t).pos_world, k, dt_ns, cfg)
         desired = scene.desired_markers(cfg, log.pos[k], log.quat[k], log.q_des[k],
-                                        log.ref_pos[k], window)
+                                        log.ref_pos[k], window(k))
         out += [(TF, t_ns, scene_cdr.encode_tf_message(tfs, t_ns)),
                 (SCENE, t_ns, scene_cdr.encode_marker_array(actual, t_ns)),
                 (SCENE, t_ns, scene_cdr.encode_marker_array(desired, t_ns))]

@@ -24,7 +24,7 @@ itself, so a viewer that jumps into a bag draws it at once):
 - desired (the controller; :func:`desired_markers`): each desired link direction ``q_i^d``
   drawn from the joint where the controller measures it (payload state) to where the drone
   should be, ``joint - l q_i^d``; the reference position and the reference path over
-  ``[t - viz.trail_s, t + viz.trail_s]`` (:func:`reference_window`).
+  ``[t - viz.trail_s, t + viz.trail_s]`` (:func:`reference_window`, :class:`ReferenceWindow`).
 
 Colours separate actual (blue payload and trail, dark links, one colour per drone) from
 desired (orange, half transparent). Sizes come from the parameters (box from
@@ -232,6 +232,12 @@ def actual_markers(cfg: SceneConfig, pos_world, quat_world_payload, drone_pos_wo
     return out
 
 
+def _window_steps(k: int, dt_ns: int, cfg: SceneConfig) -> list:
+    n = cfg.window_samples(dt_ns) - 1
+    p = cfg.period_steps
+    return [k + j * p for j in range(-n, n + 1) if k + j * p >= 0]
+
+
 def reference_window(reference_at, k: int, dt_ns: int, cfg: SceneConfig) -> np.ndarray:
     """Reference positions (n, 3) at the scene steps ``k + j period`` within
     ``[t_k - trail_s, t_k + trail_s]`` (not before t = 0), oldest first.
@@ -239,10 +245,31 @@ def reference_window(reference_at, k: int, dt_ns: int, cfg: SceneConfig) -> np.n
     ``reference_at(t)`` -> (3,) position [m] at time t [s] (e.g.
     ``lambda t: reference.sample(cfg, t).pos_world``); times are exact integer ns.
     """
-    n = cfg.window_samples(dt_ns) - 1
-    p = cfg.period_steps
-    steps = [k + j * p for j in range(-n, n + 1) if k + j * p >= 0]
-    return np.array([reference_at(s * dt_ns * 1e-9) for s in steps], dtype=float)
+    return np.array([reference_at(s * dt_ns * 1e-9) for s in _window_steps(k, dt_ns, cfg)],
+                    dtype=float)
+
+
+class ReferenceWindow:
+    """:func:`reference_window` of successive scene steps, each sample computed once.
+
+    The window slides by one scene step at a time, so all but its newest sample were
+    computed before (a 10 s window at 20 Hz is 401 samples: sampling all of them at every
+    scene step was most of the scene's cost). Same values as :func:`reference_window`.
+    """
+
+    def __init__(self, reference_at, dt_ns: int, cfg: SceneConfig) -> None:
+        self._at, self._dt_ns, self._cfg = reference_at, int(dt_ns), cfg
+        self._memo: dict = {}
+
+    def __call__(self, k: int) -> np.ndarray:
+        steps = _window_steps(k, self._dt_ns, self._cfg)
+        memo = self._memo
+        for s in steps:
+            if s not in memo:
+                memo[s] = np.asarray(self._at(s * self._dt_ns * 1e-9), dtype=float)
+        for s in [s for s in memo if s < steps[0]]:
+            del memo[s]
+        return np.array([memo[s] for s in steps], dtype=float)
 
 
 def desired_markers(cfg: SceneConfig, pos_world, quat_world_payload, q_des_world,

@@ -96,15 +96,28 @@ def encode_marker_array(markers, t_ns: int) -> bytes:
         w.u32(points.shape[0])
         if points.shape[0]:
             w.f64_array(points)
-        w.u32(0)                        # colors
-        w.string('')                    # texture_resource
-        w.header(0, 0, '')              # texture: CompressedImage header,
-        w.string('')                    # format,
-        w.u32(0)                        # data
-        w.u32(0)                        # uv_coordinates
-        w.string('')                    # text
-        w.string('')                    # mesh_resource
-        w.string('')                    # mesh_file.filename
-        w.u32(0)                        # mesh_file.data
-        w.pack(1, 'B', 0)               # mesh_use_embedded_materials
+        w.u32(0)                        # colors; then the constant rest (_tail)
+        w.buf += _TAIL
     return bytes(w.buf)
+
+
+def _tail() -> bytes:
+    """The bytes of a Marker after ``colors`` (all empty): texture_resource, texture
+    (CompressedImage: header, format, data), uv_coordinates, text, mesh_resource, mesh_file
+    (filename, data), mesh_use_embedded_materials. They start 4-aligned (after the uint32
+    count of ``colors``) and align to at most 4, so they are the same bytes in every marker."""
+    w = _Writer()
+    w.string('')                    # texture_resource
+    w.header(0, 0, '')              # texture: CompressedImage header,
+    w.string('')                    # format,
+    w.u32(0)                        # data
+    w.u32(0)                        # uv_coordinates
+    w.string('')                    # text
+    w.string('')                    # mesh_resource
+    w.string('')                    # mesh_file.filename
+    w.u32(0)                        # mesh_file.data
+    w.pack(1, 'B', 0)               # mesh_use_embedded_materials
+    return bytes(w.buf[len(ENCAPSULATION):])
+
+
+_TAIL = _tail()

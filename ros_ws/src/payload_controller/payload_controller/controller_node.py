@@ -49,7 +49,9 @@ class PayloadControllerNode(Node):
                       for i in range(1, topics.N_DRONES + 1)]
         self._pub_ref = publisher(self, topics.REFERENCE)
         self._scene = scene.SceneConfig.from_params(flat)
-        self._dt_ns = dt_ns_from_rate(flat['rate_hz'])
+        self._window = scene.ReferenceWindow(
+            lambda t: reference.sample(self._cfg.reference, t).pos_world,
+            dt_ns_from_rate(flat['rate_hz']), self._scene)
         self._pub_scene = publisher(self, topics.SCENE)
         self._reject = RejectCounter(self)
         subscription(self, topics.PAYLOAD_STATE, self._on_state, raw=True)
@@ -88,12 +90,9 @@ class PayloadControllerNode(Node):
             self._pub_scene.publish(self._desired_scene(msg['step'], ns, meas, out))
 
     def _desired_scene(self, k: int, ns: int, meas, out) -> bytes:
-        window = scene.reference_window(
-            lambda t: reference.sample(self._cfg.reference, t).pos_world, k, self._dt_ns,
-            self._scene)
         markers = scene.desired_markers(
             self._scene, meas.pos_world, meas.quat_world_payload,
-            [link.q_des_world for link in out.links], out.ref.pos_world, window)
+            [link.q_des_world for link in out.links], out.ref.pos_world, self._window(k))
         return scene_cdr.encode_marker_array(markers, ns)
 
     def _publish(self, setpoints, ref) -> None:
