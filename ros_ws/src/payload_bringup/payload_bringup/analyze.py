@@ -176,11 +176,17 @@ def load_series(bag) -> tuple:
         warnings.append(f'no {REFERENCE}: position-error metrics skipped')
     drones = np.full((t_common.size, N_DRONES, 3), np.nan)
     drone_vel = np.full((t_common.size, N_DRONES, 3), np.nan)
+    # for the 3D figures (payload_bringup.animation): drone attitudes, desired links
+    info['scene'] = {'drone_quat': np.full((t_common.size, N_DRONES, 4), np.nan),
+                     'q_des': np.full((t_common.size, N_DRONES, 3), np.nan)}
     for i in range(1, N_DRONES + 1):
+        if link_setpoint(i) in dec:
+            info['scene']['q_des'][:, i - 1], _ = get(link_setpoint(i), 'q_des_world')
         topic = drone_odom(i)
         if topic in dec:
             drones[:, i - 1], _ = get(topic, 'position')
             q_d, _ = get(topic, 'orientation')
+            info['scene']['drone_quat'][:, i - 1] = q_d
             drone_vel[:, i - 1] = kinematics.world_velocity(q_d, get(topic, 'linear')[0])
     for pair, axis in (((1, 2), 'x'), ((3, 4), 'y')):
         gone = [i for i in pair if drone_odom(i) not in dec]
