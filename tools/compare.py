@@ -10,8 +10,8 @@ and payloads 3-8 kg that every scheme is told). Gains of each configuration unch
 Per flight (ground truth; settled window t >= 10 s unless stated): flies the whole
 duration?, payload position error RMS and max, max |Euler| of the payload, formation error
 (max of the drones 1-2 / 3-4 separation errors), max |torque| over the whole run,
-time with a saturated actuator (any drone, any axis of the mixer; 0 with ideal
-actuators), and the minimum distance between any two drones over the whole run.
+time with a saturated actuator (any drone, any axis, cut by the agent's own
+allocation or by the vehicle's mixer; 0 with ideal actuators), and the minimum distance between any two drones over the whole run.
 
 Writes ``docs/comparison.md`` (the table, below the hand-written part, which is kept) and
 one figure per metric into ``docs/comparison/``. Every finished flight is appended to a
@@ -74,7 +74,9 @@ def run_case(job: tuple) -> dict:
                              thrust=log.thrust, torque_body=log.torque_body)
     m = metrics.compute_metrics(s, r_x=flat['formation.r_x'], r_y=flat['formation.r_y'],
                                 t_from=T_FROM)
-    sat = np.nan_to_num(log.saturated[:log.steps]).reshape(log.steps, -1).any(axis=1)
+    # cut by the agent's own allocation (cmd_saturated) or by the vehicle's mixer (saturated)
+    cut = np.nan_to_num(log.saturated[:log.steps]) + log.cmd_saturated[:log.steps]
+    sat = cut.reshape(log.steps, -1).any(axis=1)
     row.update(pos_rms=m.pos_err_rms, pos_max=m.pos_err_max, euler=max(m.euler_max_abs),
                form=max(m.formation_err_x_max, m.formation_err_y_max),
                tau_max=m.torque_abs_max, sat_s=float(sat.sum()) / flat['rate_hz'],
@@ -83,7 +85,7 @@ def run_case(job: tuple) -> dict:
 
 
 def _cell(row: dict, key: str, scale: float) -> str:
-    if key not in row:
+    if key not in row or row['failure']:     # a failed flight's numbers are not a result
         return '-'
     value = row[key] * scale
     return f'{value:.3g}' if abs(value) < 1000 else f'{value:.0f}'
