@@ -181,8 +181,9 @@ _PRIMITIVE = {'i32': 'int32', 'u32': 'uint32', 'u64': 'uint64', 'u8': 'uint8',
               'f64': 'float64', 'str': 'string'}
 
 
-def _definition_primitives(store, msgtype: str) -> list:
-    """The primitive types of ``msgtype``'s definition, flattened in order (fixed layout)."""
+def _definition_primitives(store, msgtype: str, sequence_length: int = None) -> list:
+    """The primitive types of ``msgtype``'s definition, flattened in order (fixed layout);
+    a sequence of messages counts as ``sequence_length`` elements after its uint32 count."""
     from rosbags.typesys.base import Nodetype
     out = []
     for _name, (nodetype, detail) in store.fielddefs[msgtype][1]:
@@ -195,6 +196,10 @@ def _definition_primitives(store, msgtype: str) -> list:
             one = ([sub_detail[0]] if sub_type == Nodetype.BASE
                    else _definition_primitives(store, sub_detail))
             out += one * length
+        elif nodetype == Nodetype.SEQUENCE and sequence_length is not None:
+            (sub_type, sub_detail), _bound = detail
+            assert sub_type == Nodetype.NAME, f'{msgtype}: a sequence of primitives'
+            out += ['uint32'] + _definition_primitives(store, sub_detail) * sequence_length
         else:
             raise AssertionError(f'{msgtype}: a sequence has no fixed layout')
     return out
@@ -217,6 +222,49 @@ def store():
 def test_codec_fields_are_the_message_definition(store, codec):
     """Same primitive types in the same order as the .msg definition: the same CDR layout."""
     assert _codec_primitives(codec) == _definition_primitives(store, codec.type_name)
+
+
+def test_tf_message_codec_is_the_definition(store):
+    """/tf of the moving frames: a TFMessage of a fixed number of transforms."""
+    for n in (1, 5):
+        assert _codec_primitives(wire.tf_message(n)) == _definition_primitives(
+            store, 'tf2_msgs/msg/TFMessage', sequence_length=n)
+    assert _codec_primitives(wire.tf_message(4)) != _definition_primitives(
+        store, 'tf2_msgs/msg/TFMessage', sequence_length=5)
+
+
+def test_tf_message_codec_against_rosbags_and_the_array_path(store):
+    """Encoded transforms read back with rosbags; encode_array (t_ns sets every stamp)
+    gives the bytes of encode; decode_array's t_ns is the first stamp."""
+    rng = np.random.default_rng(11)
+    codec = wire.tf_message(3)
+    strings = {}
+    for j in range(3):
+        strings.update({f'{j}.frame_id': 'world_ned', f'{j}.child_frame_id': f'frame_{j}'})
+    n = 4
+    t_ns = rng.integers(0, 2 ** 60, n)
+    vals = {'t_ns': t_ns, 'transforms': 3}
+    for j in range(3):
+        vals[f'{j}.translation'] = rng.normal(size=(n, 3))
+        vals[f'{j}.rotation'] = rng.normal(size=(n, 4))
+    rows = codec.encode_array(n, vals, strings)
+    for k in range(n):
+        one = {**strings, 'transforms': 3}
+        for j in range(3):
+            one.update({f'{j}.{key}': v for key, v in wire.stamp_fields(t_ns[k]).items()})
+            one[f'{j}.translation'] = vals[f'{j}.translation'][k].tolist()
+            one[f'{j}.rotation'] = vals[f'{j}.rotation'][k].tolist()
+        data = codec.encode(one)
+        assert rows[k].tobytes() == data
+        msg = store.deserialize_cdr(data, codec.type_name)
+        assert [t.child_frame_id for t in msg.transforms] == ['frame_0', 'frame_1', 'frame_2']
+        for j, tf in enumerate(msg.transforms):
+            assert tf.header.stamp.sec * 10 ** 9 + tf.header.stamp.nanosec == t_ns[k]
+            r = tf.transform.rotation
+            assert [r.x, r.y, r.z, r.w] == one[f'{j}.rotation']
+    dec = codec.decode_array([r.tobytes() for r in rows])
+    np.testing.assert_array_equal(dec['t_ns'], t_ns)
+    np.testing.assert_array_equal(dec['2.translation'], vals['2.translation'])
 
 
 def test_definition_check_can_fail(store):

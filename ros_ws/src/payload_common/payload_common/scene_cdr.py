@@ -2,10 +2,13 @@
 
 The scene (:mod:`payload_common.scene`) is encoded here, the same bytes in the graph (the
 nodes publish them serialized, as the lockstep topics) and in the in-process bag writer.
-These messages have sequences and nested strings, so they do not fit the fixed layouts of
-:mod:`payload_common.wire`; the same XCDR1 little-endian rules apply (alignment of each
-primitive to its size relative to the first byte after the 4-byte encapsulation header,
-strings as uint32 length with the NUL, sequences as a uint32 count then the elements).
+A TFMessage of the moving frames has a fixed layout (five transforms, constant frame ids):
+it is the wire codec :func:`payload_common.wire.tf_message`. A MarkerArray has not (its
+markers' point lists change length: the trail grows, the reference window starts at t = 0),
+so it is written here with the same XCDR1 little-endian rules as :mod:`payload_common.wire`
+(alignment of each primitive to its size relative to the first byte after the 4-byte
+encapsulation header, strings as uint32 length with the NUL, sequences as a uint32 count
+then the elements).
 ``tests/test_scene.py`` checks byte equality with rclpy's serializer and a round trip
 through rosbags.
 
@@ -16,11 +19,13 @@ texture (sensor_msgs/CompressedImage), uv_coordinates, text, mesh_resource, mesh
 """
 from __future__ import annotations
 
+import functools
 import struct
 
 import numpy as np
+from payload_common import wire
 
-ENCAPSULATION = b'\x00\x01\x00\x00'
+ENCAPSULATION = wire.ENCAPSULATION
 ADD = 0
 _U32 = struct.Struct('<I')
 
@@ -64,16 +69,22 @@ def _stamp(t_ns: int) -> tuple:
 
 
 def encode_tf_message(transforms, t_ns: int) -> bytes:
-    """TFMessage of :class:`payload_common.scene.Transform` s, all stamped ``t_ns``."""
+    """TFMessage of :class:`payload_common.scene.Transform` s, all stamped ``t_ns``: the wire
+    codec of a TFMessage of that many transforms (:func:`payload_common.wire.tf_message`)."""
     sec, nsec = _stamp(t_ns)
-    w = _Writer()
-    w.u32(len(transforms))
-    for tf in transforms:
-        w.header(sec, nsec, tf.parent)
-        w.string(tf.child)
-        w.f64_array(np.concatenate([np.asarray(tf.translation, dtype=float).reshape(3),
-                                    np.asarray(tf.rotation, dtype=float).reshape(4)]))
-    return bytes(w.buf)
+    values = {'transforms': len(transforms)}
+    for j, tf in enumerate(transforms):
+        p = f'{j}.'
+        values.update({p + 'sec': sec, p + 'nanosec': nsec, p + 'frame_id': tf.parent,
+                       p + 'child_frame_id': tf.child,
+                       p + 'translation': np.asarray(tf.translation, dtype=float).reshape(3),
+                       p + 'rotation': np.asarray(tf.rotation, dtype=float).reshape(4)})
+    return _tf_codec(len(transforms)).encode(values)
+
+
+@functools.lru_cache(maxsize=8)
+def _tf_codec(n: int) -> wire.Codec:
+    return wire.tf_message(n)
 
 
 def encode_marker_array(markers, t_ns: int) -> bytes:

@@ -176,7 +176,8 @@ def _registry() -> dict:
         # every viz.period_steps steps (payload_common.scene): the moving frames (ground
         # truth) and the scene, ground-truth part from the simulator, desired part from the
         # controller; in the start gate so that the recorder has them from step 0
-        Topic(TF, 'tf2_msgs/msg/TFMessage', ls, (SIM,), rec, lockstep=True),
+        Topic(TF, 'tf2_msgs/msg/TFMessage', ls, (SIM,), rec, wire.tf_message(1 + N_DRONES),
+              lockstep=True),
         Topic(SCENE, 'visualization_msgs/msg/MarkerArray', ls, (SIM, CONTROLLER), rec,
               lockstep=True),
         Topic(SIM_STATUS, 'payload_msgs/msg/SimStatus', ls, (SIM,), rec),

@@ -21,7 +21,11 @@ first byte after the encapsulation header; a string is a uint32 length (includin
 the characters and a NUL; fixed arrays are their elements back to back.
 
 A :class:`Codec` is built from a field list: ``('stamp',)`` (int32 sec, uint32 nanosec),
-``('str', name)``, ``('u8', name)``, ``('u64', name)``, ``('f64', name, count)``.
+``('str', name)``, ``('u8', name)``, ``('u32', name)``, ``('u64', name)``,
+``('f64', name, count)``. A message with several stamps names them ``('stamp', prefix)``
+(fields ``<prefix>sec``, ``<prefix>nanosec``); ``t_ns`` of the array path sets them all, and
+the first one is the decoded ``t_ns``. A sequence of a fixed length is its uint32 count and
+the elements' fields written out (:func:`tf_message`).
 :meth:`Codec.encode` takes a dict of values (strings as ``str``; float arrays as sequences)
 and returns bytes; :meth:`Codec.decode` returns a dict, tolerating other string lengths
 than the template's (the layout is re-derived from the actual strings). Missing float
@@ -74,7 +78,8 @@ class Codec:
                 off += 4 + n
                 continue
             if kind == 'stamp':
-                parts = [('i32', 'sec', 1), ('u32', 'nanosec', 1)]
+                pre = f[1] if len(f) > 1 else ''
+                parts = [('i32', pre + 'sec', 1), ('u32', pre + 'nanosec', 1)]
             elif kind == 'f64':
                 parts = [('f64', f[1], f[2])]
             else:
@@ -184,6 +189,10 @@ class Codec:
         """Names of the string fields, in message order."""
         return [f[1] for f in self.fields if f[0] == 'str']
 
+    def stamp_prefixes(self) -> list:
+        """The prefix of every stamp, in message order (``''`` for a plain ``('stamp',)``)."""
+        return [f[1] if len(f) > 1 else '' for f in self.fields if f[0] == 'stamp']
+
     def numeric_fields(self) -> list:
         """Names of the numeric fields (``sec``, ``nanosec`` for the stamp), in order."""
         return [name for kind, name, _c, _o in self._walk(
@@ -224,8 +233,9 @@ class Codec:
         for name, value in values.items():
             if name == 't_ns':
                 t_ns = np.asarray(value, dtype=np.int64)
-                rec['sec'] = t_ns // 1_000_000_000
-                rec['nanosec'] = t_ns % 1_000_000_000
+                for pre in self.stamp_prefixes():
+                    rec[pre + 'sec'] = t_ns // 1_000_000_000
+                    rec[pre + 'nanosec'] = t_ns % 1_000_000_000
             elif name in rec.dtype.names:
                 rec[name] = value
             else:
@@ -284,8 +294,10 @@ class Codec:
                 for name in rec.dtype.names:
                     kind = rec.dtype.fields[name][0].base.kind
                     part[name] = rec[name].astype(np.float64 if kind == 'f' else np.int64)
-                if 'sec' in part:
-                    part['t_ns'] = part.pop('sec') * 1_000_000_000 + part.pop('nanosec')
+                pre = (self.stamp_prefixes() or [None])[0]
+                if pre is not None:
+                    part['t_ns'] = (part.pop(pre + 'sec') * 1_000_000_000
+                                    + part.pop(pre + 'nanosec'))
                 else:
                     del part['t_ns']
                 for name, value in part.items():
@@ -335,6 +347,21 @@ POSE_STAMPED = Codec('geometry_msgs/msg/PoseStamped', _HEADER + [
     ('f64', 'position', 3), ('f64', 'orientation', 4)])
 
 CLOCK = Codec('rosgraph_msgs/msg/Clock', [('stamp',)])
+
+
+def tf_message(n: int) -> Codec:
+    """``tf2_msgs/TFMessage`` of exactly ``n`` transforms (/tf of the moving frames: a fixed
+    layout while the frame ids are constant). Fields: ``transforms`` (the sequence count,
+    must be ``n``), then per transform ``j`` (0-based) the stamp ``<j>.sec``/``<j>.nanosec``,
+    ``<j>.frame_id``, ``<j>.child_frame_id``, ``<j>.translation`` (3) and ``<j>.rotation``
+    (4: x, y, z, w)."""
+    fields = [('u32', 'transforms')]
+    for j in range(int(n)):
+        p = f'{j}.'
+        fields += [('stamp', p), ('str', p + 'frame_id'), ('str', p + 'child_frame_id'),
+                   ('f64', p + 'translation', 3), ('f64', p + 'rotation', 4)]
+    return Codec('tf2_msgs/msg/TFMessage', fields)
+
 
 ALL = {c.type_name: c for c in (PAYLOAD_STATE, RELATIVE_MEASUREMENT, LINK_SETPOINT,
                                 PAYLOAD_RADIO, DRONE_COMMAND, IMU, ODOMETRY, POSE_STAMPED, CLOCK)}
