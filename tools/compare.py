@@ -13,10 +13,11 @@ duration?, payload position error RMS and max, max |Euler| of the payload, forma
 time with a saturated actuator (any drone, any axis of the mixer; 0 with ideal
 actuators), and the minimum distance between any two drones over the whole run.
 
-Writes ``docs/comparison.md`` (the table) and one figure per metric into
-``docs/comparison/``. Every finished flight is appended to a JSON-lines file (``--rows``)
-so an interrupted run can be rendered (``--render-only``) or resumed (cases already in the
-file are not flown again). Usage::
+Writes ``docs/comparison.md`` (the table, below the hand-written part, which is kept) and
+one figure per metric into ``docs/comparison/``. Every finished flight is appended to a
+JSON-lines file (``--rows``, default ``bags/compare/rows.jsonl``) so an interrupted run can
+be rendered (``--render-only``) or resumed (cases already in the file are not flown again);
+the rows of the run in docs/comparison.md are ``docs/comparison/rows.jsonl``. Usage::
 
     nice -n 10 .venv/bin/python tools/compare.py [--duration 60] [--workers 1]
         [--cases 0,1,...] [--configs paper,tracking,baseline] [--rows FILE] [--render-only]
@@ -39,6 +40,7 @@ sys.path.insert(0, str(ROOT / 'tools'))
 import robustness  # noqa: E402  (adds the package sources to sys.path)
 
 CONFIGS = ('paper', 'tracking', 'baseline')
+COMMIT = os.popen(f'git -C {ROOT} rev-parse --short HEAD').read().strip()
 T_FROM = robustness.T_FROM
 # (key, column title, unit, scale to the unit, figure uses a log axis)
 METRICS = (
@@ -62,7 +64,7 @@ def run_case(job: tuple) -> dict:
                                                  'seed': 0, **over})
     t0 = time.perf_counter()
     log = inprocess.run(flat)
-    row = dict(ctrl=ctrl, case=index, label=label, failure=log.failure,
+    row = dict(ctrl=ctrl, case=index, label=label, failure=log.failure, commit=COMMIT,
                t_end=float(log.t[-1]), wall=time.perf_counter() - t0,
                actuators=bool(flat['actuators.enabled']))
     if log.t[-1] < T_FROM + 1.0:
@@ -116,7 +118,7 @@ def figures(rows: list, fig_dir: pathlib.Path) -> list:
     names = []
     width = 0.8 / max(1, len(configs))
     for key, title, unit, scale, log_axis in METRICS:
-        fig, ax = plt.subplots(figsize=(max(7.0, 0.9 * len(cases) + 2.0), 5.5))
+        fig, ax = plt.subplots(figsize=(max(7.0, 0.8 * len(cases) + 2.0), 5.0))
         x = np.arange(len(cases))
         for j, c in enumerate(configs):
             vals, bad = [], []
@@ -127,20 +129,21 @@ def figures(rows: list, fig_dir: pathlib.Path) -> list:
                 if r is not None and not ok:
                     bad.append(i)
             xs = x + (j - (len(configs) - 1) / 2) * width
-            ax.bar(xs, vals, width, label=c)
-            if bad:
-                ax.plot(xs[bad], [ax.get_ylim()[0]] * len(bad), 'x', color='k',
-                        markersize=8, clip_on=False)
+            bars = ax.bar(xs, vals, width, label=c)
+            if bad:   # at the foot of the axis, in the config's colour
+                ax.plot(xs[bad], [0.03] * len(bad), 'x', markersize=10, markeredgewidth=2.5,
+                        color=bars.patches[0].get_facecolor(),
+                        transform=ax.get_xaxis_transform())
         ax.set_xticks(x)
-        ax.set_xticklabels([label for _i, label in cases], rotation=35, ha='right',
-                           fontsize=7)
+        ax.set_xticklabels([label.split(' (')[0] for _i, label in cases], rotation=35,
+                           ha='right', fontsize=8)
         ax.set_ylabel(f'{title} [{unit}]')
         if log_axis:
             ax.set_yscale('log')
         ax.set_title(f'{title} (x: did not fly)')
         ax.legend(fontsize=8)
         ax.grid(axis='y', alpha=0.3)
-        fig.tight_layout()
+        fig.subplots_adjust(bottom=0.32, top=0.92, left=0.08, right=0.98)
         name = f'{key}.png'
         fig.savefig(fig_dir / name, dpi=90)
         plt.close(fig)
@@ -160,7 +163,7 @@ def main(argv=None) -> int:
     ap.add_argument('--workers', type=int, default=1)
     ap.add_argument('--configs', default=','.join(CONFIGS))
     ap.add_argument('--cases', default='', help='comma-separated case indices (default all)')
-    ap.add_argument('--rows', default=str(ROOT / 'bags' / 'compare_rows.jsonl'))
+    ap.add_argument('--rows', default=str(ROOT / 'bags' / 'compare' / 'rows.jsonl'))
     ap.add_argument('--out', default=str(ROOT / 'docs' / 'comparison.md'))
     ap.add_argument('--fig-dir', default=str(ROOT / 'docs' / 'comparison'))
     ap.add_argument('--render-only', action='store_true')
@@ -195,7 +198,7 @@ def main(argv=None) -> int:
     wall = time.perf_counter() - t0
     rows = [r for r in rows if r['case'] in picked and r['ctrl'] in configs]
     names = figures(rows, pathlib.Path(args.fig_dir))
-    commit = os.popen(f'git -C {ROOT} rev-parse --short HEAD').read().strip()
+    commit = ', '.join(sorted({r.get('commit', '?') for r in rows}))
     fig_rel = os.path.relpath(args.fig_dir, pathlib.Path(args.out).parent)
     flight_wall = sum(r['wall'] for r in rows)
     act = sorted({r['actuators'] for r in rows})
@@ -203,14 +206,16 @@ def main(argv=None) -> int:
             f'Generated by `nice -n 10 .venv/bin/python tools/compare.py --duration '
             f'{args.duration:g} --workers {args.workers}'
             + (f' --cases {args.cases}' if args.cases else '') + '` '
-            f'(commit {commit}; {len(rows)} flights of {args.duration:g} s, seed 0; '
+            f'(flown at commit {commit}; {len(rows)} flights of {args.duration:g} s, seed 0; '
             f'actuators.enabled = {", ".join(str(a).lower() for a in act)}; '
-            f'{flight_wall:.0f} s of flight wall time, {wall:.0f} s this invocation).\n\n'
+            f'{flight_wall:.0f} s of flight wall time'
+            + (f', {wall:.0f} s this invocation' if jobs and not args.render_only else '')
+            + ').\n\n'
             + table(rows) + '\n'
             + ''.join(f'![{n[:-4]}]({fig_rel}/{n})\n' for n in names))
     out = pathlib.Path(args.out)
     marker = '<!-- generated by tools/compare.py'
-    if out.exists() and marker in out.read_text():
+    if out.exists():              # the hand-written part above the marker is kept
         head = out.read_text().split(marker)[0]
     else:
         head = '# Comparison: paper, tracking and the model-based baseline\n\n'
