@@ -11,7 +11,8 @@ Per flight (ground truth; settled window t >= 10 s unless stated): flies the who
 duration?, payload position error RMS and max, max |Euler| of the payload, formation error
 (max of the drones 1-2 / 3-4 separation errors), max |torque| over the whole run,
 time with a saturated actuator (any drone, any axis, cut by the agent's own
-allocation or by the vehicle's mixer; 0 with ideal actuators), and the minimum distance between any two drones over the whole run.
+allocation or by the vehicle's mixer; 0 with ideal actuators), and the minimum distance
+between any two drones over the whole run.
 
 Writes ``docs/comparison.md`` (the table, below the hand-written part, which is kept) and
 one figure per metric into ``docs/comparison/``. Every finished flight is appended to a
