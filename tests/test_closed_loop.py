@@ -12,7 +12,11 @@ Section 7 of docs/decisions.md (``tracking``: A_hat leakage ``beta2 = 100`` in A
 the link-rate feed-forward) has its own regressions: heavy drones (1.5 kg, diverged at
 10.7 s), light low-inertia drones (0.7 kg, J x0.5, diverged at 0.13 s), the bounded AMFC-3
 ``A_hat`` and the published ``dq_i^d``. Section 8 (yaw: ``k_a_yaw = 3``, AMFC-2 yaw
-``A_hat <= 1.5``): 1.5 kg drones with inertia x2 (diverged at 11.3 s).
+``A_hat <= 1.5``): 1.5 kg drones with inertia x2 (diverged at 11.3 s). Those causes are
+shown with the configuration of that time (:data:`BEFORE_S10`: ideal actuators, no own-weight
+feed-forward); section 10 (rotor limits and motor lag on, C4 start, shaped attitude, the
+agents' own-weight and inertia feed-forward) has the start-up sag, the torque after the
+start and the onboard mass estimate.
 """
 import pathlib
 
@@ -24,6 +28,12 @@ from payload_common import params
 
 YAML = (pathlib.Path(__file__).resolve().parents[1]
         / 'ros_ws/src/payload_bringup/config/payload_transport.yaml')
+
+
+# tracking as it was before docs/decisions.md section 10 (the causes of sections 7 and 8)
+BEFORE_S10 = {'actuators.enabled': False, 'gains.tracking.weight_ff': False,
+             'gains.tracking.acc_ff_gain': 1.0, 'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
+             'gains.tracking.reference_blend_order': 2, 'gains.tracking.attitude_blend_s': 0.0}
 
 
 def _flat(ctrl: str, duration: float, **over):
@@ -57,14 +67,65 @@ def test_paper_configuration_flies_and_holds_formation():
 
 def test_tracking_configuration_converges():
     """tracking gains, 14 s (the reference starts moving after the 2 s hold and is on the
-    trajectory from 8 s): bounded tracking error, attitude and formation."""
+    trajectory from 8 s): bounded tracking error, attitude and formation; inside the rotor
+    limits after the first second, and the end of the C4 blend (8 s) does not show in the
+    torques (it was a 6 N m spike with the C2 blend)."""
     log = _fly('tracking', 14.0)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
-    assert m.pos_err_max <= 0.05
-    assert max(m.euler_max_abs) <= 0.02
-    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
+    assert m.pos_err_max <= 0.02
+    assert max(m.euler_max_abs) <= 0.015
+    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.015
     assert m.q1_err_rms <= 1e-3
+    after = log.t >= 1.0
+    assert not np.any(log.cmd_saturated[after]) and np.nansum(log.saturated[after]) == 0
+    assert np.max(np.abs(log.torque_body[after])) <= 0.5
+
+
+def _cores_after(seconds: float, **over):
+    """Fly the cores for ``seconds``; return them (agent states included) at the end."""
+    from drone_agent import agent_control
+    from payload_bringup.inprocess import agent_inputs, build, controller_inputs
+    from payload_controller import payload_control
+    from payload_sim import simulator
+    cores = build(_flat('tracking', seconds, **over))
+    for _ in range(cores.sim_cfg.n_steps):
+        meas = simulator.measure(cores.sim_cfg, cores.sim)
+        t = cores.sim.t_ns(cores.sim_cfg) * 1e-9
+        cores.ctrl_state, out = payload_control.step(
+            cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
+        cmds = []
+        for i in range(4):
+            cores.agent_states[i], o = agent_control.step(
+                cores.agent_cfgs[i], cores.agent_states[i],
+                agent_inputs(meas, out.links[i], i), cores.dt)
+            cmds.append(o)
+        cores.sim = simulator.advance(cores.sim_cfg, cores.sim,
+                                      np.array([o.thrust for o in cmds]),
+                                      np.array([o.torque_body for o in cmds]))
+    return cores
+
+
+def test_each_agent_estimates_its_own_unknown_mass_onboard():
+    """Section 10: drones of four different masses (not told to anyone but the simulator);
+    after one second each agent's least-squares weight estimate is within 2 % of its mass."""
+    masses = [0.7, 1.5, 1.0, 1.3]
+    cores = _cores_after(1.0, **{'drones.mass': masses})
+    est = [s.weight.mass for s in cores.agent_states]
+    np.testing.assert_allclose(est, masses, rtol=0.02)
+
+
+def test_start_up_sag_is_the_unknown_drone_weight():
+    """Section 10: the start-up sag (26 cm, errata 13) is the drones' weight, which nobody
+    carries until AMFC-1 has integrated it; with the onboard weight estimate it stays
+    below 5 cm, without it (same rotors, same gains otherwise) above 15 cm."""
+    def sag(**over):
+        log = _fly('tracking', 4.0, **over)
+        assert log.failure == ''
+        return float(np.max(np.linalg.norm(log.pos - log.ref_pos, axis=1)))
+    assert sag() <= 0.05
+    assert sag(**{'gains.tracking.weight_ff': False, 'gains.tracking.acc_ff_gain': 1.0,
+                  'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5]}) > 0.15
 
 
 def test_u_par_along_actual_link_diverges():
@@ -92,7 +153,7 @@ def test_tracking_heavy_high_inertia_drones_old_yaw_gains_diverge():
     """Cause of docs/decisions.md section 8: with k_a = 1 on yaw and the free A_hat of
     AMFC-2 (beta2 = 1e-3) the yaw A_hat drifts past the margin of the slow yaw actuator of
     1.5 kg / J x2 drones and the flight diverges (at 11.3 s)."""
-    log = _fly('tracking', 13.0, **HEAVY_SLOW, **OLD_YAW)
+    log = _fly('tracking', 13.0, **{**BEFORE_S10, **HEAVY_SLOW, **OLD_YAW})
     assert log.failure != ''
     assert 10.0 < log.t[-1] < 13.0
 
@@ -146,8 +207,8 @@ def test_tracking_amfc3_a_hat_stays_bounded():
                                           np.array([o.torque_body for o in cmds]))
         return float(np.max(np.abs(cores.agent_states[0].amfc3.a_hat)))
 
-    leaky = a_hat_after(12.0)
-    drifting = a_hat_after(12.0, **{'gains.tracking.amfc3.beta2': 1.0})
+    leaky = a_hat_after(12.0, **BEFORE_S10)
+    drifting = a_hat_after(12.0, **BEFORE_S10, **{'gains.tracking.amfc3.beta2': 1.0})
     assert drifting > 0.3
     assert leaky < 0.1 * drifting
 
@@ -185,11 +246,16 @@ def test_paper_configuration_60s_targets():
 
 @pytest.mark.slow
 def test_tracking_configuration_60s_targets():
+    """The 60 s targets of issue 12 (rotor model on)."""
     log = _fly('tracking', 60.0)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
-    assert m.pos_err_rms <= 0.02
-    assert m.pos_err_max <= 0.05
-    assert max(m.euler_max_abs) <= 0.02
-    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
-    assert np.isfinite(m.torque_abs_max)
+    assert m.pos_err_rms <= 0.01
+    assert m.pos_err_max <= 0.02
+    assert max(m.euler_max_abs_all) <= 0.015
+    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.015
+    assert float(np.max(np.linalg.norm(log.pos - log.ref_pos, axis=1)[log.t < 10.0])) <= 0.05
+    after = log.t >= 1.0
+    assert not np.any(log.cmd_saturated[after])
+    assert np.max(np.abs(log.torque_body[after])) <= 0.5
+    assert np.max(np.abs(log.torque_body[log.t >= 10.0])) <= 0.2

@@ -10,14 +10,23 @@ Sec. IV scenario (60 s, seed 0; metrics from ground truth for t >= 10 s):
 (b) payload mass {3, 5, 7, 8} kg, which the controller *is* told, with the inertia scaled
     in proportion (``payload.inertia_diag = 0.83 m / 5``).
 
-Runs with 2 worker processes (``--workers``), prints a markdown table and writes it to
-``docs/robustness.md``. Usage::
+(c) ``--sweep mixed``: drones that differ from each other, the mix the matrix cannot show.
+    Case ``j`` (``j = 0..N-1``, ``--mixed-cases``, default 30) draws with
+    ``numpy.random.default_rng(1200 + j)`` each drone's mass uniformly in [0.7, 1.5] kg and
+    inertia factor log-uniformly in [0.5, 2], and the payload mass uniformly in [3, 8] kg
+    (inertia scaled with it); the flight itself uses seed 0 like every case. The draws are
+    listed in the table, so any case can be flown again by hand.
 
-    .venv/bin/python tools/robustness.py [--duration 60] [--workers 2] [--out docs/robustness.md]
+Runs with 2 worker processes (``--workers``), prints a markdown table and writes it to
+``docs/robustness.md`` (``--sweep matrix``, the default) or ``docs/robustness_mixed.md``
+(``--sweep mixed``). Usage::
+
+    .venv/bin/python tools/robustness.py [--duration 60] [--workers 2] [--configs tracking]
+        [--sweep matrix|mixed] [--mixed-cases 30] [--out FILE]
 
 Criterion for the ``tracking`` configuration: flies the whole duration with formation
-error <= 10 cm for t >= 10 s. A case that stops early is listed with the reason
-(``FlightLog.failure``) and the time it happened.
+error <= 3 cm for t >= 10 s (issue 12; was 10 cm). A case that stops early is listed with
+the reason (``FlightLog.failure``) and the time it happened.
 """
 from __future__ import annotations
 
@@ -34,7 +43,7 @@ for pkg in ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent'
     sys.path.insert(0, str(ROOT / 'ros_ws' / 'src' / pkg))
 
 YAML = ROOT / 'ros_ws/src/payload_bringup/config/payload_transport.yaml'
-FORMATION_LIMIT = 0.10  # [m] robustness criterion (t >= 10 s)
+FORMATION_LIMIT = 0.03  # [m] robustness criterion (t >= 10 s; issue 12)
 T_FROM = 10.0
 
 
@@ -55,6 +64,23 @@ def cases() -> list:
     return out
 
 
+def mixed_cases(n: int = 30) -> list:
+    """(label, overrides) of the mixed-drone sweep (module doc, (c)); fixed seeds."""
+    import numpy as np
+    out = []
+    for j in range(n):
+        rng = np.random.default_rng(1200 + j)
+        masses = [round(float(m), 3) for m in rng.uniform(0.7, 1.5, size=4)]
+        log_s = rng.uniform(np.log(0.5), np.log(2.0), size=4)
+        scales = [round(float(s), 3) for s in np.exp(log_s)]
+        mo = round(float(rng.uniform(3.0, 8.0)), 2)
+        label = (f'mix {j}: m_i {"/".join(f"{m:.2f}" for m in masses)} kg, J x '
+                 f'{"/".join(f"{x:.2f}" for x in scales)}, m_o {mo:g} kg')
+        out.append((label, {'drones.mass': masses, 'drones.inertia_scale': scales,
+                            'payload.mass': mo, 'payload.inertia_diag': [0.83 * mo / 5.0] * 3}))
+    return out
+
+
 def run_case(job: tuple) -> dict:
     """Fly one case; return its row (metrics or the failure)."""
     import numpy as np
@@ -69,6 +95,12 @@ def run_case(job: tuple) -> dict:
                wall=time.perf_counter() - t0)
     if log.t[-1] < T_FROM + 1.0:
         return row
+    err = np.linalg.norm(log.pos - log.ref_pos, axis=1)
+    after1 = log.t >= 1.0
+    row.update(sag=float(np.max(err[log.t < T_FROM])),
+               sat_s=float(np.sum(np.any(log.cmd_saturated[after1] > 0.0, axis=(1, 2))))
+               / flat['rate_hz'],
+               tau_after1=float(np.max(np.abs(log.torque_body[after1]))))
     s = metrics.FlightSeries(
         t=log.t, pos_world=log.pos, att_payload=log.quat, pos_ref_world=log.ref_pos,
         pos_drone_world=log.drone_pos, q1_world=log.q[:, 0], q1_est_world=log.q_hat[:, 0],
@@ -92,23 +124,26 @@ def verdict(row: dict, duration: float) -> tuple:
     if 'form' not in row:
         return 'no', 'too short'
     if row['form'] > FORMATION_LIMIT:
-        return 'yes', f"formation error {row['form'] * 100:.1f} cm > 10 cm"
+        return 'yes', (f"formation error {row['form'] * 100:.1f} cm > "
+                       f"{FORMATION_LIMIT * 100:g} cm")
     return 'yes', ''
 
 
 def table(rows: list, duration: float) -> str:
     head = ('| config | case | flew? | pos err RMS / max [cm] | max abs Euler [rad] | '
             'formation err [cm] | q1 KF RMS | torque range t>=10 s [N m] (max abs, all t) | '
-            'note |\n|---|---|---|---|---|---|---|---|---|\n')
+            'sag t<10 s [cm] | saturated after 1 s [s] / max torque after 1 s [N m] | '
+            'note |\n|---|---|---|---|---|---|---|---|---|---|---|\n')
     lines = []
     for r in rows:
         flew, note = verdict(r, duration)
         if 'form' in r:
             cells = (f"{r['pos_rms'] * 100:.2f} / {r['pos_max'] * 100:.2f}",
                      f"{r['euler']:.4f}", f"{r['form'] * 100:.2f}", f"{r['kf']:.2e}",
-                     f"[{r['tau_lo']:.3f}, {r['tau_hi']:.3f}] ({r['tau_all']:.1f})")
+                     f"[{r['tau_lo']:.3f}, {r['tau_hi']:.3f}] ({r['tau_all']:.1f})",
+                     f"{r['sag'] * 100:.1f}", f"{r['sat_s']:.2f} / {r['tau_after1']:.2f}")
         else:
-            cells = ('-',) * 5
+            cells = ('-',) * 7
         lines.append(f"| {r['ctrl']} | {r['label']} | {flew} | " + ' | '.join(cells)
                      + f' | {note} |')
     return head + '\n'.join(lines) + '\n'
@@ -119,11 +154,17 @@ def main(argv=None) -> int:
     ap.add_argument('--duration', type=float, default=60.0)
     ap.add_argument('--workers', type=int, default=2)
     ap.add_argument('--configs', default='paper,tracking')
-    ap.add_argument('--out', default=str(ROOT / 'docs' / 'robustness.md'))
+    ap.add_argument('--sweep', choices=('matrix', 'mixed'), default='matrix')
+    ap.add_argument('--mixed-cases', type=int, default=30)
+    ap.add_argument('--out', default=None)
     args = ap.parse_args(argv)
     from payload_bringup import progress
+    grid = cases() if args.sweep == 'matrix' else mixed_cases(args.mixed_cases)
+    if args.out is None:
+        args.out = str(ROOT / 'docs' / ('robustness.md' if args.sweep == 'matrix'
+                                        else 'robustness_mixed.md'))
     jobs = [(c, label, over, args.duration) for c in args.configs.split(',')
-            for label, over in cases()]
+            for label, over in grid]
     t0 = time.perf_counter()
     with mp.get_context('spawn').Pool(args.workers) as pool:
         rows = []
@@ -141,7 +182,7 @@ def main(argv=None) -> int:
            f'{args.workers} workers).\n\n'
            'Drone mass / inertia are not known to the controller; the payload mass is '
            '(inertia scaled with it). Gains of each configuration unchanged. Criterion for '
-           '`tracking`: flies the whole flight with formation error <= 10 cm. '
+           '`tracking`: flies the whole flight with formation error <= 3 cm. '
            f"`tracking` meets it in every case: **{'yes' if ok else 'no'}**.\n\n" + text)
     pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     pathlib.Path(args.out).write_text(doc)

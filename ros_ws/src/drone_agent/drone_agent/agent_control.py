@@ -67,6 +67,30 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
 
    ``cfg.rotors = None``: no limit, no hold (ideal actuators, the former behaviour).
 
+8. Own-weight feed-forward (``cfg.weight``, ``tracking``; docs/decisions.md section 10).
+   The PINV sizes the link forces for the payload alone, so with step 4 nobody carries the
+   drone's own weight until AMFC-1 has integrated it from the payload's fall (the 26 cm
+   start-up sag, errata 13) and AMFC-3 from the link's swing (its perpendicular part; the
+   A-hat drift of section 7). The agent estimates its weight onboard instead of being told
+   its mass: a massless link pushes only along itself, so the drone's Newton law
+   perpendicular to the link is free of the unknown tension,
+   ``P_q u = m P_q (ddp_i - G)``, with ``u = -T R_world_drone e3`` the force its rotors
+   produced (the IMU attitude, the thrust the motors delivered: the command through the
+   first-order motor model ``tau_m`` the flight controller knows) and
+   ``ddp_i = (ddp_i - ddp_o) + ddp_o`` from its relative acceleration and the payload's
+   transmitted acceleration. The regressor ``P_q (ddp_i - G)`` contains ``-P_q G``,
+   ``g sin(alpha)`` = 2.45 m/s^2 in the paper's formation, so it is excited in hover.
+   Least squares with exponential forgetting (time constant ``tau_w``):
+   ``S_yp <- l S_yp + y.p``, ``S_pp <- l S_pp + p.p``, ``m_hat = S_yp / S_pp``
+   (``y = P_q u``, ``p = P_q (ddp_i - G)``, ``l = exp(-dt / tau_w)``), and the command gets
+   ``u <- u + m_hat (ddp_o - G)``: its weight, and (``inertia``) the force that
+   accelerates its own mass with the payload, which the PINV (sized for the payload) does
+   not provide either -- the drones' share of errata 14's ``m_o / (m_o + sum m_i)``
+   under-response, so ``tracking`` no longer needs the ``c_a`` feed-forward. The first
+   sample pairs the acceleration at ``t_1`` with the command of ``t_0``; before it
+   ``m_hat = 0``. Without the payload's acceleration (``acc_payload_world = None``) the
+   estimate is kept and only the weight is added.
+
 The thrust ``T`` [N] is applied by the vehicle along its *actual* body ``-z`` axis; the
 torque ``tau`` [N m] is in ``drone_<i>/base_link_frd``.
 
@@ -164,6 +188,62 @@ class FeedForwardConfig:
 
 
 @dataclass(frozen=True)
+class WeightConfig:
+    """Own-weight estimate (module doc, step 8).
+
+    Attributes
+    ----------
+    tau : float
+        Forgetting time constant of the least squares [s], > 0.
+    motor_time_constant : float
+        The motors' first-order time constant [s], >= 0, to predict the delivered thrust.
+    gravity : float
+        ``g`` [m/s^2] (``G = [0, 0, g]``, world_ned).
+    inertia : bool
+        Also carry the drone's own inertia as it moves with the payload,
+        ``u += m_hat ddp_o`` (transmitted payload acceleration).
+    """
+
+    tau: float = 0.5
+    motor_time_constant: float = 0.0
+    gravity: float = 9.81
+    inertia: bool = True
+
+    def __post_init__(self):
+        object.__setattr__(self, 'tau', positive('tau', self.tau))
+        tm = float(self.motor_time_constant)
+        if not math.isfinite(tm) or tm < 0.0:
+            raise ValueError(f'motor_time_constant must be finite and >= 0, got {tm!r}')
+        object.__setattr__(self, 'motor_time_constant', tm)
+
+
+@dataclass(frozen=True)
+class WeightState:
+    """Least-squares sums, estimate and thrust history of the weight estimate.
+
+    Attributes
+    ----------
+    s_yp, s_pp : float
+        Forgetting sums [N m/s^2], [m^2/s^4].
+    mass : float
+        ``m_hat`` [kg] (0 until the first sample).
+    thrust_cmd : float or None
+        Last commanded thrust [N] (None before the first command).
+    thrust_est : float
+        Predicted delivered thrust, mean over the last period [N].
+    thrust_end : float
+        Predicted delivered thrust at the end of the last period [N].
+    """
+
+    s_yp: float = 0.0
+    s_pp: float = 0.0
+    mass: float = 0.0
+    thrust_cmd: float = None
+    thrust_est: float = 0.0
+    thrust_end: float = 0.0
+
+
+@dataclass(frozen=True)
 class AgentConfig:
     """Configuration of one drone agent.
 
@@ -184,6 +264,8 @@ class AgentConfig:
         ``'projected'``, ``'along_link'`` or ``'desired'`` (module doc, step 4).
     rotors : payload_common.rotors.RotorGeometry or None
         This drone's rotors (module doc, step 7); None: ideal actuators.
+    weight : WeightConfig or None
+        Own-weight feed-forward (module doc, step 8); None: off (the paper).
     amfc4_angle, amfc4_rate : amfc.AmfcConfig
         Derived (not init arguments): the two diagonal halves of ``amfc4``.
     """
@@ -198,6 +280,7 @@ class AgentConfig:
     ff4_rate: FeedForwardConfig = field(default_factory=lambda: FeedForwardConfig(mode='none'))
     u_par_mode: str = 'projected'
     rotors: RotorGeometry = None
+    weight: WeightConfig = None
     amfc4_angle: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
     amfc4_rate: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
 
@@ -218,6 +301,8 @@ class AgentConfig:
         validate.one_of('u_par_mode', self.u_par_mode, U_PAR_MODES)
         if self.rotors is not None and not isinstance(self.rotors, RotorGeometry):
             raise ValueError(f'rotors must be a RotorGeometry or None, got {self.rotors!r}')
+        if self.weight is not None and not isinstance(self.weight, WeightConfig):
+            raise ValueError(f'weight must be a WeightConfig or None, got {self.weight!r}')
         object.__setattr__(self, 'amfc4_angle', _sub_amfc(self.amfc4, slice(0, 3)))
         object.__setattr__(self, 'amfc4_rate', _sub_amfc(self.amfc4, slice(3, 6)))
 
@@ -263,6 +348,7 @@ class AgentState:
     amfc4_angle, amfc4_rate : amfc.AmfcState
         The angle and rate halves of the six-channel AMFC-4 state (``n = 3`` each).
     ff3, ff4_angle, ff4_rate : DiffState
+    weight : WeightState
     """
 
     kf: link_kf.LinkKfState
@@ -272,6 +358,7 @@ class AgentState:
     ff3: DiffState
     ff4_angle: DiffState
     ff4_rate: DiffState
+    weight: WeightState = WeightState()
 
 
 _INPUT_SHAPES = (
@@ -307,6 +394,9 @@ class AgentInputs:
         ``dq_i^d/dt``, ``world_ned`` [1/s] (zeros if not available).
     force_des : float
         ``f_i^d >= 0`` (eq. 13) [N].
+    acc_payload_world : (3,) array or None
+        ``ddp_o``, ``world_ned`` [m/s^2] (transmitted by the payload); needed by the
+        own-weight estimate (step 8), None: not available.
     """
 
     rel_pos_world: np.ndarray
@@ -319,11 +409,15 @@ class AgentInputs:
     q_des_world: np.ndarray
     dq_des_world: np.ndarray
     force_des: float
+    acc_payload_world: np.ndarray = None
 
     def __post_init__(self):
         for name, shape in _INPUT_SHAPES:
             object.__setattr__(self, name,
                                validate.finite_array(name, getattr(self, name), shape))
+        if self.acc_payload_world is not None:
+            object.__setattr__(self, 'acc_payload_world', validate.finite_array(
+                'acc_payload_world', self.acc_payload_world, (3,)))
         object.__setattr__(self, 'force_des', validate.nonnegative('force_des', self.force_des))
         if not float(self.q_des_world @ self.q_des_world) > 0.0:
             raise ValueError('q_des_world must be non-zero')
@@ -349,6 +443,8 @@ class AgentOutputs:
         ``[phi_d, theta_d, psi_d]`` of eq. (5) [rad].
     saturated : tuple of 4 bool
         The request was cut on (thrust, roll, pitch, yaw) by the rotor limits (step 7).
+    mass_est : float
+        Own-weight estimate ``m_hat`` [kg] (step 8; 0 when off).
     """
 
     thrust: float
@@ -358,6 +454,7 @@ class AgentOutputs:
     u_world: np.ndarray
     Phi_d: np.ndarray
     saturated: tuple = (False, False, False, False)
+    mass_est: float = 0.0
 
 
 def initial_diff_state() -> DiffState:
@@ -413,6 +510,49 @@ def differentiate(cfg: FeedForwardConfig, state: DiffState, signal: np.ndarray,
         return (DiffState(z0=np.array(z0n), z1=np.array(z1n), initialized=True),
                 np.array(deriv))
     raise ValueError(f'differentiate: unsupported mode {cfg.mode!r}')
+
+
+def weight_step(cfg: WeightConfig, state: WeightState, q: np.ndarray,
+                R_world_drone: np.ndarray, acc_drone_world: np.ndarray,
+                dt: float) -> WeightState:
+    """One least-squares update of the own-weight estimate (module doc, step 8).
+
+    ``acc_drone_world`` is ``ddp_i`` at ``t_k`` [m/s^2], the response to the thrust of
+    the previous step, whose delivered value ``state.thrust_est`` [N] along the IMU's body
+    ``-z`` gives the force. Returns the state with the new ``mass``; the caller records the
+    step's command with :func:`weight_command`.
+    """
+    if state.thrust_cmd is None:
+        return state
+    force = -state.thrust_est * R_world_drone[:, 2]
+    reg = acc_drone_world - np.array([0.0, 0.0, cfg.gravity])
+    y = force - float(q @ force) * q
+    p = reg - float(q @ reg) * q
+    lam = math.exp(-dt / cfg.tau)
+    s_yp = lam * state.s_yp + float(y @ p)
+    s_pp = lam * state.s_pp + float(p @ p)
+    mass = s_yp / s_pp if s_pp > 1e-12 else state.mass
+    return WeightState(s_yp=s_yp, s_pp=s_pp, mass=max(mass, 0.0),
+                       thrust_cmd=state.thrust_cmd, thrust_est=state.thrust_est,
+                       thrust_end=state.thrust_end)
+
+
+def weight_command(cfg: WeightConfig, state: WeightState, thrust: float,
+                   dt: float) -> WeightState:
+    """Record the step's thrust command and predict what the motors deliver over the
+    period: first order with ``cfg.motor_time_constant`` from the end of the last period
+    (the collective is linear in the rotor thrusts). The first command is taken as
+    delivered at once: the start's hover thrust is not known onboard."""
+    tm = cfg.motor_time_constant
+    if state.thrust_cmd is None or tm == 0.0:
+        return WeightState(s_yp=state.s_yp, s_pp=state.s_pp, mass=state.mass,
+                           thrust_cmd=thrust, thrust_est=thrust, thrust_end=thrust)
+    decay = math.exp(-dt / tm)
+    mean_w = tm / dt * (1.0 - decay)
+    f0 = state.thrust_end
+    return WeightState(s_yp=state.s_yp, s_pp=state.s_pp, mass=state.mass, thrust_cmd=thrust,
+                       thrust_est=thrust + mean_w * (f0 - thrust),
+                       thrust_end=thrust + decay * (f0 - thrust))
 
 
 def link_rate_reference(q: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray,
@@ -566,6 +706,17 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     amfc3_state, n_i = amfc.step(cfg.amfc3, state.amfc3, dq, dq_ref, ddq_ref, dt)
     u_world = (parallel_force(q, q_des, inputs.force_des, cfg.u_par_mode)
                + perpendicular_force(q, n_i))
+    weight_state = state.weight
+    if cfg.weight is not None:                 # step 8
+        acc_o = (0.0, 0.0, 0.0)
+        if inputs.acc_payload_world is not None:   # else: keep the estimate, weight only
+            weight_state = weight_step(cfg.weight, weight_state, q, inputs.R_world_drone,
+                                       inputs.rel_acc_world + inputs.acc_payload_world, dt)
+            if cfg.weight.inertia:
+                acc_o = inputs.acc_payload_world.tolist()
+        m_hat = weight_state.mass
+        u_world = u_world + np.array([m_hat * acc_o[0], m_hat * acc_o[1],
+                                      m_hat * (acc_o[2] - cfg.weight.gravity)])
 
     # eq. (5) -> AMFC-4 (errata 8): angles, then rates with the angle output as reference
     thrust, phi_d = thrust_to_attitude(u_world)
@@ -598,9 +749,12 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
                                            hold=(True, True, True))
             thrust, torque = alloc.thrust, alloc.torque
 
+    if cfg.weight is not None:
+        weight_state = weight_command(cfg.weight, weight_state, thrust, dt)
     nxt = AgentState(kf=kf_state, amfc3=amfc3_state, amfc4_angle=amfc4a_state,
                      amfc4_rate=amfc4r_state, ff3=ff3_state, ff4_angle=ff4a_state,
-                     ff4_rate=ff4r_state)
+                     ff4_rate=ff4r_state, weight=weight_state)
     out = AgentOutputs(thrust=thrust, torque_body=torque, q_hat=q, dq_hat=dq,
-                       u_world=u_world, Phi_d=phi_d, saturated=saturated)
+                       u_world=u_world, Phi_d=phi_d, saturated=saturated,
+                       mass_est=weight_state.mass)
     return nxt, out

@@ -41,6 +41,15 @@ def rotor_geometry(flat: dict, index: int):
                                 thrust_max=flat['actuators.rotor_thrust_max'][index - 1])
 
 
+def weight_config(flat: dict, gains: dict):
+    """The own-weight feed-forward (``gains.<c>.weight_ff``), or None when off."""
+    if not gains['weight_ff']:
+        return None
+    tm = flat['actuators.motor_time_constant'] if flat['actuators.enabled'] else 0.0
+    return core.WeightConfig(tau=gains['weight_ff_tau'], motor_time_constant=tm,
+                             gravity=flat['gravity'])
+
+
 def build(flat: dict, index: int) -> tuple:
     """Return ``(AgentConfig, dt [s])`` for drone ``index`` from resolved parameters."""
     flat = schema.resolve(flat, schema.AGENT, strict=False)
@@ -54,5 +63,6 @@ def build(flat: dict, index: int) -> tuple:
     cfg = core.AgentConfig(kf=kf, k_q=gains['k_q'], amfc3=amfc_config(gains, 'amfc3', 3),
                            amfc4=amfc_config(gains, 'amfc4', 6), ff3=_ff(gains, 'ff3'),
                            ff4_angle=_ff(gains, 'ff4_angle'), ff4_rate=_ff(gains, 'ff4_rate'),
-                           u_par_mode=gains['u_par_mode'], rotors=rotor_geometry(flat, index))
+                           u_par_mode=gains['u_par_mode'], rotors=rotor_geometry(flat, index),
+                           weight=weight_config(flat, gains))
     return cfg, dt_ns_from_rate(flat['rate_hz']) * 1e-9

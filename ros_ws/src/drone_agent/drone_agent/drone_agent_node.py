@@ -104,7 +104,8 @@ def slot_fields(slot: str, msg: dict, index: int) -> dict:
                                                       'payload orientation', True)),
                 'omega_payload_frd': fa(msg['angular_velocity_body'], 'angular_velocity'),
                 'domega_payload_frd': fa(msg['angular_acceleration_body'],
-                                         'angular_acceleration')}
+                                         'angular_acceleration'),
+                'acc_payload_world': fa(msg['acceleration_world'], 'acceleration')}
     if slot == 'imu':
         return {'R_world_drone': so3.quat_to_rot(fa(msg['orientation'], 'imu orientation',
                                                     True)),

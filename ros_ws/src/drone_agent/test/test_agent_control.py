@@ -418,3 +418,52 @@ def test_agent_without_saturation_is_unchanged_by_its_limits():
     assert out_lim.thrust == out_free.thrust
     np.testing.assert_array_equal(out_lim.torque_body, out_free.torque_body)
     np.testing.assert_array_equal(s_lim.amfc4_rate.zeta, s_free.amfc4_rate.zeta)
+
+
+# --- own-weight feed-forward (step 8) --------------------------------------------------------
+
+def test_weight_estimate_recovers_the_mass_from_the_perpendicular_newton_law():
+    """Synthetic data that obey P u = m P (ddp_i - G) with m = 1.37 kg: the least squares
+    recovers m; the unknown tension along the link does not enter."""
+    wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81)
+    state = ac.WeightState()
+    rng = np.random.default_rng(4)
+    m_true = 1.37
+    q = Q_DES_1
+    for _ in range(40):
+        thrust = rng.uniform(15.0, 30.0)
+        rot = euler_zyx_to_rot(rng.uniform(-0.3, 0.3, size=3))
+        state = ac.weight_command(wcfg, state, thrust, 0.005)
+        u = -thrust * rot[:, 2]
+        tension = rng.uniform(5.0, 20.0)        # anything: the link force is along q
+        acc = (u + tension * q) / m_true + G_NED
+        state = ac.weight_step(wcfg, state, q, rot, acc, 0.005)
+    assert state.mass == pytest.approx(m_true, rel=1e-9)
+
+
+def test_weight_thrust_prediction_is_the_motor_lag_of_the_simulator():
+    """The agent's prediction of the delivered collective equals payload_sim.actuators'
+    first-order motors (mean over the period) for a thrust step."""
+    tm, dt = 0.03, 0.005
+    wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=tm)
+    state = ac.weight_command(wcfg, ac.WeightState(), 20.0, dt)   # first: taken as is
+    assert state.thrust_est == 20.0
+    state = ac.weight_command(wcfg, state, 24.0, dt)
+    decay = math.exp(-dt / tm)
+    mean_w = tm / dt * (1.0 - decay)
+    assert state.thrust_est == pytest.approx(24.0 + mean_w * (20.0 - 24.0))
+    assert state.thrust_end == pytest.approx(24.0 + decay * (20.0 - 24.0))
+
+
+def test_weight_feed_forward_adds_the_estimated_weight_to_the_force():
+    cfg_off = _cfg(u_par_mode='desired')
+    cfg_on = _cfg(u_par_mode='desired', weight=ac.WeightConfig(tau=0.5))
+    st = ac.initial_state(cfg_on)
+    st = dataclasses.replace(st, weight=ac.WeightState(s_yp=1.2, s_pp=1.0, mass=1.2,
+                                                       thrust_cmd=None))
+    inp = _inputs()
+    _, out_off = ac.step(cfg_off, ac.initial_state(cfg_off), inp, 0.005)
+    _, out_on = ac.step(cfg_on, st, inp, 0.005)        # no payload acceleration: kept
+    np.testing.assert_allclose(out_on.u_world - out_off.u_world, [0.0, 0.0, -1.2 * 9.81],
+                               atol=1e-12)
+    assert out_on.mass_est == 1.2

@@ -35,7 +35,7 @@
       inertia_scale: [1.0, 1.0, 1.0, 1.0]
     actuators:
       # rotor model on: mixer with saturation and motor lag (false: ideal actuators, the commands act unchanged, and the agents do not limit them); read-only; read by sim,agent
-      enabled: false
+      enabled: true
       # rotor layout: x (rotors at 45 deg) or plus (on the body axes); read-only; read by sim,agent
       layout: 'x'
       # distance from the drone centre to each rotor axis [m]; range [0.001, 10]; read-only; read by sim,agent
@@ -133,7 +133,7 @@
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 0.0
-        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; range [0, inf]; read by controller
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; tracking: 0 since the agents carry their own inertia (weight_ff; docs/decisions.md section 9), AMFC-1 dx_d already holds c_v a_d; range [0, inf]; read by controller
         acc_ff_gain: 0.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
@@ -154,6 +154,10 @@
         reference_hold_s: 0.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 0.0
+        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 9) [-]; read by controller
+        reference_blend_order: 2
+        # shape the attitude reference (reference.yaw) from the level start over this long, from t = 0, with its rate and acceleration fed forward [s]; 0: a step at t = 0 (the paper); range [0, inf]; read by controller
+        attitude_blend_s: 0.0
         # parallel force: projected (-f_d (q.q_d) q), along_link (-f_d q) or desired (-f_d q_d: keeps the tension stiffness, docs/decisions.md); read by agent
         u_par_mode: 'desired'
         ff3:
@@ -192,6 +196,10 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
+        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force (docs/decisions.md section 9); read by agent
+        weight_ff: false
+        # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
+        weight_ff_tau: 0.5
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
@@ -262,8 +270,8 @@
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 1.0
-        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; range [0, inf]; read by controller
-        acc_ff_gain: 1.0
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; tracking: 0 since the agents carry their own inertia (weight_ff; docs/decisions.md section 9), AMFC-1 dx_d already holds c_v a_d; range [0, inf]; read by controller
+        acc_ff_gain: 0.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
         levant:
@@ -283,6 +291,10 @@
         reference_hold_s: 2.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 6.0
+        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 9) [-]; read by controller
+        reference_blend_order: 4
+        # shape the attitude reference (reference.yaw) from the level start over this long, from t = 0, with its rate and acceleration fed forward [s]; 0: a step at t = 0 (the paper); range [0, inf]; read by controller
+        attitude_blend_s: 4.5
         # parallel force: projected (-f_d (q.q_d) q), along_link (-f_d q) or desired (-f_d q_d: keeps the tension stiffness, docs/decisions.md); read by agent
         u_par_mode: 'desired'
         ff3:
@@ -321,6 +333,10 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
+        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force (docs/decisions.md section 9); read by agent
+        weight_ff: true
+        # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
+        weight_ff_tau: 0.5
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
@@ -353,7 +369,7 @@
           # gains.tracking.amfc2 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
           beta2: 0.001
           # AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), 0 = none [-]; range [0, inf]; read by controller
-          a_hat_max: [0.0, 0.0, 1.5]
+          a_hat_max: [0.0, 0.0, 0.5]
         amfc3:
           # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by agent
           q: [1.0, 1.0, 1.0]

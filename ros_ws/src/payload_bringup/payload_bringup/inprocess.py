@@ -73,7 +73,7 @@ def agent_inputs(meas, link, i: int) -> agent_control.AgentInputs:
         R_world_drone=so3.quat_to_rot(meas.drones.quat_world_drone[i]),
         omega_drone_frd=meas.drones.omega_body[i],
         q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
-        force_des=float(link.force_des))
+        force_des=float(link.force_des), acc_payload_world=p.acc_world)
 
 
 def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_outs) -> None:

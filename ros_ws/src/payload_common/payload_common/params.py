@@ -122,9 +122,10 @@ def _gains(name: str, tracking: bool) -> list:
         ParamSpec(f'{g}.vel_ff_gain', 1.0 if tracking else 0.0,
                   'c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) '
                   '[-]', 0.0, None, roles=(CTRL,)),
-        ParamSpec(f'{g}.acc_ff_gain', 1.0 if tracking else 0.0,
-                  'c_a: reference acceleration feed-forward added to X^d (errata 14) [-]',
-                  0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.acc_ff_gain', 0.0, 'c_a: reference acceleration feed-forward '
+                  'added to X^d (errata 14) [-]; tracking: 0 since the agents carry their '
+                  'own inertia (weight_ff; docs/decisions.md section 10), AMFC-1 dx_d '
+                  'already holds c_v a_d', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.dxd_source', 'analytic', 'AMFC-1/2 dx_d: analytic (chain rule) or '
                   'levant (super-twisting differentiator, errata 9)', roles=(CTRL,),
                   choices=('analytic', 'levant')),
@@ -148,6 +149,14 @@ def _gains(name: str, tracking: bool) -> list:
         ParamSpec(f'{g}.reference_blend_s', 6.0 if tracking else 0.0,
                   'smooth (C2) start: blend from the hold point into the trajectory over '
                   'this long [s]; 0 starts on the trajectory', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.reference_blend_order', 4 if tracking else 2, 'continuity of the '
+                  'smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and '
+                  'snap stay continuous, docs/decisions.md section 10) [-]', roles=(CTRL,),
+                  choices=(2, 4)),
+        ParamSpec(f'{g}.attitude_blend_s', 4.5 if tracking else 0.0, 'shape the attitude '
+                  'reference (reference.yaw) from the level start over this long, from t = 0, '
+                  'with its rate and acceleration fed forward [s]; 0: a step at t = 0 (the '
+                  'paper)', 0.0, None, roles=(CTRL,)),
     ]
     ff_modes = ('none', 'analytic', 'levant', 'filtered')
     specs += [
@@ -174,6 +183,12 @@ def _gains(name: str, tracking: bool) -> list:
                       1e-12, None, roles=(AGENT,)),
         ]
     specs += [
+        ParamSpec(f'{g}.weight_ff', tracking, 'own-weight feed-forward: each agent '
+                  'estimates its weight onboard from its perpendicular Newton law (least '
+                  'squares) and adds it to its force (docs/decisions.md section 10)',
+                  roles=(AGENT,)),
+        ParamSpec(f'{g}.weight_ff_tau', 0.5, 'forgetting time constant of the own-weight '
+                  'estimate [s]', 1e-3, None, roles=(AGENT,)),
         ParamSpec(f'{g}.kf.sigma_acc_model', 0.0, 'link KF extra process noise std '
                   '[m/s^2]', 0.0, None, roles=(AGENT,)),
         ParamSpec(f'{g}.kf.sigma_rate_init', 0.05, 'link KF initial std of dq [1/s]', 1e-12,
@@ -186,7 +201,9 @@ def _gains(name: str, tracking: bool) -> list:
     # ~14 rad/s; with beta2 = 1e-3 the yaw A_hat drifts up on every oscillation
     # (P sigma (sigma - x) > 0) and the rate gain ~ 1 + 1.5 A_hat passes that phase
     # crossover (1.5 kg / J x2 drones diverged at 11.3 s; docs/decisions.md section 8).
-    specs += [ParamSpec(f'{g}.amfc2.a_hat_max', [0.0, 0.0, 1.5] if tracking else [0.0] * 3,
+    # section 10: 0.5 (was 1.5) once the drones carry their own weight (the tension, and
+    # with it the yaw actuator's gain, drops to the payload's share) and the motors lag.
+    specs += [ParamSpec(f'{g}.amfc2.a_hat_max', [0.0, 0.0, 0.5] if tracking else [0.0] * 3,
                         'AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), '
                         '0 = none [-]', 0.0, None, roles=(CTRL,))]
     # tracking: beta2 = 100 (strong A_hat leakage) in AMFC-3 and AMFC-4 bounds the A_hat
@@ -236,7 +253,7 @@ SCHEMA_LIST = [
     # Actuators (payload_sim/actuators.py, payload_common/rotors.py): four rotors per drone.
     # Known to the simulator (the vehicle) and to each agent (its flight controller knows
     # its motors; not the mass or inertia). Sizing: docs/decisions.md, "Actuators".
-    ParamSpec('actuators.enabled', False, 'rotor model on: mixer with saturation and motor '
+    ParamSpec('actuators.enabled', True, 'rotor model on: mixer with saturation and motor '
               'lag (false: ideal actuators, the commands act unchanged, and the agents '
               'do not limit them)', read_only=True, roles=(SIM, AGENT)),
     ParamSpec('actuators.layout', 'x', 'rotor layout: x (rotors at 45 deg) or plus (on the '

@@ -81,3 +81,68 @@ def test_hover_and_multi_term_config():
 def test_validation(kwargs, name):
     with pytest.raises(ValueError, match=name):
         ref.ReferenceConfig(**kwargs)
+
+
+def _num_derivs(cfg, t, h=1e-3):
+    """Finite-difference jerk and snap of the position reference at t."""
+    p = [ref.sample(cfg, t + k * h).pos_world for k in (-2, -1, 0, 1, 2)]
+    jerk = (p[4] - 2 * p[3] + 2 * p[1] - p[0]) / (2 * h ** 3)
+    snap = (p[4] - 4 * p[3] + 6 * p[2] - 4 * p[1] + p[0]) / h ** 4
+    return jerk, snap
+
+
+def test_c4_blend_keeps_jerk_and_snap_continuous_at_both_ends():
+    """blend_order 4: the jerk and snap just inside the blend match those outside (C2: the
+    jerk jumps at the end, the 8 s torque spike of docs/decisions.md section 10)."""
+    c4 = ref.ReferenceConfig(hold_time=2.0, blend_time=6.0, blend_order=4)
+    c2 = ref.ReferenceConfig(hold_time=2.0, blend_time=6.0, blend_order=2)
+    for t_end in (2.0, 8.0):
+        j_in, _ = _num_derivs(c4, t_end - 0.01)
+        j_out, _ = _num_derivs(c4, t_end + 0.01)
+        assert np.max(np.abs(j_in - j_out)) < 5e-3
+    # order of contact 4 at both ends: ds/dx = 630 x^4 (1 - x)^4 (derivatives 2-4 vanish)
+    for x in (1e-3, 1.0 - 1e-3):
+        y = min(x, 1.0 - x)
+        assert ref.smoothstep_c4(x)[1] == pytest.approx(630.0 * y ** 4 * (1 - y) ** 4)
+    # C2: at the end of the blend (8 s) the jerk jumps (at its start f - f(0) = 0 hides it)
+    j2_in, _ = _num_derivs(c2, 8.0 - 0.01)
+    j2_out, _ = _num_derivs(c2, 8.0 + 0.01)
+    assert np.max(np.abs(j2_in - j2_out)) > 0.1
+
+
+def test_c4_smoothstep_derivatives_are_analytic():
+    for x in np.linspace(0.05, 0.95, 7):
+        s, ds, dds = ref.smoothstep_c4(x)
+        h = 1e-5
+        sp, dsp, _ = ref.smoothstep_c4(x + h)
+        sm, dsm, _ = ref.smoothstep_c4(x - h)
+        assert ds == pytest.approx((sp - sm) / (2 * h), rel=1e-6)
+        assert dds == pytest.approx((dsp - dsm) / (2 * h), rel=1e-5, abs=1e-6)
+    assert ref.smoothstep_c4(0.5)[0] == pytest.approx(0.5)
+    assert ref.smoothstep_c4(1.0) == (1.0, 0.0, 0.0)
+
+
+def test_attitude_blend_starts_level_reaches_the_set_point_and_has_analytic_rates():
+    cfg = ref.ReferenceConfig(euler_des=(0.0, 0.0, 0.3), attitude_blend_time=3.0,
+                              blend_order=4)
+    assert np.all(ref.sample(cfg, 0.0).euler_des == 0.0)
+    for t in (0.5, 1.5, 2.9):
+        r = ref.sample(cfg, t)
+        h = 1e-5
+        up, dn = ref.sample(cfg, t + h), ref.sample(cfg, t - h)
+        np.testing.assert_allclose(r.euler_rate_des, (up.euler_des - dn.euler_des) / (2 * h),
+                                   rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(r.euler_acc_des,
+                                   (up.euler_rate_des - dn.euler_rate_des) / (2 * h),
+                                   rtol=1e-5, atol=1e-8)
+    after = ref.sample(cfg, 3.0)
+    np.testing.assert_allclose(after.euler_des, [0.0, 0.0, 0.3])
+    assert after.euler_rate_des is None
+    # no blend: the set point at once (the paper)
+    step = ref.ReferenceConfig(euler_des=(0.0, 0.0, 0.3))
+    assert ref.sample(step, 0.0).euler_des[2] == 0.3
+
+
+def test_bad_blend_order_is_rejected():
+    with pytest.raises(ValueError, match='blend_order'):
+        ref.ReferenceConfig(blend_order=3)

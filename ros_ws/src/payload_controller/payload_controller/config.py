@@ -44,7 +44,9 @@ def reference_config(flat: dict, gains: dict) -> ReferenceConfig:
                            offset=[flat[f'reference.{a}.offset'] for a in axes],
                            hold_time=gains['reference_hold_s'],
                            blend_time=gains['reference_blend_s'],
-                           euler_des=(0.0, 0.0, flat['reference.yaw']))
+                           euler_des=(0.0, 0.0, flat['reference.yaw']),
+                           blend_order=gains['reference_blend_order'],
+                           attitude_blend_time=gains['attitude_blend_s'])
 
 
 def build(flat: dict) -> tuple:

@@ -293,6 +293,9 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
     e_att = [_wrap(a - b) for a, b in zip(ref.euler_des.tolist(), euler.tolist())]
     k_z = k_a if cfg.k_a_yaw is None else cfg.k_a_yaw
     omega_des = np.array([k_a * e_att[0], k_a * e_att[1], k_z * e_att[2]])
+    shaped = ref.euler_rate_des is not None      # blended attitude: feed its rates forward
+    if shaped:
+        omega_des = omega_des + ref.euler_rate_des
 
     # dx_d/dt (errata 9).
     levant_state = state.levant
@@ -302,6 +305,9 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
         domega_des = -k_a * euler_rates
         if cfg.k_a_yaw is not None:
             domega_des[2] = -k_z * euler_rates[2]
+        if shaped:
+            domega_des = (domega_des + np.array([k_a, k_a, k_z]) * ref.euler_rate_des
+                          + ref.euler_acc_des)
     else:
         x_d = np.concatenate([vel_des, omega_des])
         if levant_state is None:
