@@ -32,8 +32,9 @@ YAML = (pathlib.Path(__file__).resolve().parents[1]
 
 # tracking as it was before docs/decisions.md section 10 (the causes of sections 7 and 8)
 BEFORE_S10 = {'actuators.enabled': False, 'gains.tracking.weight_ff': False,
-             'gains.tracking.acc_ff_gain': 1.0, 'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
-             'gains.tracking.reference_blend_order': 2, 'gains.tracking.attitude_blend_s': 0.0}
+              'gains.tracking.acc_ff_gain': 1.0,
+              'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
+              'gains.tracking.reference_blend_order': 2, 'gains.tracking.attitude_blend_s': 0.0}
 
 
 def _flat(ctrl: str, duration: float, **over):
