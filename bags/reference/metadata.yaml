@@ -7,11 +7,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 2500000000
-    message_count: 12057
+    message_count: 11607
     path: reference.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 12057
+  message_count: 11607
   relative_file_paths:
   - reference.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 501
+  - message_count: 51
     topic_metadata:
       name: /clock
       offered_qos_profiles: []

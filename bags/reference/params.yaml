@@ -30,6 +30,17 @@
       - 1.0
       - 1.0
       - 1.0
+    actuators:
+      enabled: true
+      layout: x
+      arm_length: 0.45
+      yaw_torque_coefficient: 0.016
+      rotor_thrust_max:
+      - 12.5
+      - 12.5
+      - 12.5
+      - 12.5
+      motor_time_constant: 0.03
     formation:
       r_x: 3.0
       r_y: 3.0
@@ -74,7 +85,16 @@
     sim:
       substeps: 1
       command_timeout_s: 2.0
+      clock_period_steps: 10
       max_timeouts: 3
+      command_hold_s: 0.05
+      failsafe_level_s: 0.5
+      failsafe_level_bandwidth: 8.0
+    timing: lockstep
+    agent:
+      max_input_age_s: 0.2
+    radio:
+      deadline_s: 0.02
     gains:
       paper:
         k_p: 1.0
@@ -93,6 +113,8 @@
         formation_mode: paper
         reference_hold_s: 0.0
         reference_blend_s: 0.0
+        reference_blend_order: 2
+        attitude_blend_s: 0.0
         u_par_mode: desired
         ff3:
           mode: analytic
@@ -112,6 +134,8 @@
           k2: 1.0
           eps: 0.01
           tau: 0.02
+        weight_ff: false
+        weight_ff_tau: 0.5
         kf:
           sigma_acc_model: 0.0
           sigma_rate_init: 0.05
@@ -213,7 +237,7 @@
         k_a_yaw: 3.0
         k_q: 10.0
         vel_ff_gain: 1.0
-        acc_ff_gain: 1.0
+        acc_ff_gain: 0.0
         dxd_source: analytic
         levant:
           k1: 10.0
@@ -224,6 +248,8 @@
         formation_mode: paper
         reference_hold_s: 2.0
         reference_blend_s: 6.0
+        reference_blend_order: 4
+        attitude_blend_s: 4.5
         u_par_mode: desired
         ff3:
           mode: analytic
@@ -243,6 +269,8 @@
           k2: 1.0
           eps: 0.01
           tau: 0.02
+        weight_ff: true
+        weight_ff_tau: 0.5
         kf:
           sigma_acc_model: 0.0
           sigma_rate_init: 0.05
@@ -287,7 +315,7 @@
           a_hat_max:
           - 0.0
           - 0.0
-          - 1.5
+          - 0.5
         amfc3:
           q:
           - 1.0

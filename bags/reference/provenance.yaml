@@ -1,13 +1,13 @@
 command: ./fly --duration 2.5 --controller tracking --seed 0 --bag bags/reference
   --no-figures --quiet
-commit: 3b506defc19eac453e4fa1f7bdf473f8c53012a8
+commit: e9d4a65eb97d6a067a97ccd6557b09eb9e78826a
 modified_files: []
-recorded_utc: '2026-12-13 13:31:04'
-mcap_bytes: 4050964
-messages: 12057
+recorded_utc: '2026-12-15 05:53:39'
+mcap_bytes: 4104326
+messages: 11607
 duration_s: 2.5
 topics:
-  /clock: 501
+  /clock: 51
   /tf_static: 1
   /sim/status: 27
   /sim/payload/odom: 501
