@@ -184,6 +184,10 @@ def test_reference_bag_is_small_and_self_describing():
     steps = np.array(rec.steps)
     assert np.all(np.diff(steps) == steps[1] - steps[0])
     for topic in REPLAYED:
+        if topic == '/clock':     # every sim.clock_period_steps steps (bags since 2cc3077)
+            period = int(rec.flat.get('sim.clock_period_steps', 1))
+            assert len(rec.raw[topic]) >= (len(rec.steps) - 1) // period, topic
+            continue
         assert len(rec.raw[topic]) >= len(rec.steps) - 1, topic
 
 
