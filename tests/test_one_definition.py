@@ -99,3 +99,96 @@ def test_cross_products_and_skew_matrices_only_in_so3():
             continue
         bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _cross_or_skew(n)]
     assert not bad, f'cross product / skew matrix written outside so3: {bad}'
+
+
+# Every default lives in the parameter schema (payload_common/params.py): the cores' config
+# dataclasses take their whole configuration (drone_agent/payload_controller ``config.build``)
+# and carry no second copy of Table I. Optional structure that the schema does not set is
+# listed here with its reason.
+OPTIONAL_FIELDS = {
+    ('AmfcConfig', 'a_hat_max'): 'no A_hat projection unless the schema gives a bound',
+}
+
+
+def _config_classes():
+    import dataclasses
+
+    from drone_agent import agent_control, link_kf
+    from payload_common import amfc, levant
+    from payload_controller import payload_control, pinv
+    from payload_sim import dynamics, sensors
+    classes = [agent_control.AgentConfig, agent_control.FeedForwardConfig,
+               agent_control.WeightConfig,
+               link_kf.LinkKfConfig, amfc.AmfcConfig, levant.LevantConfig,
+               payload_control.PayloadControlConfig, pinv.PinvConfig,
+               dynamics.SystemParams, sensors.SensorConfig]
+    for cls in classes:
+        assert dataclasses.is_dataclass(cls), cls
+    return classes
+
+
+def test_core_configs_have_no_defaults():
+    import dataclasses
+    bad = []
+    for cls in _config_classes():
+        for f in dataclasses.fields(cls):
+            if not f.init or (cls.__name__, f.name) in OPTIONAL_FIELDS:
+                continue
+            if (f.default is not dataclasses.MISSING
+                    or f.default_factory is not dataclasses.MISSING):
+                bad.append(f'{cls.__name__}.{f.name}')
+    assert not bad, f'defaults outside the parameter schema: {bad}'
+
+
+def test_no_table1_helpers_in_the_cores():
+    """No builder of a configuration from built-in numbers beside config.build."""
+    from payload_controller import payload_control
+    assert not hasattr(payload_control, 'paper_config')
+    assert not hasattr(payload_control, 'tracking_config')
+    from payload_sim import dynamics
+    assert not hasattr(dynamics.SystemParams, 'from_paper')
+
+
+VALIDATE = SRC / 'payload_common' / 'payload_common' / 'validate.py'
+
+
+def _isfinite_call(node) -> bool:
+    """A call of ``math.isfinite`` / ``np.isfinite`` / ``numpy.isfinite`` (or a bare
+    ``isfinite`` imported by name)."""
+    if not isinstance(node, ast.Call):
+        return False
+    f = node.func
+    return (isinstance(f, ast.Attribute) and f.attr == 'isfinite') or \
+        (isinstance(f, ast.Name) and f.id == 'isfinite')
+
+
+def test_finiteness_is_checked_only_in_validate():
+    """One home for checks: every finite / positive / shape check of a value goes through
+    ``payload_common.validate`` (the received-message checks of ``conversions`` too)."""
+    bad = []
+    for path, tree in _modules():
+        if path == VALIDATE:
+            continue
+        bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _isfinite_call(n)]
+    assert not bad, f'finiteness checked outside payload_common.validate: {bad}'
+
+
+def test_the_isfinite_detector_finds_a_check():
+    tree = ast.parse('import math\nif not math.isfinite(x):\n    raise ValueError(x)\n')
+    assert any(_isfinite_call(n) for n in ast.walk(tree))
+    assert not any(_isfinite_call(n) for n in ast.walk(ast.parse('validate.finite("x", x)')))
+
+
+def test_received_messages_use_the_same_checks():
+    """conversions' BadMessage carries validate's wording (one wording everywhere)."""
+    import math
+
+    import pytest
+    from payload_common import conversions as cv
+    with pytest.raises(cv.BadMessage, match='thrust must be a finite float'):
+        cv.finite_float(math.nan, 'thrust')
+    with pytest.raises(cv.BadMessage, match='v must be finite'):
+        cv.finite_array((1.0, math.inf, 0.0), 'v')
+    with pytest.raises(cv.BadMessage, match='q must be a unit quaternion'):
+        cv.finite_array((0.0, 0.0, 0.0, 2.0), 'q', unit_norm=True)
+    assert isinstance(cv.BadMessage('x'), ValueError)

@@ -97,6 +97,14 @@
       payload_angular_velocity_std: 0.0
       # payload angular acceleration noise std [rad/s^2]; range [0, inf]; read by sim
       payload_angular_acceleration_std: 0.0
+      # payload attitude noise std (body rotation vector) [rad]; range [0, inf]; read by sim
+      payload_attitude_std: 0.0
+      # payload acceleration noise std [m/s^2]; range [0, inf]; read by sim
+      payload_acceleration_std: 0.0
+      # drone attitude noise std (body rotation vector) [rad]; range [0, inf]; read by sim
+      drone_attitude_std: 0.0
+      # drone body-rate noise std [rad/s]; range [0, inf]; read by sim
+      drone_angular_velocity_std: 0.0
     sim:
       # integrator sub-steps per control period [-]; range [1, 1000]; read by sim
       substeps: 1
@@ -133,7 +141,7 @@
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 0.0
-        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; tracking: 0 since the agents carry their own inertia (weight_ff; docs/decisions.md section 9), AMFC-1 dx_d already holds c_v a_d; range [0, inf]; read by controller
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; tracking: 0 since the agents carry their own inertia (weight_ff; docs/decisions.md section 10), AMFC-1 dx_d already holds c_v a_d; range [0, inf]; read by controller
         acc_ff_gain: 0.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
@@ -154,7 +162,7 @@
         reference_hold_s: 0.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 0.0
-        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 9) [-]; read by controller
+        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 10) [-]; read by controller
         reference_blend_order: 2
         # shape the attitude reference (reference.yaw) from the level start over this long, from t = 0, with its rate and acceleration fed forward [s]; 0: a step at t = 0 (the paper); range [0, inf]; read by controller
         attitude_blend_s: 0.0
@@ -196,10 +204,12 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force (docs/decisions.md section 9); read by agent
+        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force (docs/decisions.md section 10); read by agent
         weight_ff: false
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
+        # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 10); read by agent
+        weight_ff_inertia: true
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
@@ -270,7 +280,7 @@
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 1.0
-        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; tracking: 0 since the agents carry their own inertia (weight_ff; docs/decisions.md section 9), AMFC-1 dx_d already holds c_v a_d; range [0, inf]; read by controller
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; tracking: 0 since the agents carry their own inertia (weight_ff; docs/decisions.md section 10), AMFC-1 dx_d already holds c_v a_d; range [0, inf]; read by controller
         acc_ff_gain: 0.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
@@ -291,7 +301,7 @@
         reference_hold_s: 2.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 6.0
-        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 9) [-]; read by controller
+        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 10) [-]; read by controller
         reference_blend_order: 4
         # shape the attitude reference (reference.yaw) from the level start over this long, from t = 0, with its rate and acceleration fed forward [s]; 0: a step at t = 0 (the paper); range [0, inf]; read by controller
         attitude_blend_s: 4.5
@@ -333,10 +343,12 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force (docs/decisions.md section 9); read by agent
+        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force (docs/decisions.md section 10); read by agent
         weight_ff: true
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
+        # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 10); read by agent
+        weight_ff_inertia: true
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0

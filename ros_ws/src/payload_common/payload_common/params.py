@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import yaml
 
+from payload_common import validate
+
 SIM, CTRL, AGENT = 'sim', 'controller', 'agent'
 ALL = (SIM, CTRL, AGENT)
 CONTROLLERS = ('paper', 'tracking')
@@ -76,8 +78,11 @@ class ParamSpec:
                              f'({self.description}), got {value!r}') from None
         values = v if isinstance(v, list) else [v] if isinstance(v, (int, float)) else []
         for x in values:
-            if not math.isfinite(x):
-                raise ValueError(f'parameter {self.name!r} must be finite, got {value!r}')
+            try:
+                validate.finite(self.name, x)
+            except ValueError:
+                raise ValueError(f'parameter {self.name!r} must be finite, got {value!r}') \
+                    from None
             if (self.lo is not None and x < self.lo) or (self.hi is not None and x > self.hi):
                 raise ValueError(f'parameter {self.name!r} = {value!r} is out of its allowed '
                                  f'range {self.range_text()} ({self.description})')
@@ -189,6 +194,9 @@ def _gains(name: str, tracking: bool) -> list:
                   roles=(AGENT,)),
         ParamSpec(f'{g}.weight_ff_tau', 0.5, 'forgetting time constant of the own-weight '
                   'estimate [s]', 1e-3, None, roles=(AGENT,)),
+        ParamSpec(f'{g}.weight_ff_inertia', True, 'the own-weight feed-forward also carries '
+                  'the drone\'s own inertia as it moves with the payload, u += m_hat ddp_o '
+                  '(docs/decisions.md section 10)', roles=(AGENT,)),
         ParamSpec(f'{g}.kf.sigma_acc_model', 0.0, 'link KF extra process noise std '
                   '[m/s^2]', 0.0, None, roles=(AGENT,)),
         ParamSpec(f'{g}.kf.sigma_rate_init', 0.05, 'link KF initial std of dq [1/s]', 1e-12,
@@ -309,6 +317,14 @@ SCHEMA_LIST = [
               'payload angular velocity noise std [rad/s]', 0.0, None, roles=(SIM,)),
     ParamSpec('noise.payload_angular_acceleration_std', 0.0,
               'payload angular acceleration noise std [rad/s^2]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.payload_attitude_std', 0.0, 'payload attitude noise std (body rotation '
+              'vector) [rad]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.payload_acceleration_std', 0.0, 'payload acceleration noise std '
+              '[m/s^2]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.drone_attitude_std', 0.0, 'drone attitude noise std (body rotation '
+              'vector) [rad]', 0.0, None, roles=(SIM,)),
+    ParamSpec('noise.drone_angular_velocity_std', 0.0, 'drone body-rate noise std [rad/s]',
+              0.0, None, roles=(SIM,)),
     # Simulator
     ParamSpec('sim.substeps', 1, 'integrator sub-steps per control period [-]', 1, 1000,
               roles=(SIM,)),

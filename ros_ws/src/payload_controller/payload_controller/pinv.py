@@ -44,14 +44,13 @@ import numpy as np
 from payload_common import geometry, so3
 from payload_common import validate
 
-GRAVITY = 9.81  # [m/s^2] the paper's g_e, G = [0, 0, g_e] in world_ned
 N_LINKS = 4
 _MIN_FORCE = 1e-9  # [N] below this a link direction is undefined (nominal one is used)
 
 
 @dataclass(frozen=True, eq=False)
 class PinvConfig:
-    """Payload parameters known to the payload controller (Sec. IV defaults).
+    """Payload parameters known to the payload controller (values from the parameter schema).
 
     Attributes
     ----------
@@ -80,15 +79,15 @@ class PinvConfig:
     ``r_y^d`` with ``d2``. A violation raises ValueError naming the bound.
     """
 
-    mass: float = 5.0
-    inertia: np.ndarray = (0.83, 0.83, 0.83)
-    d1: float = 1.0
-    d2: float = 1.0
-    link_length: float = 2.0
-    r_x_des: float = 3.0
-    r_y_des: float = 3.0
-    gravity: float = GRAVITY
-    formation_mode: str = 'paper'
+    mass: float
+    inertia: np.ndarray
+    d1: float
+    d2: float
+    link_length: float
+    r_x_des: float
+    r_y_des: float
+    gravity: float
+    formation_mode: str
 
     def __post_init__(self):
         validate.one_of('formation_mode', self.formation_mode, ('paper', 'exact'))
@@ -103,10 +102,10 @@ class PinvConfig:
         inertia.setflags(write=False)
         object.__setattr__(self, 'inertia', inertia)
         for name, d in (('r_x_des', self.d1), ('r_y_des', self.d2)):
-            r = float(getattr(self, name))
+            r = validate.finite(name, getattr(self, name))
             upper = 2.0 * (d + self.link_length)
             lower = max(0.0, 2.0 * (d - self.link_length))
-            if not math.isfinite(r) or not (lower < r < upper):
+            if not lower < r < upper:
                 raise ValueError(
                     f'{name} = {r!r} violates Remark-2 (eq. 24): need '
                     f'{lower:g} < {name} < 2 (d + l) = {upper:g} [m]')
