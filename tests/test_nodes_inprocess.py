@@ -5,16 +5,17 @@ import pytest
 pytestmark = pytest.mark.ros
 
 
-def _node(cls, context, **overrides):
+def _node(cls, context, namespace=None, **overrides):
     from rclpy.parameter import Parameter
+    extra = {} if namespace is None else {'namespace': namespace}
     return cls(context=context, parameter_overrides=[Parameter(k, value=v)
-                                                     for k, v in overrides.items()])
+                                                     for k, v in overrides.items()], **extra)
 
 
 def test_agent_declares_the_agent_role_only(rclpy_context):
     from drone_agent.drone_agent_node import DroneAgentNode
     from payload_common import params
-    node = _node(DroneAgentNode, rclpy_context, drone_index=2)
+    node = _node(DroneAgentNode, rclpy_context, namespace='drone_2', drone_index=2)
     try:
         names = set(node._parameters)
         assert {s.name for s in params.specs_for(params.AGENT)} <= names

@@ -19,8 +19,10 @@ Q_DES_1 = np.array([-0.25, 0.0, math.sqrt(1.0 - 0.25 ** 2)])  # drone 1, r_x = 3
 
 
 def _cfg(**kw):
-    """Drone 1 as it flies: the schema's 'paper' gains (drone_agent.config.build)."""
-    cfg, _ = agent_config.build({**schema.defaults(), 'controller': 'paper'}, 1)
+    """Drone 1 with the schema's 'paper' gains (drone_agent.config.build) and ideal
+    actuators (the control law itself; the rotor limits are tested with ``rotors=``)."""
+    cfg, _ = agent_config.build({**schema.defaults(), 'controller': 'paper',
+                                 'actuators.enabled': False}, 1)
     assert cfg.link_length == L and np.array_equal(cfg.rho_payload, RHO)
     return dataclasses.replace(cfg, **kw)
 

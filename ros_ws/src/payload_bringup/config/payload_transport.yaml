@@ -141,7 +141,7 @@
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 0.0
-        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; tracking: 0 since the agents carry their own inertia (weight_ff; docs/decisions.md section 10), AMFC-1 dx_d already holds c_v a_d; range [0, inf]; read by controller
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents carry their own inertia (weight_ff; docs/decisions.md section 10); range [0, inf]; read by controller
         acc_ff_gain: 0.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
@@ -204,7 +204,7 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force (docs/decisions.md section 10); read by agent
+        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 10); read by agent
         weight_ff: false
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
@@ -280,8 +280,8 @@
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 1.0
-        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; tracking: 0 since the agents carry their own inertia (weight_ff; docs/decisions.md section 10), AMFC-1 dx_d already holds c_v a_d; range [0, inf]; read by controller
-        acc_ff_gain: 0.0
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents carry their own inertia (weight_ff; docs/decisions.md section 10); range [0, inf]; read by controller
+        acc_ff_gain: 1.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
         levant:
@@ -343,8 +343,8 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force (docs/decisions.md section 10); read by agent
-        weight_ff: true
+        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 10); read by agent
+        weight_ff: false
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 10); read by agent
@@ -381,7 +381,7 @@
           # gains.tracking.amfc2 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
           beta2: 0.001
           # AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), 0 = none [-]; range [0, inf]; read by controller
-          a_hat_max: [0.0, 0.0, 0.5]
+          a_hat_max: [0.0, 0.0, 1.5]
         amfc3:
           # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by agent
           q: [1.0, 1.0, 1.0]

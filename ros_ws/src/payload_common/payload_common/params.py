@@ -127,10 +127,10 @@ def _gains(name: str, tracking: bool) -> list:
         ParamSpec(f'{g}.vel_ff_gain', 1.0 if tracking else 0.0,
                   'c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) '
                   '[-]', 0.0, None, roles=(CTRL,)),
-        ParamSpec(f'{g}.acc_ff_gain', 0.0, 'c_a: reference acceleration feed-forward '
-                  'added to X^d (errata 14) [-]; tracking: 0 since the agents carry their '
-                  'own inertia (weight_ff; docs/decisions.md section 10), AMFC-1 dx_d '
-                  'already holds c_v a_d', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.acc_ff_gain', 1.0 if tracking else 0.0, 'c_a: reference '
+                  'acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents '
+                  'carry their own inertia (weight_ff; docs/decisions.md section 10)', 0.0,
+                  None, roles=(CTRL,)),
         ParamSpec(f'{g}.dxd_source', 'analytic', 'AMFC-1/2 dx_d: analytic (chain rule) or '
                   'levant (super-twisting differentiator, errata 9)', roles=(CTRL,),
                   choices=('analytic', 'levant')),
@@ -188,10 +188,10 @@ def _gains(name: str, tracking: bool) -> list:
                       1e-12, None, roles=(AGENT,)),
         ]
     specs += [
-        ParamSpec(f'{g}.weight_ff', tracking, 'own-weight feed-forward: each agent '
+        ParamSpec(f'{g}.weight_ff', False, 'own-weight feed-forward: each agent '
                   'estimates its weight onboard from its perpendicular Newton law (least '
-                  'squares) and adds it to its force (docs/decisions.md section 10)',
-                  roles=(AGENT,)),
+                  'squares) and adds it to its force; off by default: it destabilises heavy '
+                  'and slow drones (docs/decisions.md section 10)', roles=(AGENT,)),
         ParamSpec(f'{g}.weight_ff_tau', 0.5, 'forgetting time constant of the own-weight '
                   'estimate [s]', 1e-3, None, roles=(AGENT,)),
         ParamSpec(f'{g}.weight_ff_inertia', True, 'the own-weight feed-forward also carries '
@@ -209,9 +209,9 @@ def _gains(name: str, tracking: bool) -> list:
     # ~14 rad/s; with beta2 = 1e-3 the yaw A_hat drifts up on every oscillation
     # (P sigma (sigma - x) > 0) and the rate gain ~ 1 + 1.5 A_hat passes that phase
     # crossover (1.5 kg / J x2 drones diverged at 11.3 s; docs/decisions.md section 8).
-    # section 10: 0.5 (was 1.5) once the drones carry their own weight (the tension, and
-    # with it the yaw actuator's gain, drops to the payload's share) and the motors lag.
-    specs += [ParamSpec(f'{g}.amfc2.a_hat_max', [0.0, 0.0, 0.5] if tracking else [0.0] * 3,
+    # section 10: with weight_ff (off by default) 0.5, since the commanded link forces drop
+    # to the payload's share; without it 1.5 (1.5 kg / J x2: yaw 0.095 rad with 0.5).
+    specs += [ParamSpec(f'{g}.amfc2.a_hat_max', [0.0, 0.0, 1.5] if tracking else [0.0] * 3,
                         'AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), '
                         '0 = none [-]', 0.0, None, roles=(CTRL,))]
     # tracking: beta2 = 100 (strong A_hat leakage) in AMFC-3 and AMFC-4 bounds the A_hat

@@ -261,7 +261,7 @@ def test_amfc2_yaw_projection_parameter_reaches_the_core():
     pap, _ = ctrl_config.build(params.load_files([yaml], {'controller': 'paper'}))
     assert pap.amfc2.a_hat_max is None and pap.amfc1.a_hat_max is None
     assert trk.amfc1.a_hat_max is None
-    np.testing.assert_array_equal(trk.amfc2.a_hat_max, [math.inf, math.inf, 0.5])  # sec. 9
+    np.testing.assert_array_equal(trk.amfc2.a_hat_max, [math.inf, math.inf, 1.5])
     assert (trk.k_a, trk.k_a_yaw, pap.k_a_yaw) == (1.0, 3.0, None)
 
 

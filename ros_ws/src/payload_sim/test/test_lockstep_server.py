@@ -152,7 +152,7 @@ def test_duration_reached_finishes_with_code_0():
 
 
 def test_divergence_finishes_with_code_1():
-    s = _server()
+    s = _server(**{'actuators.enabled': False})   # ideal actuators deliver the absurd torque
     s.start(0.0)
     hover = _hover(s)
     torque = np.array(hover.torque_body, dtype=float)
@@ -213,3 +213,18 @@ def test_policy_checks_and_comes_from_the_schema():
         ls.Policy(timeout_s=0.0, max_timeouts=3)
     with pytest.raises(ValueError, match='max_timeouts'):
         ls.Policy(timeout_s=1.0, max_timeouts=0)
+
+
+def test_rotor_model_saturates_the_absurd_torque():
+    """The same 500 N m command with the rotor model (default on): the rotors deliver what
+    they can, drone 1 does not spin up to the divergence bound within 100 steps."""
+    s = _server()
+    assert s.cfg.actuators is not None
+    s.start(0.0)
+    hover = _hover(s)
+    torque = np.array(hover.torque_body, dtype=float)
+    torque[0] += [500.0, 0.0, 0.0]
+    for _ in range(100):
+        for i in range(1, 5):
+            s.on_command(i, s.run.t_ns(s.cfg), float(hover.thrust[i - 1]), torque[i - 1], 0.0)
+    assert s.finished is None and s.run.k == 100
