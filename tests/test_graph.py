@@ -64,9 +64,11 @@ def test_lockstep_flight_matches_inprocess_and_meets_metrics(ros_domain_id, tmp_
 def test_diverged_flight_stops_both_modes_alike(ros_domain_id, tmp_path, capfd):
     """The literal eq. (2) projection diverges within 4 s (tests/test_closed_loop.py): the
     lockstep server stops the in-process run and the graph at the same step, with the same
-    reason and exit code 1, and the graph's bag holds the same flight up to there."""
+    reason and exit code 1, and the graph's bag holds the same flight up to there. Ideal
+    actuators, as the paper regression flights there (with the rotor model the controller's
+    force blows up first, a different failure path)."""
     flat = _flat(duration_s=4.0, controller='paper', seed=3,
-                 **{'gains.paper.u_par_mode': 'projected'})
+                 **{'gains.paper.u_par_mode': 'projected', 'actuators.enabled': False})
     log = inprocess.run(flat)
     assert log.failure.startswith('diverged at step '), log.failure
     assert 100 < log.steps < 800

@@ -257,11 +257,13 @@ def flight_metrics(series: metrics.FlightSeries, info: dict, t_from: float | Non
     flat = info['params']
     r_x, r_y = float(flat['formation.r_x']), float(flat['formation.r_y'])
     t_from = settled_from(series.t) if t_from is None else t_from
-    m = metrics.compute_metrics(series, r_x=r_x, r_y=r_y, t_from=t_from)
+    m = metrics.compute_metrics(series, r_x=r_x, r_y=r_y, t_from=t_from,
+                                yaw_set=float(flat.get('reference.yaw', 0.0)))
     fix: dict = {}
     missing = set(info.get('missing', ()))
     if REFERENCE in missing:
-        fix.update(pos_err_rms=None, pos_err_max=None, pos_err_rms_axis=None)
+        fix.update(pos_err_rms=None, pos_err_max=None, pos_err_rms_axis=None,
+                   startup_sag=None)
     if missing & {drone_odom(1), drone_odom(2)}:
         fix['formation_err_x_max'] = None
     if missing & {drone_odom(3), drone_odom(4)}:

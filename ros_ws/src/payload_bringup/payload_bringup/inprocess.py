@@ -196,6 +196,17 @@ def fly(flat: dict, bag, progress: bool = True) -> int:
     sim_s = log.steps * flat['rate_hz'] ** -1 if log.steps else 0.0
     print(f'fly: in-process flight: {log.steps} steps, {sim_s:.1f} s sim in {log.wall_s:.1f} s '
           f'wall ({sim_s / max(log.wall_s, 1e-9):.1f}x real time)', file=sys.stderr)
+    if flat['actuators.enabled'] and log.steps:
+        from payload_bringup import metrics
+        n = log.steps
+        fig = metrics.actuator_metrics(log.t[:n], log.thrust[:n], log.torque_body[:n],
+                                       log.thrust_applied[:n], log.torque_applied[:n],
+                                       log.saturated[:n])
+        print('fly: rotor model, time saturated per drone (thrust, roll, pitch, yaw) [s]: '
+              + '; '.join(', '.join(f'{v:.3f}' for v in row) for row in fig['saturated_s'])
+              + '; max |torque| commanded / applied [N m]: '
+              f'{fig["cmd_max"][:, 1:].max():.3f} / {fig["applied_max"][:, 1:].max():.3f}',
+              file=sys.stderr)
     if log.failure:
         print(f'fly: flight failed: {log.failure}', file=sys.stderr)
         return 1

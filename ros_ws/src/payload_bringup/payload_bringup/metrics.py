@@ -18,12 +18,23 @@ Metrics (fields of :class:`FlightMetrics`, units in :data:`UNITS`):
   t >= t_from (None if the series are missing).
 - ``thrust_min``, ``thrust_max``, ``torque_abs_max`` (whole run) and
   ``torque_abs_max_settled`` (t >= t_from) (None if missing).
+- ``startup_sag``: max of ``|p_o - p_o^d|`` over t < t_from (the start-up transient,
+  issue 12; None if the flight has no sample there).
+- ``yaw_overshoot``, ``yaw_settling_time`` (``compute_metrics(..., yaw_set=psi_d)`` with a
+  nonzero set point, else None): the largest excursion of the payload's yaw past the set
+  point as a fraction of it, and the first time from which ``|psi - psi_d|`` stays within
+  ``YAW_BAND`` (0.03 rad) to the end (None if it never does).
+
+:func:`actuator_metrics` gives the rotor model's figures from the commanded and applied
+thrust and torque of an in-process flight (``FlightLog``): time saturated per drone and axis,
+max commanded vs max applied per drone and axis.
 """
 from dataclasses import asdict, dataclass, fields
 from typing import Mapping, Optional
 
 import numpy as np
 from payload_common import so3
+from payload_common.rotors import AXES
 
 UNITS = {
     't_from': 's', 'duration': 's', 'n_samples': '-',
@@ -33,7 +44,9 @@ UNITS = {
     'q1_err_rms': '-', 'dq1_err_rms': '1/s',
     'thrust_min': 'N', 'thrust_max': 'N', 'torque_abs_max': 'N m',
     'torque_abs_max_settled': 'N m',
+    'startup_sag': 'm', 'yaw_overshoot': '-', 'yaw_settling_time': 's',
 }
+YAW_BAND = 0.03  # [rad] settling band of the yaw set-point response (issue 12)
 
 
 def _arr(name: str, value, shape_tail: tuple, n: Optional[int]) -> np.ndarray:
@@ -138,6 +151,9 @@ class FlightMetrics:
     thrust_max: Optional[float] = None
     torque_abs_max: Optional[float] = None
     torque_abs_max_settled: Optional[float] = None
+    startup_sag: Optional[float] = None
+    yaw_overshoot: Optional[float] = None
+    yaw_settling_time: Optional[float] = None
 
     def as_dict(self) -> dict:
         """Plain dict (tuples stay tuples) for JSON/YAML output."""
@@ -160,8 +176,64 @@ def _rms_norm(err: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum(err * err, axis=-1))))
 
 
+def yaw_response(t: np.ndarray, yaw: np.ndarray, yaw_set: float,
+                 band: float = YAW_BAND) -> tuple:
+    """``(overshoot, settling_time)`` of the yaw ``yaw`` [rad] (N,) towards ``yaw_set``
+    [rad] (nonzero): overshoot = max excursion past the set point / ``|yaw_set|`` (0 if it
+    never passes it); settling time [s] = first ``t`` from which ``|yaw - yaw_set| <= band``
+    holds to the end (None if the last sample is outside)."""
+    yaw_set = float(yaw_set)
+    if yaw_set == 0.0:
+        raise ValueError('yaw_response: the set point must be nonzero')
+    err = np.angle(np.exp(1j * (np.asarray(yaw, dtype=float) - yaw_set)))   # wrapped
+    past = err * np.sign(yaw_set)
+    overshoot = float(max(past.max(), 0.0) / abs(yaw_set))
+    outside = np.nonzero(np.abs(err) > band)[0]
+    if outside.size == 0:
+        return overshoot, float(t[0])
+    last = int(outside[-1])
+    return overshoot, (float(t[last + 1]) if last + 1 < len(t) else None)
+
+
+def actuator_metrics(t: np.ndarray, thrust_cmd: np.ndarray, torque_cmd: np.ndarray,
+                     thrust_applied: np.ndarray, torque_applied: np.ndarray,
+                     saturated: np.ndarray) -> dict:
+    """Rotor-model figures of one flight (issue 12).
+
+    Parameters: ``t`` (N,) [s] (uniform steps); ``thrust_*`` (N, 4) [N]; ``torque_*``
+    (N, 4, 3) [N m] drone FRD; ``saturated`` (N, 4, 4) per drone and :data:`AXES` (NaN rows,
+    steps without an applied value, count as not saturated).
+
+    Returns ``{'saturated_s': (4, 4) [s] time saturated per drone and axis, 'cmd_max': (4, 4),
+    'applied_max': (4, 4)}``: max |commanded| and max |applied| per drone and axis (thrust
+    [N], roll/pitch/yaw torque [N m]).
+    """
+    t = np.asarray(t, dtype=float)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    sat = np.nan_to_num(np.asarray(saturated, dtype=float), nan=0.0) > 0.5
+    cmd = np.concatenate([np.asarray(thrust_cmd, dtype=float)[:, :, None],
+                          np.asarray(torque_cmd, dtype=float)], axis=2)
+    app = np.concatenate([np.asarray(thrust_applied, dtype=float)[:, :, None],
+                          np.asarray(torque_applied, dtype=float)], axis=2)
+    return {'saturated_s': sat.sum(axis=0) * dt, 'cmd_max': np.nanmax(np.abs(cmd), axis=0),
+            'applied_max': np.nanmax(np.abs(app), axis=0)}
+
+
+def actuator_table(fig: dict) -> str:
+    """Markdown table of :func:`actuator_metrics` (one row per drone and axis)."""
+    lines = ['| drone | axis | time saturated [s] | max commanded | max applied |',
+             '|---|---|---|---|---|']
+    for i in range(fig['saturated_s'].shape[0]):
+        for j, axis in enumerate(AXES):
+            unit = 'N' if j == 0 else 'N m'
+            lines.append(f'| {i + 1} | {axis} | {fig["saturated_s"][i, j]:.3f} | '
+                         f'{fig["cmd_max"][i, j]:.4g} {unit} | '
+                         f'{fig["applied_max"][i, j]:.4g} {unit} |')
+    return '\n'.join(lines)
+
+
 def compute_metrics(series: FlightSeries, r_x: float = 3.0, r_y: float = 3.0,
-                    t_from: float = 10.0) -> FlightMetrics:
+                    t_from: float = 10.0, yaw_set: Optional[float] = None) -> FlightMetrics:
     """Compute :class:`FlightMetrics` from ``series``.
 
     Parameters
@@ -172,6 +244,8 @@ def compute_metrics(series: FlightSeries, r_x: float = 3.0, r_y: float = 3.0,
         Formation targets ``r_x^d``, ``r_y^d`` [m] (Sec. IV: 3 m).
     t_from : float
         Start [s] of the settled window.
+    yaw_set : float, optional
+        The yaw set point ``reference.yaw`` [rad]; nonzero: the yaw response metrics.
 
     Raises
     ------
@@ -207,6 +281,13 @@ def compute_metrics(series: FlightSeries, r_x: float = 3.0, r_y: float = 3.0,
     if series.torque_body is not None:
         out['torque_abs_max'] = float(np.abs(series.torque_body).max())
         out['torque_abs_max_settled'] = float(np.abs(series.torque_body[sel]).max())
+    early = ~sel
+    if np.any(early):
+        out['startup_sag'] = float(np.linalg.norm(series.pos_world[early]
+                                                  - series.pos_ref_world[early], axis=1).max())
+    if yaw_set:
+        yaw = so3.rot_to_euler_zyx(series.rot_world_payload())[:, 2]
+        out['yaw_overshoot'], out['yaw_settling_time'] = yaw_response(series.t, yaw, yaw_set)
     return FlightMetrics(**out)
 
 
@@ -223,6 +304,9 @@ _LABELS = {
     'thrust_min': 'thrust min (whole run)', 'thrust_max': 'thrust max (whole run)',
     'torque_abs_max': 'max |torque| (whole run)',
     'torque_abs_max_settled': 'max |torque|, settled',
+    'startup_sag': 'start-up sag (max position error before the settled window)',
+    'yaw_overshoot': 'yaw overshoot (fraction of the set point)',
+    'yaw_settling_time': f'yaw within {YAW_BAND} rad of the set point from',
 }
 
 

@@ -78,7 +78,11 @@ def test_metrics_from_bag_equal_metrics_from_log(bag, log, flat, tmp_path, capsy
     want = metrics.compute_metrics(log_series(log), r_x=flat['formation.r_x'],
                                    r_y=flat['formation.r_y'], t_from=t_from)
     got = report.report(bag, figures=True, out_dir=tmp_path / 'rep')
+    assert want.startup_sag is not None and want.yaw_overshoot is None   # reference.yaw = 0
     for f in dataclasses.fields(want):
+        if getattr(want, f.name) is None:
+            assert getattr(got, f.name) is None, f.name
+            continue
         np.testing.assert_allclose(getattr(got, f.name), getattr(want, f.name), rtol=1e-12,
                                    atol=1e-14, err_msg=f.name)
     out = capsys.readouterr().out

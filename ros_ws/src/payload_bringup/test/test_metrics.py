@@ -60,6 +60,54 @@ def test_known_answers():
     assert (m.thrust_min, m.thrust_max) == (20.0, 80.0)
     assert m.torque_abs_max == 12.0
     assert m.torque_abs_max_settled == 0.5
+    assert m.startup_sag == pytest.approx(0.3, rel=1e-12)    # the 0.3 m before 10 s
+    assert m.yaw_overshoot is None and m.yaw_settling_time is None
+
+
+def test_yaw_response_overshoot_and_settling():
+    """A yaw that rises to 0.33 rad (10 % past 0.3) and is within 0.03 rad from 4 s on."""
+    t = np.linspace(0.0, 10.0, 1001)
+    yaw = np.where(t < 2.0, 0.15 * t, 0.3 + 0.03 * np.exp(-(t - 2.0)) * np.cos(2.0 * (t - 2)))
+    yaw[(t > 3.0) & (t < 4.0)] = 0.25                 # 0.05 off: not settled before 4 s
+    over, settle = metrics.yaw_response(t, yaw, 0.3)
+    assert over == pytest.approx(0.1, rel=1e-9)
+    assert settle == pytest.approx(4.0, abs=1e-9)
+    over, settle = metrics.yaw_response(t, -yaw, -0.3)   # sign of the set point
+    assert over == pytest.approx(0.1, rel=1e-9) and settle == pytest.approx(4.0, abs=1e-9)
+    assert metrics.yaw_response(t, 0.2 * np.ones_like(t), 0.3) == (0.0, None)
+    with pytest.raises(ValueError, match='nonzero'):
+        metrics.yaw_response(t, yaw, 0.0)
+
+
+def test_yaw_metrics_in_compute_metrics():
+    data, _rot = synthetic()                  # constant yaw 0.5
+    m = metrics.compute_metrics(data, t_from=10.0, yaw_set=0.48)
+    assert m.yaw_overshoot == pytest.approx(0.02 / 0.48, rel=1e-6)
+    assert m.yaw_settling_time == 0.0
+
+
+def test_actuator_metrics_time_saturated_and_max_commanded_vs_applied():
+    n = 401
+    t = np.arange(n) * 0.005
+    thrust_cmd = np.full((n, 4), 20.0)
+    thrust_cmd[10, 2] = 60.0
+    thrust_app = np.minimum(thrust_cmd, 50.0)
+    torque_cmd = np.zeros((n, 4, 3))
+    torque_cmd[:40, 0, 0] = 9.0                       # 40 steps = 0.2 s of a roll cut
+    torque_app = np.clip(torque_cmd, -7.0, 7.0)
+    sat = np.zeros((n, 4, 4))
+    sat[:40, 0, 1] = 1.0
+    sat[10, 2, 0] = 1.0
+    sat[11, 3, 3] = np.nan                            # no applied value: not saturated
+    fig = metrics.actuator_metrics(t, thrust_cmd, torque_cmd, thrust_app, torque_app, sat)
+    expect = np.zeros((4, 4))
+    expect[0, 1], expect[2, 0] = 0.2, 0.005
+    np.testing.assert_allclose(fig['saturated_s'], expect, atol=1e-12)
+    assert fig['cmd_max'][0, 1] == 9.0 and fig['applied_max'][0, 1] == 7.0
+    assert fig['cmd_max'][2, 0] == 60.0 and fig['applied_max'][2, 0] == 50.0
+    table = metrics.actuator_table(fig)
+    assert '| 1 | roll | 0.200 | 9 N m | 7 N m |' in table
+    assert len(table.splitlines()) == 2 + 16
 
 
 def test_rotation_matrix_input_and_frame_matters():
