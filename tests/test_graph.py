@@ -55,6 +55,9 @@ def test_lockstep_flight_matches_inprocess_and_meets_metrics(ros_domain_id, tmp_
     # /clock every sim.clock_period_steps steps and at the last step.
     period, n = flat['sim.clock_period_steps'], info['n_steps'] - 1
     assert period > 1 and info['topics']['/clock'] == n // period + 1 + (n % period != 0)
+    # /tf and /viz/scene every viz.period_steps, equal to the ground truth to 1e-9
+    from test_scene_bags import check_scene_bag
+    check_scene_bag(bag, log, flat)
     # Every contract topic is in the bag, /tf_static and /sim/params once.
     for topic in ('/sim/payload/odom', '/payload/reference', '/clock', '/tf_static',
                   '/sim/params', '/sim/status', *(f'/sim/drone_{i}/odom' for i in range(1, 5))):
@@ -176,3 +179,22 @@ def test_sigint_closes_the_bag(ros_domain_id, tmp_path):
     assert info['reader'] == 'rosbag2'
     assert series.t[-1] > 0.3
     _assert_all_ended(pids)
+
+
+def test_baseline_flies_through_the_graph_as_in_process(ros_domain_id, tmp_path):
+    """``controller: baseline`` selects the model-based law in the controller and agent
+    nodes (same nodes, same topics): 3 s through the graph equal the in-process run to
+    1e-9 (including the payload acceleration the baseline agents read)."""
+    flat = _flat(duration_s=3.0, controller='baseline', seed=3)
+    bag = tmp_path / 'bag'
+    assert graph.fly(flat, [], {}, bag, progress=False) == 0
+    series, info = analyze.load_series(bag)
+    log = inprocess.run(flat)
+    assert log.failure == ''
+    assert info['n_steps'] == log.steps == 601
+    for name, ref in (('pos_world', log.pos), ('pos_drone_world', log.drone_pos),
+                      ('thrust', log.thrust), ('torque_body', log.torque_body),
+                      ('q1_est_world', log.q_hat[:, 0])):
+        err = float(np.max(np.abs(getattr(series, name) - ref)))
+        assert err <= 1e-9, f'{name}: graph and in-process differ by {err:.3g}'
+    assert info['status']['command_timeouts'] == 0, info['status']

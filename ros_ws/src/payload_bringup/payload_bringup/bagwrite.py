@@ -26,7 +26,7 @@ import pathlib
 import numpy as np
 from payload_common import frames, params
 
-from payload_bringup import bagcontract, bagio, kinematics, mcap_append
+from payload_bringup import bagcontract, bagio, kinematics, mcap_append, scene_bag
 
 N_DRONES = bagcontract.N_DRONES
 BLOCK_STEPS = 1000         # steps encoded at once (bounds the memory)
@@ -78,7 +78,8 @@ def tf_static_msg(store):
     return t['tf2_msgs/msg/TFMessage'](transforms=[tf])
 
 
-def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = True) -> dict:
+def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = True,
+                 scene: bool = True) -> dict:
     """Write ``log`` as a contract bag at ``bag_path``; return ``{topic: message count}``.
 
     Parameters
@@ -94,6 +95,9 @@ def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = Tru
         the verified one; False: ``Writer.write`` per message (same bytes).
     clock : bool
         Also write /clock per step.
+    scene : bool
+        Also write /tf and /viz/scene every ``viz.period_steps`` steps
+        (:mod:`payload_bringup.scene_bag`), each after the block of steps that holds it.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
     store = bagio.typestore()
@@ -109,18 +113,29 @@ def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = Tru
                  for name, msgtype, _msg in once}
         conns.update({t.name: writer.add_connection(t.name, t.msgtype, typestore=store)
                       for t in topics})
+        viz = scene_bag.scene_messages(log, flat) if scene else []
+        conns.update({name: writer.add_connection(name, scene_bag.TYPES[name], typestore=store)
+                      for name in dict.fromkeys(name for name, _t, _d in viz)})
         t0 = int(log.t_ns[0]) if n else 0
         for name, msgtype, msg in once:
             writer.write(conns[name], t0, store.serialize_cdr(msg, msgtype))
         appender = mcap_append.ChunkAppender.for_writer(writer) if fast else None
         values = [step_values(log, t) for t in topics]
+        j = 0
         for a in range(0, n, BLOCK_STEPS):
+            b = min(a + BLOCK_STEPS, n)
             _write_block(writer, appender, [conns[t.name] for t in topics], topics, values,
-                         log.t_ns, a, min(a + BLOCK_STEPS, n))
+                         log.t_ns, a, b)
+            while j < len(viz) and viz[j][1] <= log.t_ns[b - 1]:
+                name, t_ns, data = viz[j]
+                writer.write(conns[name], t_ns, data)
+                j += 1
     finally:
         writer.close()
     counts = {bagcontract.PARAMS: 1, bagcontract.TF_STATIC: 1}
     counts.update({t.name: n for t in topics})
+    for name, _t, _d in viz:
+        counts[name] = counts.get(name, 0) + 1
     return counts
 
 

@@ -78,15 +78,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--params', action='append', default=[], metavar='FILE',
                         help='ROS 2 parameter file overlaid on the default '
                              'payload_transport.yaml (repeatable; later files win)')
-    parser.add_argument('--controller', choices=('paper', 'tracking'), default=None,
-                        help='controller configuration (default: the parameter file\'s)')
+    parser.add_argument('--controller', choices=('paper', 'tracking', 'baseline'),
+                        default=None, help='controller configuration (default: the '
+                        'parameter file\'s; baseline: the model-based scheme of refs [8], [9])')
     parser.add_argument('--seed', type=int, default=None, help='noise seed')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override one parameter, e.g. --set payload.mass=7.0')
     parser.add_argument('--bag', default=None, metavar='DIR',
                         help='rosbag2 output folder (must not exist; default: a new folder '
                              'under bags/)')
-    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--no-figures', action='store_true',
+                        help='skip the figures (PNGs, flight.gif)')
     parser.add_argument('--quiet', action='store_true',
                         help='no progress bar (it is shown only when stderr is a terminal)')
     parser.add_argument('--hosts', choices=('single', 'netns'), default='single',
@@ -114,7 +116,8 @@ def add_analyze_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     parser.add_argument('bag', help='rosbag2 folder (or its .mcap file)')
     parser.add_argument('--out', default=None, metavar='DIR',
                         help='output folder (default: <bag>_report beside the bag)')
-    parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--no-figures', action='store_true',
+                        help='skip the figures (PNGs, flight.gif)')
     return parser
 
 

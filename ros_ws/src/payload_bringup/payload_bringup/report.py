@@ -2,7 +2,8 @@
 
 :func:`report` reads the bag (:func:`payload_bringup.analyze.load_series`), computes the
 metrics (:func:`payload_bringup.analyze.flight_metrics`), prints them, and writes the
-figures (:mod:`payload_bringup.plots`, equivalents of the paper's Figs. 4-10) and a
+figures (:mod:`payload_bringup.plots`, equivalents of the paper's Figs. 4-10), the flight
+in 3D (:mod:`payload_bringup.animation`: ``flight.gif`` and ``overview3d.png``) and a
 markdown report to ``<bag>_report/`` (or ``out_dir``). Its command line is ``fly analyze
 BAG`` (and the ``analyze`` console script), in :mod:`payload_bringup.fly`.
 """
@@ -61,8 +62,12 @@ def _summary_lines(series, info: dict, t_from: float) -> list:
 def write_markdown(path: pathlib.Path, series, info: dict, m, t_from: float,
                    figures: list) -> pathlib.Path:
     name = pathlib.Path(info['bag']).name
-    lines = [f'# Flight report: {name}', '', *_summary_lines(series, info, t_from), '',
-             '## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '', '## Figures', '']
+    lines = [f'# Flight report: {name}', '', *_summary_lines(series, info, t_from), '']
+    shown = [p for p in figures if p.name in ('flight.gif', 'overview3d.png')]
+    if shown:   # payload_bringup.animation: the flight in 3D
+        lines += ['## The flight in 3D', '']
+        lines += [f'![{p.stem}]({p.name})' for p in shown] + ['']
+    lines += ['## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '', '## Figures', '']
     lines += [f'- [{p.name}]({p.name})' for p in figures] or ['- none']
     lines += ['', '## Warnings', '']
     lines += [f'- {w}' for w in info['warnings']] or ['- none']
@@ -107,6 +112,12 @@ def report(bag, figures: bool = True, out_dir=None):
         except Exception as exc:  # noqa: BLE001 - a plotting failure must not lose the report
             info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
             _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
+        try:
+            from payload_bringup import animation
+            written += animation.write_all(series, info, out)
+        except Exception as exc:  # noqa: BLE001 - the same for the 3D figures
+            info['warnings'].append(f'3D figures failed: {type(exc).__name__}: {exc}')
+            _err(f'warning: 3D figures failed: {type(exc).__name__}: {exc}')
     path = write_markdown(out / 'report.md', series, info, m, t_from, written)
     _append_radio(path, bag)
     print(f'analyze: report {path}' + (f', {len(written)} figures' if written else ''))

@@ -10,6 +10,7 @@ ValueError naming the argument, with one wording everywhere:
 - :func:`one_of` -- a string among the allowed choices;
 - :func:`finite_array` -- a float64 array of a given shape with every element finite
   (optionally ``> 0`` or read-only); :func:`all_finite` -- the fast element check;
+  :func:`finite_mask` -- where an array is finite (missing samples of a series);
 - :func:`unit_quaternion` -- a finite 4-vector of norm 1 (to 1e-6);
 - :func:`spd` -- a symmetric positive-definite matrix (or a stack of them).
 
@@ -91,6 +92,13 @@ def all_finite(arr: np.ndarray) -> bool:
     non-finite sum pays for the element-wise check (which then tells overflow from NaN/inf).
     """
     return math.isfinite(sum(arr.ravel().tolist())) or bool(np.isfinite(arr).all())
+
+
+def finite_mask(arr) -> np.ndarray:
+    """Element-wise finiteness of ``arr`` (a bool array of its shape): where a series is
+    present. Drawing code (``payload_bringup.animation``) skips the missing (NaN) samples of
+    a bag with it instead of refusing them."""
+    return np.isfinite(np.asarray(arr, dtype=float))
 
 
 def finite_array(name: str, value, shape: tuple = None, positive: bool = False,
