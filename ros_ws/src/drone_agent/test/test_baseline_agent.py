@@ -22,7 +22,7 @@ DT = 0.005
 
 def _cfg(index=1, **flat_over):
     cfg, dt = agent_config.build({**schema.defaults(), 'controller': 'baseline',
-                                  **flat_over}, index)
+                                  'actuators.enabled': False, **flat_over}, index)
     assert dt == DT
     return cfg
 

@@ -218,7 +218,7 @@
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 10); read by agent
-        weight_ff_inertia: true
+        weight_ff_accel: true
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
@@ -357,7 +357,7 @@
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 10); read by agent
-        weight_ff_inertia: true
+        weight_ff_accel: true
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
@@ -422,6 +422,10 @@
         reference_hold_s: 2.0
         # smooth (C2) start over this long [s] (as tracking); range [0, inf]; read by controller
         reference_blend_s: 6.0
+        # continuity of the smooth start: 2 (C2) or 4 (C4) [-] (the reference of before issue 12); read by controller
+        reference_blend_order: 2
+        # shape the attitude reference over this long [s]; 0: a step at t = 0 (the reference of before issue 12); range [0, inf]; read by controller
+        attitude_blend_s: 0.0
         # payload position P gain [1/s^2]; range [0, inf]; read by controller
         kp_pos: 2.0
         # payload position D gain [1/s]; range [0, inf]; read by controller

@@ -68,7 +68,6 @@ def test_known_answers():
     assert m.drone_distance_min_settled == pytest.approx(np.hypot(1.55, 1.475), rel=1e-12)
 
 
-
 def test_yaw_response_overshoot_and_settling():
     """A yaw that rises to 0.33 rad (10 % past 0.3) and is within 0.03 rad from 4 s on."""
     t = np.linspace(0.0, 10.0, 1001)

@@ -201,7 +201,7 @@ def _gains(name: str, tracking: bool) -> list:
                   'and slow drones (docs/decisions.md section 10)', roles=(AGENT,)),
         ParamSpec(f'{g}.weight_ff_tau', 0.5, 'forgetting time constant of the own-weight '
                   'estimate [s]', 1e-3, None, roles=(AGENT,)),
-        ParamSpec(f'{g}.weight_ff_inertia', True, 'the own-weight feed-forward also carries '
+        ParamSpec(f'{g}.weight_ff_accel', True, 'the own-weight feed-forward also carries '
                   'the drone\'s own inertia as it moves with the payload, u += m_hat ddp_o '
                   '(docs/decisions.md section 10)', roles=(AGENT,)),
         ParamSpec(f'{g}.kf.sigma_acc_model', 0.0, 'link KF extra process noise std '
@@ -249,6 +249,12 @@ def _baseline_gains() -> list:
                   'long [s] (as tracking)', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.reference_blend_s', 6.0, 'smooth (C2) start over this long [s] (as '
                   'tracking)', 0.0, None, roles=(CTRL,)),
+        ParamSpec(f'{g}.reference_blend_order', 2, 'continuity of the smooth start: 2 (C2) '
+                  'or 4 (C4) [-] (the reference of before issue 12)', roles=(CTRL,),
+                  choices=(2, 4)),
+        ParamSpec(f'{g}.attitude_blend_s', 0.0, 'shape the attitude reference over this '
+                  'long [s]; 0: a step at t = 0 (the reference of before issue 12)', 0.0, None,
+                  roles=(CTRL,)),
         ParamSpec(f'{g}.kp_pos', 2.0, 'payload position P gain [1/s^2]', 0.0, None,
                   roles=(CTRL,)),
         ParamSpec(f'{g}.kd_pos', 2.0, 'payload position D gain [1/s]', 0.0, None,
