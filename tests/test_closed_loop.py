@@ -13,8 +13,8 @@ the link-rate feed-forward) has its own regressions: heavy drones (1.5 kg, diver
 10.7 s), light low-inertia drones (0.7 kg, J x0.5, diverged at 0.13 s), the bounded AMFC-3
 ``A_hat`` and the published ``dq_i^d``. Section 8 (yaw: ``k_a_yaw = 3``, AMFC-2 yaw
 ``A_hat <= 1.5``): 1.5 kg drones with inertia x2 (diverged at 11.3 s). Those causes are
-shown with the configuration of that time (:data:`BEFORE_S10`: ideal actuators, no own-weight
-feed-forward); section 10 (rotor limits and motor lag on, C4 start, shaped attitude, the
+shown with the configuration of that time (:data:`BEFORE_S12`: ideal actuators, no own-weight
+feed-forward); section 12 (rotor limits and motor lag on, C4 start, shaped attitude, the
 agents' own-weight and inertia feed-forward) has the start-up sag, the torque after the
 start and the onboard mass estimate.
 """
@@ -34,8 +34,8 @@ YAML = (pathlib.Path(__file__).resolve().parents[1]
 # (test_paper_gains_with_the_rotor_model_diverge), so the paper runs switch the rotor model off.
 IDEAL = {'actuators.enabled': False}
 
-# tracking as it was before docs/decisions.md section 10 (the causes of sections 7 and 8)
-BEFORE_S10 = {'actuators.enabled': False, 'gains.tracking.weight_ff': False,
+# tracking as it was before docs/decisions.md section 12 (the causes of sections 7 and 8)
+BEFORE_S12 = {'actuators.enabled': False, 'gains.tracking.weight_ff': False,
               'gains.tracking.acc_ff_gain': 1.0,
               'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
               'gains.tracking.reference_blend_order': 2, 'gains.tracking.attitude_blend_s': 0.0}
@@ -117,7 +117,7 @@ WEIGHT_FF = {'gains.tracking.weight_ff': True, 'gains.tracking.acc_ff_gain': 0.0
 
 
 def test_each_agent_estimates_its_own_unknown_mass_onboard():
-    """Section 10: drones of four different masses (not told to anyone but the simulator);
+    """Section 12: drones of four different masses (not told to anyone but the simulator);
     after one second each agent's least-squares weight estimate is within 2 % of its mass."""
     masses = [0.7, 1.5, 1.0, 1.3]
     cores = _cores_after(1.0, **WEIGHT_FF, **{'drones.mass': masses})
@@ -126,7 +126,7 @@ def test_each_agent_estimates_its_own_unknown_mass_onboard():
 
 
 def test_start_up_sag_is_the_unknown_drone_weight():
-    """Section 10: the start-up sag (26 cm, errata 13) is the drones' weight, which nobody
+    """Section 12: the start-up sag (26 cm, errata 13) is the drones' weight, which nobody
     carries until AMFC-1 has integrated it; with the onboard weight estimate (weight_ff, off
     by default) it stays below 5 cm, without it (the default) above 15 cm."""
     def sag(**over):
@@ -138,7 +138,7 @@ def test_start_up_sag_is_the_unknown_drone_weight():
 
 
 def test_weight_feed_forward_destabilises_heavy_drones():
-    """Section 10: why weight_ff is off by default. 1.5 kg drones diverge with it (at
+    """Section 12: why weight_ff is off by default. 1.5 kg drones diverge with it (at
     8.4 s, an x-pair link oscillation growing from 5 s) and fly without it
     (test_tracking_heavy_drones_fly)."""
     log = _fly('tracking', 10.0, **WEIGHT_FF, **{'drones.mass': [1.5] * 4})
@@ -154,7 +154,7 @@ def test_u_par_along_actual_link_diverges():
 
 
 def test_paper_gains_with_the_rotor_model_diverge():
-    """docs/decisions.md section 10: Table I's gains with the rotor model (30 ms motors)
+    """docs/decisions.md section 12: Table I's gains with the rotor model (30 ms motors)
     diverge at about 3.3 s: a 6 Hz roll oscillation of drones 1 and 2 grows inside the
     rotor limits until the thrust saturates. The paper's analysis has ideal actuators."""
     log = _fly('paper', 5.0)
@@ -181,7 +181,7 @@ def test_tracking_heavy_high_inertia_drones_old_yaw_gains_diverge():
     """Cause of docs/decisions.md section 8: with k_a = 1 on yaw and the free A_hat of
     AMFC-2 (beta2 = 1e-3) the yaw A_hat drifts past the margin of the slow yaw actuator of
     1.5 kg / J x2 drones and the flight diverges (at 11.3 s)."""
-    log = _fly('tracking', 13.0, **{**BEFORE_S10, **HEAVY_SLOW, **OLD_YAW})
+    log = _fly('tracking', 13.0, **{**BEFORE_S12, **HEAVY_SLOW, **OLD_YAW})
     assert log.failure != ''
     assert 10.0 < log.t[-1] < 13.0
 
@@ -235,8 +235,8 @@ def test_tracking_amfc3_a_hat_stays_bounded():
                                           np.array([o.torque_body for o in cmds]))
         return float(np.max(np.abs(cores.agent_states[0].amfc3.a_hat)))
 
-    leaky = a_hat_after(12.0, **BEFORE_S10)
-    drifting = a_hat_after(12.0, **BEFORE_S10, **{'gains.tracking.amfc3.beta2': 1.0})
+    leaky = a_hat_after(12.0, **BEFORE_S12)
+    drifting = a_hat_after(12.0, **BEFORE_S12, **{'gains.tracking.amfc3.beta2': 1.0})
     assert drifting > 0.3
     assert leaky < 0.1 * drifting
 
@@ -245,7 +245,7 @@ def test_tracking_publishes_the_link_rate_feed_forward():
     """link_rate_ff (tracking default): dq_i^d is the low-passed (tau = 50 ms) backward
     difference of q_i^d, tangent to it; removing it brings back the link lag: with the C4
     start the x-pair links then oscillate and the flight diverges (at 9.7 s; with the C2
-    start of before section 10 it only had the larger error)."""
+    start of before section 12 it only had the larger error)."""
     log = _fly('tracking', 14.0)
     assert log.failure == ''
     dt = 0.005
@@ -275,7 +275,7 @@ def test_paper_configuration_60s_targets():
 @pytest.mark.slow
 def test_tracking_configuration_60s_targets():
     """The 60 s targets of issue 12 (rotor model on), met with the own-weight feed-forward
-    (off by default since it destabilises heavy drones: docs/decisions.md section 10)."""
+    (off by default since it destabilises heavy drones: docs/decisions.md section 12)."""
     log = _fly('tracking', 60.0, **WEIGHT_FF)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)

@@ -67,7 +67,7 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
 
    ``cfg.rotors = None``: no limit, no hold (ideal actuators, the former behaviour).
 
-8. Own-weight feed-forward (``cfg.weight``, ``tracking``; docs/decisions.md section 10).
+8. Own-weight feed-forward (``cfg.weight``, ``tracking``; docs/decisions.md section 12).
    The PINV sizes the link forces for the payload alone, so with step 4 nobody carries the
    drone's own weight until AMFC-1 has integrated it from the payload's fall (the 26 cm
    start-up sag, errata 13) and AMFC-3 from the link's swing (its perpendicular part; the

@@ -150,7 +150,7 @@
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 0.0
-        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents carry their own inertia (weight_ff; docs/decisions.md section 10); range [0, inf]; read by controller
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents carry their own inertia (weight_ff; docs/decisions.md section 12); range [0, inf]; read by controller
         acc_ff_gain: 0.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
@@ -171,7 +171,7 @@
         reference_hold_s: 0.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 0.0
-        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 10) [-]; read by controller
+        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 12) [-]; read by controller
         reference_blend_order: 2
         # shape the attitude reference (reference.yaw) from the level start over this long, from t = 0, with its rate and acceleration fed forward [s]; 0: a step at t = 0 (the paper); range [0, inf]; read by controller
         attitude_blend_s: 0.0
@@ -213,11 +213,11 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 10); read by agent
+        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 12); read by agent
         weight_ff: false
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
-        # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 10); read by agent
+        # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
@@ -289,7 +289,7 @@
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 1.0
-        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents carry their own inertia (weight_ff; docs/decisions.md section 10); range [0, inf]; read by controller
+        # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents carry their own inertia (weight_ff; docs/decisions.md section 12); range [0, inf]; read by controller
         acc_ff_gain: 1.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
@@ -310,7 +310,7 @@
         reference_hold_s: 2.0
         # smooth (C2) start: blend from the hold point into the trajectory over this long [s]; 0 starts on the trajectory; range [0, inf]; read by controller
         reference_blend_s: 6.0
-        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 10) [-]; read by controller
+        # continuity of the smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and snap stay continuous, docs/decisions.md section 12) [-]; read by controller
         reference_blend_order: 4
         # shape the attitude reference (reference.yaw) from the level start over this long, from t = 0, with its rate and acceleration fed forward [s]; 0: a step at t = 0 (the paper); range [0, inf]; read by controller
         attitude_blend_s: 4.5
@@ -352,11 +352,11 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 10); read by agent
+        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 12); read by agent
         weight_ff: false
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
-        # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 10); read by agent
+        # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent

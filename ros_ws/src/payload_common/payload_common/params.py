@@ -136,7 +136,7 @@ def _gains(name: str, tracking: bool) -> list:
                   '[-]', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.acc_ff_gain', 1.0 if tracking else 0.0, 'c_a: reference '
                   'acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents '
-                  'carry their own inertia (weight_ff; docs/decisions.md section 10)', 0.0,
+                  'carry their own inertia (weight_ff; docs/decisions.md section 12)', 0.0,
                   None, roles=(CTRL,)),
         ParamSpec(f'{g}.dxd_source', 'analytic', 'AMFC-1/2 dx_d: analytic (chain rule) or '
                   'levant (super-twisting differentiator, errata 9)', roles=(CTRL,),
@@ -163,7 +163,7 @@ def _gains(name: str, tracking: bool) -> list:
                   'this long [s]; 0 starts on the trajectory', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.reference_blend_order', 4 if tracking else 2, 'continuity of the '
                   'smooth start: 2 (C2, quintic) or 4 (C4, nonic: the fed-forward jerk and '
-                  'snap stay continuous, docs/decisions.md section 10) [-]', roles=(CTRL,),
+                  'snap stay continuous, docs/decisions.md section 12) [-]', roles=(CTRL,),
                   choices=(2, 4)),
         ParamSpec(f'{g}.attitude_blend_s', 4.5 if tracking else 0.0, 'shape the attitude '
                   'reference (reference.yaw) from the level start over this long, from t = 0, '
@@ -198,12 +198,12 @@ def _gains(name: str, tracking: bool) -> list:
         ParamSpec(f'{g}.weight_ff', False, 'own-weight feed-forward: each agent '
                   'estimates its weight onboard from its perpendicular Newton law (least '
                   'squares) and adds it to its force; off by default: it destabilises heavy '
-                  'and slow drones (docs/decisions.md section 10)', roles=(AGENT,)),
+                  'and slow drones (docs/decisions.md section 12)', roles=(AGENT,)),
         ParamSpec(f'{g}.weight_ff_tau', 0.5, 'forgetting time constant of the own-weight '
                   'estimate [s]', 1e-3, None, roles=(AGENT,)),
         ParamSpec(f'{g}.weight_ff_accel', True, 'the own-weight feed-forward also carries '
                   'the drone\'s own inertia as it moves with the payload, u += m_hat ddp_o '
-                  '(docs/decisions.md section 10)', roles=(AGENT,)),
+                  '(docs/decisions.md section 12)', roles=(AGENT,)),
         ParamSpec(f'{g}.kf.sigma_acc_model', 0.0, 'link KF extra process noise std '
                   '[m/s^2]', 0.0, None, roles=(AGENT,)),
         ParamSpec(f'{g}.kf.sigma_rate_init', 0.05, 'link KF initial std of dq [1/s]', 1e-12,
@@ -216,7 +216,7 @@ def _gains(name: str, tracking: bool) -> list:
     # ~14 rad/s; with beta2 = 1e-3 the yaw A_hat drifts up on every oscillation
     # (P sigma (sigma - x) > 0) and the rate gain ~ 1 + 1.5 A_hat passes that phase
     # crossover (1.5 kg / J x2 drones diverged at 11.3 s; docs/decisions.md section 8).
-    # section 10: with weight_ff (off by default) 0.5, since the commanded link forces drop
+    # section 12: with weight_ff (off by default) 0.5, since the commanded link forces drop
     # to the payload's share; without it 1.5 (1.5 kg / J x2: yaw 0.095 rad with 0.5).
     specs += [ParamSpec(f'{g}.amfc2.a_hat_max', [0.0, 0.0, 1.5] if tracking else [0.0] * 3,
                         'AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), '

@@ -20,7 +20,7 @@ acceleration forward into ``X^d`` and hence into ``q_i^d``, and the link-rate fe
 ``dq_i^d`` carries its derivative (the jerk) to the agents, whose attitude feed-forward
 differentiates once more (snap): with C2 the jerk has a kink at both ends of the blend and
 the attitude loops see it as a step (a 6 N m torque spike at t = 8 s, docs/decisions.md
-section 10); C4 keeps every fed-forward derivative continuous. Velocity and acceleration
+section 12); C4 keeps every fed-forward derivative continuous. Velocity and acceleration
 are analytic (product rule). With ``hold_time = blend_time = 0`` the reference is exactly
 ``f(t)``: the paper's Sec. IV instance ``p_d = [1.2 sin(0.2 pi t), 4.2 cos(0.1 pi t), -0.5]``
 is :meth:`ReferenceConfig.paper`.

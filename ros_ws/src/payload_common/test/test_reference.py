@@ -93,7 +93,7 @@ def _num_derivs(cfg, t, h=1e-3):
 
 def test_c4_blend_keeps_jerk_and_snap_continuous_at_both_ends():
     """blend_order 4: the jerk and snap just inside the blend match those outside (C2: the
-    jerk jumps at the end, the 8 s torque spike of docs/decisions.md section 10)."""
+    jerk jumps at the end, the 8 s torque spike of docs/decisions.md section 12)."""
     c4 = ref.ReferenceConfig(hold_time=2.0, blend_time=6.0, blend_order=4)
     c2 = ref.ReferenceConfig(hold_time=2.0, blend_time=6.0, blend_order=2)
     for t_end in (2.0, 8.0):
