@@ -12,7 +12,11 @@ Section 7 of docs/decisions.md (``tracking``: A_hat leakage ``beta2 = 100`` in A
 the link-rate feed-forward) has its own regressions: heavy drones (1.5 kg, diverged at
 10.7 s), light low-inertia drones (0.7 kg, J x0.5, diverged at 0.13 s), the bounded AMFC-3
 ``A_hat`` and the published ``dq_i^d``. Section 8 (yaw: ``k_a_yaw = 3``, AMFC-2 yaw
-``A_hat <= 1.5``): 1.5 kg drones with inertia x2 (diverged at 11.3 s).
+``A_hat <= 1.5``): 1.5 kg drones with inertia x2 (diverged at 11.3 s). Those causes are
+shown with the configuration of that time (:data:`BEFORE_S12`: ideal actuators, no own-weight
+feed-forward); section 12 (rotor limits and motor lag on, C4 start, shaped attitude, the
+agents' own-weight and inertia feed-forward) has the start-up sag, the torque after the
+start and the onboard mass estimate.
 """
 import pathlib
 
@@ -24,6 +28,17 @@ from payload_common import params
 
 YAML = (pathlib.Path(__file__).resolve().parents[1]
         / 'ros_ws/src/payload_bringup/config/payload_transport.yaml')
+
+
+# The paper's analysis has ideal actuators; its gains do not stand the 30 ms motors
+# (test_paper_gains_with_the_rotor_model_diverge), so the paper runs switch the rotor model off.
+IDEAL = {'actuators.enabled': False}
+
+# tracking as it was before docs/decisions.md section 12 (the causes of sections 7 and 8)
+BEFORE_S12 = {'actuators.enabled': False, 'gains.tracking.weight_ff': False,
+              'gains.tracking.acc_ff_gain': 1.0,
+              'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
+              'gains.tracking.reference_blend_order': 2, 'gains.tracking.attitude_blend_s': 0.0}
 
 
 def _flat(ctrl: str, duration: float, **over):
@@ -45,9 +60,10 @@ def _metrics(log, t_from: float):
 
 
 def test_paper_configuration_flies_and_holds_formation():
-    """paper gains, 10 s: no divergence (it used to diverge at ~2 s); after the start-up
-    sag (errata 13) the formation, attitude and observer are within the 60 s targets."""
-    log = _fly('paper', 10.0)
+    """paper gains, 10 s, ideal actuators (:data:`IDEAL`): no divergence (it used to diverge
+    at ~2 s); after the start-up sag (errata 13) the formation, attitude and observer are
+    within the 60 s targets."""
+    log = _fly('paper', 10.0, **IDEAL)
     assert log.failure == ''
     m = _metrics(log, t_from=5.0)
     assert max(m.euler_max_abs) <= 0.025
@@ -57,21 +73,94 @@ def test_paper_configuration_flies_and_holds_formation():
 
 def test_tracking_configuration_converges():
     """tracking gains, 14 s (the reference starts moving after the 2 s hold and is on the
-    trajectory from 8 s): bounded tracking error, attitude and formation."""
+    trajectory from 8 s): bounded tracking error, attitude and formation; inside the rotor
+    limits after the first second, and the end of the C4 blend (8 s) does not show in the
+    torques (it was a 6 N m spike with the C2 blend)."""
     log = _fly('tracking', 14.0)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
-    assert m.pos_err_max <= 0.05
-    assert max(m.euler_max_abs) <= 0.02
-    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.05
+    assert m.pos_err_max <= 0.02
+    assert max(m.euler_max_abs) <= 0.02       # 0.0171 rad (pitch) at 10-14 s, measured
+    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.015
     assert m.q1_err_rms <= 1e-3
+    after = log.t >= 1.0
+    assert not np.any(log.cmd_saturated[after]) and np.nansum(log.saturated[after]) == 0
+    assert np.max(np.abs(log.torque_body[after])) <= 0.5
+
+
+def _cores_after(seconds: float, **over):
+    """Fly the cores for ``seconds``; return them (agent states included) at the end."""
+    from drone_agent import agent_control
+    from payload_bringup.inprocess import agent_inputs, build, controller_inputs
+    from payload_controller import payload_control
+    from payload_sim import simulator
+    cores = build(_flat('tracking', seconds, **over))
+    for _ in range(cores.sim_cfg.n_steps):
+        meas = simulator.measure(cores.sim_cfg, cores.sim)
+        t = cores.sim.t_ns(cores.sim_cfg) * 1e-9
+        cores.ctrl_state, out = payload_control.step(
+            cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
+        cmds = []
+        for i in range(4):
+            cores.agent_states[i], o = agent_control.step(
+                cores.agent_cfgs[i], cores.agent_states[i],
+                agent_inputs(meas, out.links[i], i), cores.dt)
+            cmds.append(o)
+        cores.sim = simulator.advance(cores.sim_cfg, cores.sim,
+                                      np.array([o.thrust for o in cmds]),
+                                      np.array([o.torque_body for o in cmds]))
+    return cores
+
+
+WEIGHT_FF = {'gains.tracking.weight_ff': True, 'gains.tracking.acc_ff_gain': 0.0,
+             'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 0.5]}
+
+
+def test_each_agent_estimates_its_own_unknown_mass_onboard():
+    """Section 12: drones of four different masses (not told to anyone but the simulator);
+    after one second each agent's least-squares weight estimate is within 2 % of its mass."""
+    masses = [0.7, 1.5, 1.0, 1.3]
+    cores = _cores_after(1.0, **WEIGHT_FF, **{'drones.mass': masses})
+    est = [s.weight.mass for s in cores.agent_states]
+    np.testing.assert_allclose(est, masses, rtol=0.02)
+
+
+def test_start_up_sag_is_the_unknown_drone_weight():
+    """Section 12: the start-up sag (26 cm, errata 13) is the drones' weight, which nobody
+    carries until AMFC-1 has integrated it; with the onboard weight estimate (weight_ff, off
+    by default) it stays below 5 cm, without it (the default) above 15 cm."""
+    def sag(**over):
+        log = _fly('tracking', 4.0, **over)
+        assert log.failure == ''
+        return float(np.max(np.linalg.norm(log.pos - log.ref_pos, axis=1)))
+    assert sag(**WEIGHT_FF) <= 0.05
+    assert sag() > 0.15
+
+
+def test_weight_feed_forward_destabilises_heavy_drones():
+    """Section 12: why weight_ff is off by default. 1.5 kg drones diverge with it (at
+    8.4 s, an x-pair link oscillation growing from 5 s) and fly without it
+    (test_tracking_heavy_drones_fly)."""
+    log = _fly('tracking', 10.0, **WEIGHT_FF, **{'drones.mass': [1.5] * 4})
+    assert log.failure != ''
+    assert 6.0 < log.t[-1] < 10.0
 
 
 def test_u_par_along_actual_link_diverges():
     """The literal eq. (2) projection on the actual link loses the tension stiffness of the
     inverted-pendulum links: the paper configuration diverges within 4 s."""
-    log = _fly('paper', 4.0, **{'gains.paper.u_par_mode': 'projected'})
+    log = _fly('paper', 4.0, **IDEAL, **{'gains.paper.u_par_mode': 'projected'})
     assert 'diverged' in log.failure
+
+
+def test_paper_gains_with_the_rotor_model_diverge():
+    """docs/decisions.md section 12: Table I's gains with the rotor model (30 ms motors)
+    diverge at about 3.3 s: a 6 Hz roll oscillation of drones 1 and 2 grows inside the
+    rotor limits until the thrust saturates. The paper's analysis has ideal actuators."""
+    log = _fly('paper', 5.0)
+    assert log.failure != ''
+    assert 2.5 < log.t[-1] < 4.5
+    assert not np.any(log.cmd_saturated[(log.t >= 1.0) & (log.t < 3.0)])
 
 
 def test_tracking_heavy_drones_fly():
@@ -92,7 +181,7 @@ def test_tracking_heavy_high_inertia_drones_old_yaw_gains_diverge():
     """Cause of docs/decisions.md section 8: with k_a = 1 on yaw and the free A_hat of
     AMFC-2 (beta2 = 1e-3) the yaw A_hat drifts past the margin of the slow yaw actuator of
     1.5 kg / J x2 drones and the flight diverges (at 11.3 s)."""
-    log = _fly('tracking', 13.0, **HEAVY_SLOW, **OLD_YAW)
+    log = _fly('tracking', 13.0, **{**BEFORE_S12, **HEAVY_SLOW, **OLD_YAW})
     assert log.failure != ''
     assert 10.0 < log.t[-1] < 13.0
 
@@ -146,15 +235,17 @@ def test_tracking_amfc3_a_hat_stays_bounded():
                                           np.array([o.torque_body for o in cmds]))
         return float(np.max(np.abs(cores.agent_states[0].amfc3.a_hat)))
 
-    leaky = a_hat_after(12.0)
-    drifting = a_hat_after(12.0, **{'gains.tracking.amfc3.beta2': 1.0})
+    leaky = a_hat_after(12.0, **BEFORE_S12)
+    drifting = a_hat_after(12.0, **BEFORE_S12, **{'gains.tracking.amfc3.beta2': 1.0})
     assert drifting > 0.3
     assert leaky < 0.1 * drifting
 
 
 def test_tracking_publishes_the_link_rate_feed_forward():
     """link_rate_ff (tracking default): dq_i^d is the low-passed (tau = 50 ms) backward
-    difference of q_i^d, tangent to it; removing it brings back the link lag (larger error)."""
+    difference of q_i^d, tangent to it; removing it brings back the link lag: with the C4
+    start the x-pair links then oscillate and the flight diverges (at 9.7 s; with the C2
+    start of before section 12 it only had the larger error)."""
     log = _fly('tracking', 14.0)
     assert log.failure == ''
     dt = 0.005
@@ -167,15 +258,13 @@ def test_tracking_publishes_the_link_rate_feed_forward():
         expect[k] = f - np.einsum('ij,ij->i', f, q_des[k])[:, None] * q_des[k]
     np.testing.assert_allclose(dq_des, expect, atol=1e-9)
     assert np.max(np.abs(dq_des[log.t >= 10.0])) > 1e-3
-    m_on = _metrics(log, t_from=10.0)
-    m_off = _metrics(_fly('tracking', 14.0, **{'gains.tracking.link_rate_ff': False}),
-                     t_from=10.0)
-    assert m_on.pos_err_rms < 0.8 * m_off.pos_err_rms
+    off = _fly('tracking', 14.0, **{'gains.tracking.link_rate_ff': False})
+    assert off.failure != '' and off.t[-1] > 8.0
 
 
 @pytest.mark.slow
 def test_paper_configuration_60s_targets():
-    log = _fly('paper', 60.0)
+    log = _fly('paper', 60.0, **IDEAL)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
     assert max(m.euler_max_abs) <= 0.025
@@ -185,6 +274,26 @@ def test_paper_configuration_60s_targets():
 
 @pytest.mark.slow
 def test_tracking_configuration_60s_targets():
+    """The 60 s targets of issue 12 (rotor model on), met with the own-weight feed-forward
+    (off by default since it destabilises heavy drones: docs/decisions.md section 12)."""
+    log = _fly('tracking', 60.0, **WEIGHT_FF)
+    assert log.failure == ''
+    m = _metrics(log, t_from=10.0)
+    assert m.pos_err_rms <= 0.01
+    assert m.pos_err_max <= 0.02
+    assert max(m.euler_max_abs_all) <= 0.015
+    assert max(m.formation_err_x_max, m.formation_err_y_max) <= 0.015
+    assert float(np.max(np.linalg.norm(log.pos - log.ref_pos, axis=1)[log.t < 10.0])) <= 0.05
+    after = log.t >= 1.0
+    assert not np.any(log.cmd_saturated[after])
+    assert np.max(np.abs(log.torque_body[after])) <= 0.5
+    assert np.max(np.abs(log.torque_body[log.t >= 10.0])) <= 0.2
+
+
+@pytest.mark.slow
+def test_tracking_defaults_60s():
+    """The defaults (weight_ff off): the bounds of before issue 12 (measured: 1.48 / 2.01 cm,
+    Euler 0.0178 rad, formation 1.13 cm, t >= 10 s)."""
     log = _fly('tracking', 60.0)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
@@ -201,7 +310,7 @@ def test_baseline_flies_nominal_without_a_formation():
     """baseline, 12 s, nominal drones (its model is right): it tracks, and without a
     formation term its min-norm links turn vertical, so the drones close in from the
     formation's 3 m separations (neighbours 2.1 m apart) towards sqrt(2) m."""
-    log = _fly('baseline', 12.0)
+    log = _fly('baseline', 12.0, **IDEAL)     # with the rotor model it flies away (open)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
     assert m.pos_err_max <= 0.03
@@ -218,8 +327,9 @@ def test_baseline_with_a_wrong_drone_mass_sags_and_with_the_right_one_does_not()
     (1 kg) leaves 4 x 0.5 g of drone weight to the payload PD, which has no integral:
     a steady sag of ~ 4 * 0.5 * 9.81 / (m_o k_p) = 1.96 m; told the true mass it holds."""
     heavy = {'drones.mass': [1.5] * 4}
-    wrong = _fly('baseline', 5.0, **heavy)
-    right = _fly('baseline', 5.0, **heavy, **{'gains.baseline.assumed_drone_mass': [1.5] * 4})
+    wrong = _fly('baseline', 5.0, **IDEAL, **heavy)
+    right = _fly('baseline', 5.0, **IDEAL, **heavy,
+                 **{'gains.baseline.assumed_drone_mass': [1.5] * 4})
     assert wrong.failure == '' and right.failure == ''
     sel = wrong.t >= 4.0
     sag_wrong = float(np.mean(wrong.pos[sel, 2] - wrong.ref_pos[sel, 2]))

@@ -67,9 +67,11 @@ def test_lockstep_flight_matches_inprocess_and_meets_metrics(ros_domain_id, tmp_
 def test_diverged_flight_stops_both_modes_alike(ros_domain_id, tmp_path, capfd):
     """The literal eq. (2) projection diverges within 4 s (tests/test_closed_loop.py): the
     lockstep server stops the in-process run and the graph at the same step, with the same
-    reason and exit code 1, and the graph's bag holds the same flight up to there."""
+    reason and exit code 1, and the graph's bag holds the same flight up to there. Ideal
+    actuators, as the paper regression flights there (with the rotor model the controller's
+    force blows up first, a different failure path)."""
     flat = _flat(duration_s=4.0, controller='paper', seed=3,
-                 **{'gains.paper.u_par_mode': 'projected'})
+                 **{'gains.paper.u_par_mode': 'projected', 'actuators.enabled': False})
     log = inprocess.run(flat)
     assert log.failure.startswith('diverged at step '), log.failure
     assert 100 < log.steps < 800
@@ -183,7 +185,8 @@ def test_baseline_flies_through_the_graph_as_in_process(ros_domain_id, tmp_path)
     """``controller: baseline`` selects the model-based law in the controller and agent
     nodes (same nodes, same topics): 3 s through the graph equal the in-process run to
     1e-9 (including the payload acceleration the baseline agents read)."""
-    flat = _flat(duration_s=3.0, controller='baseline', seed=3)
+    flat = _flat(duration_s=3.0, controller='baseline', seed=3,
+                 **{'actuators.enabled': False})   # as its closed-loop tests
     bag = tmp_path / 'bag'
     assert graph.fly(flat, [], {}, bag, progress=False) == 0
     series, info = analyze.load_series(bag)

@@ -118,6 +118,7 @@ def _config_classes():
     from payload_controller import payload_control, pinv
     from payload_sim import dynamics, sensors
     classes = [agent_control.AgentConfig, agent_control.FeedForwardConfig,
+               agent_control.WeightConfig,
                link_kf.LinkKfConfig, amfc.AmfcConfig, levant.LevantConfig,
                payload_control.PayloadControlConfig, pinv.PinvConfig,
                dynamics.SystemParams, sensors.SensorConfig]

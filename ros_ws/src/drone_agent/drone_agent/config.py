@@ -42,6 +42,15 @@ def rotor_geometry(flat: dict, index: int):
                                 thrust_max=flat['actuators.rotor_thrust_max'][index - 1])
 
 
+def weight_config(flat: dict, gains: dict):
+    """The own-weight feed-forward (``gains.<c>.weight_ff``), or None when off."""
+    if not gains['weight_ff']:
+        return None
+    tm = flat['actuators.motor_time_constant'] if flat['actuators.enabled'] else 0.0
+    return core.WeightConfig(tau=gains['weight_ff_tau'], motor_time_constant=tm,
+                             gravity=flat['gravity'], inertia=gains['weight_ff_accel'])
+
+
 def law(cfg):
     """The core module of a configuration: ``agent_control`` (``paper``, ``tracking``) or
     ``baseline_agent`` (``baseline``); both have ``initial_state(cfg)`` and
@@ -75,5 +84,6 @@ def build(flat: dict, index: int) -> tuple:
     cfg = core.AgentConfig(kf=kf, k_q=gains['k_q'], amfc3=amfc_config(gains, 'amfc3', 3),
                            amfc4=amfc_config(gains, 'amfc4', 6), ff3=_ff(gains, 'ff3'),
                            ff4_angle=_ff(gains, 'ff4_angle'), ff4_rate=_ff(gains, 'ff4_rate'),
-                           u_par_mode=gains['u_par_mode'], rotors=rotor_geometry(flat, index))
+                           u_par_mode=gains['u_par_mode'], rotors=rotor_geometry(flat, index),
+                           weight=weight_config(flat, gains))
     return cfg, dt
