@@ -113,12 +113,14 @@ def test_attitude_torque_is_the_geometric_pd_with_the_assumed_inertia():
     tau = ba.attitude_torque(cfg, r_d, r, om)
     j = np.diag([0.05, 0.07, 0.2])
     e_r = 0.5 * so3.vee(r_d.T @ r - r.T @ r_d)
-    np.testing.assert_allclose(tau, -j @ (625.0 * e_r + 35.0 * om) + np.cross(om, j @ om),
+    k_r, k_om = cfg.k_r, cfg.k_omega
+    assert (k_r, k_om) == (144.0, 16.8)
+    np.testing.assert_allclose(tau, -j @ (k_r * e_r + k_om * om) + np.cross(om, j @ om),
                                atol=1e-12)
     # linearised about R_d with the true inertia = assumed: J dOm = tau - Om x J Om
-    # gives dOm = -k_r e_R - k_omega Om, a second-order loop (w_n 25 rad/s, damping 0.7)
+    # gives dOm = -k_r e_R - k_omega Om, a second-order loop (w_n 12 rad/s, damping 0.7)
     d_om = np.linalg.solve(j, tau - np.cross(om, j @ om))
-    np.testing.assert_allclose(d_om, -625.0 * e_r - 35.0 * om, atol=1e-10)
+    np.testing.assert_allclose(d_om, -k_r * e_r - k_om * om, atol=1e-10)
 
 
 def test_step_composes_the_equations():
@@ -142,7 +144,8 @@ def test_step_composes_the_equations():
     _, est = link_kf.step(cfg.kf, link_kf.initial_state(cfg.kf), rel, np.zeros(3), r_o, w_o,
                           dw_o, DT)
     np.testing.assert_allclose(out.q_hat, est.q_unit, atol=1e-12)
-    ddq_d = ba.desired_link_acceleration(est.q_unit, est.dq_tangent, q_d, dq_d, 36.0, 8.4)
+    ddq_d = ba.desired_link_acceleration(est.q_unit, est.dq_tangent, q_d, dq_d, cfg.k_q,
+                                         cfg.k_w)
     ddp_d = geometry.drone_accelerations(acc_o, r_o, w_o, dw_o, RHO, L, ddq_d)
     # eq. (27) written out
     np.testing.assert_allclose(

@@ -436,14 +436,14 @@
         kd_att: [2.0, 2.0, 2.0]
         # low-pass time constant of the published dq_i^d [s] (as tracking); range [1e-09, inf]; read by controller
         link_rate_tau: 0.05
-        # link direction P gain [1/s^2] (w_n 6 rad/s); range [0, inf]; read by agent
-        k_q: 36.0
+        # link direction P gain [1/s^2] (w_n 3 rad/s); range [0, inf]; read by agent
+        k_q: 9.0
         # link rate D gain [1/s] (damping 0.7); range [0, inf]; read by agent
-        k_w: 8.4
-        # drone attitude P gain on e_R (geometric, SO(3)) [1/s^2] (w_n 25 rad/s); range [0, inf]; read by agent
-        k_r: 625.0
+        k_w: 4.2
+        # drone attitude P gain on e_R (geometric, SO(3)) [1/s^2] (w_n 12 rad/s); range [0, inf]; read by agent
+        k_r: 144.0
         # drone body-rate D gain [1/s] (damping 0.7); range [0, inf]; read by agent
-        k_omega: 35.0
+        k_omega: 16.8
         # the baseline's model of the masses of drones 1..4 [kg] (nominal; NOT the simulator's drones.mass: a mistuned model when they differ); range [1e-06, inf]; read by agent
         assumed_drone_mass: [1.0, 1.0, 1.0, 1.0]
         # the baseline's model of every drone's inertia diagonal in base_link_frd [kg m^2] (nominal; not drones.inertia_*); range [1e-09, inf]; read by agent

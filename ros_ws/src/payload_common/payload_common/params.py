@@ -241,7 +241,10 @@ def _baseline_gains() -> list:
     poles of the ``tracking`` cascade linearised (P gain 1 around an AMFC velocity loop of
     gain ~2: ``s^2 + 2 s + 2``, w_n 1.4 rad/s, damping 0.71; yaw with ``k_a_yaw = 3``:
     ``s^2 + 2 s + 6``); each inner loop is about four times faster than the loop it serves,
-    damping 0.7: links w_n 6 rad/s, drone attitude w_n 25 rad/s.
+    damping 0.7, and the drone attitude about three times below the motors' bandwidth
+    (1 / 30 ms): drone attitude w_n 12 rad/s, links w_n 3 rad/s. (The first tuning, for ideal
+    actuators, had 25 and 6 rad/s; with the rotor model it fell at start-up,
+    docs/comparison.md.)
     """
     g = 'gains.baseline'
     return [
@@ -265,13 +268,13 @@ def _baseline_gains() -> list:
                   '(roll, pitch, yaw) [1/s]', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.link_rate_tau', 0.05, 'low-pass time constant of the published '
                   'dq_i^d [s] (as tracking)', 1e-9, None, roles=(CTRL,)),
-        ParamSpec(f'{g}.k_q', 36.0, 'link direction P gain [1/s^2] (w_n 6 rad/s)', 0.0, None,
+        ParamSpec(f'{g}.k_q', 9.0, 'link direction P gain [1/s^2] (w_n 3 rad/s)', 0.0, None,
                   roles=(AGENT,)),
-        ParamSpec(f'{g}.k_w', 8.4, 'link rate D gain [1/s] (damping 0.7)', 0.0, None,
+        ParamSpec(f'{g}.k_w', 4.2, 'link rate D gain [1/s] (damping 0.7)', 0.0, None,
                   roles=(AGENT,)),
-        ParamSpec(f'{g}.k_r', 625.0, 'drone attitude P gain on e_R (geometric, SO(3)) '
-                  '[1/s^2] (w_n 25 rad/s)', 0.0, None, roles=(AGENT,)),
-        ParamSpec(f'{g}.k_omega', 35.0, 'drone body-rate D gain [1/s] (damping 0.7)', 0.0,
+        ParamSpec(f'{g}.k_r', 144.0, 'drone attitude P gain on e_R (geometric, SO(3)) '
+                  '[1/s^2] (w_n 12 rad/s)', 0.0, None, roles=(AGENT,)),
+        ParamSpec(f'{g}.k_omega', 16.8, 'drone body-rate D gain [1/s] (damping 0.7)', 0.0,
                   None, roles=(AGENT,)),
         ParamSpec(f'{g}.assumed_drone_mass', list(DRONE_MASS_NOMINAL), 'the baseline\'s '
                   'model of the masses of drones 1..4 [kg] (nominal; NOT the simulator\'s '
