@@ -310,7 +310,7 @@ def test_baseline_flies_nominal_without_a_formation():
     """baseline, 12 s, nominal drones (its model is right): it tracks, and without a
     formation term its min-norm links turn vertical, so the drones close in from the
     formation's 3 m separations (neighbours 2.1 m apart) towards sqrt(2) m."""
-    log = _fly('baseline', 12.0, **IDEAL)     # with the rotor model it flies away (open)
+    log = _fly('baseline', 12.0)     # rotor model on (the default; gains retuned for it)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
     assert m.pos_err_max <= 0.03
@@ -327,8 +327,8 @@ def test_baseline_with_a_wrong_drone_mass_sags_and_with_the_right_one_does_not()
     (1 kg) leaves 4 x 0.5 g of drone weight to the payload PD, which has no integral:
     a steady sag of ~ 4 * 0.5 * 9.81 / (m_o k_p) = 1.96 m; told the true mass it holds."""
     heavy = {'drones.mass': [1.5] * 4}
-    wrong = _fly('baseline', 5.0, **IDEAL, **heavy)
-    right = _fly('baseline', 5.0, **IDEAL, **heavy,
+    wrong = _fly('baseline', 5.0, **heavy)
+    right = _fly('baseline', 5.0, **heavy,
                  **{'gains.baseline.assumed_drone_mass': [1.5] * 4})
     assert wrong.failure == '' and right.failure == ''
     sel = wrong.t >= 4.0

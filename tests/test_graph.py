@@ -185,8 +185,7 @@ def test_baseline_flies_through_the_graph_as_in_process(ros_domain_id, tmp_path)
     """``controller: baseline`` selects the model-based law in the controller and agent
     nodes (same nodes, same topics): 3 s through the graph equal the in-process run to
     1e-9 (including the payload acceleration the baseline agents read)."""
-    flat = _flat(duration_s=3.0, controller='baseline', seed=3,
-                 **{'actuators.enabled': False})   # as its closed-loop tests
+    flat = _flat(duration_s=3.0, controller='baseline', seed=3)   # rotor model on
     bag = tmp_path / 'bag'
     assert graph.fly(flat, [], {}, bag, progress=False) == 0
     series, info = analyze.load_series(bag)
