@@ -132,3 +132,33 @@ def test_ready_announcer_waits_for_its_own_matches(rclpy_context):
         ex.shutdown()
         node.destroy_node()
         other.destroy_node()
+
+
+@pytest.mark.ros
+def test_shutdown_tolerates_the_signal_handlers_race(monkeypatch, ros_domain_id):
+    """rclpy's signal handler may shut the context down between ``try_shutdown``'s ``ok()``
+    check and its own shutdown, which then raises: ``node_runtime.shutdown`` accepts that
+    (the context is down), and still raises when the context stays up."""
+    import rclpy
+    from payload_common.ros import node_runtime
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=ros_domain_id)
+    real = rclpy.try_shutdown
+
+    def racing(context=None):
+        real(context=context)                          # the signal handler got there first
+        raise RuntimeError('failed to shutdown: rcl_shutdown already called')
+    monkeypatch.setattr(rclpy, 'try_shutdown', racing)
+    node_runtime.shutdown(context)
+    assert not rclpy.ok(context=context)
+    other = rclpy.context.Context()
+    rclpy.init(context=other, domain_id=ros_domain_id)
+
+    def failing(context=None):
+        raise RuntimeError('something else')
+    monkeypatch.setattr(rclpy, 'try_shutdown', failing)
+    with pytest.raises(RuntimeError, match='something else'):
+        node_runtime.shutdown(other)
+    monkeypatch.setattr(rclpy, 'try_shutdown', real)
+    node_runtime.shutdown(other)
+    assert not rclpy.ok(context=other)

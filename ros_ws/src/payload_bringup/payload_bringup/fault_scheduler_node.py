@@ -61,6 +61,7 @@ def main(argv=None) -> int:
 
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from payload_common.ros import node_runtime
     from payload_common.ros.topics import subscription
 
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -105,7 +106,7 @@ def main(argv=None) -> int:
         errors = nft.close()
         log.close()
         node.destroy_node()
-        rclpy.try_shutdown()
+        node_runtime.shutdown()
     if errors:
         print(f'fault_scheduler: nft said: {errors}', file=sys.stderr)
         return 1

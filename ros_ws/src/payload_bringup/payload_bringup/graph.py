@@ -73,6 +73,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from payload_common.ros import node_runtime
     from payload_common.ros.topics import subscription
 
     run_dir = pathlib.Path(str(bag) + '_run')
@@ -167,7 +168,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     finally:
         exit_codes = group.stop_all(timeout_s=10.0, last=('recorder',))
         node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        node_runtime.shutdown(context)
         if hosts is not None:
             hosts.leave_monitor()
     bad = {k: v for k, v in exit_codes.items() if v not in (0, None)}

@@ -93,6 +93,18 @@ def _profiler(name: str):
     return profile
 
 
+def shutdown(context=None) -> None:
+    """``rclpy.try_shutdown`` that tolerates the signal handler's race: rclpy's SIGINT/SIGTERM
+    handler shuts the context down from its own thread, and if that happens between
+    ``try_shutdown``'s ``ok()`` check and its ``rcl_shutdown``, the call raises "rcl_shutdown
+    already called". The context is then shut down, which is all that was asked."""
+    try:
+        rclpy.try_shutdown(context=context)
+    except Exception:
+        if rclpy.ok(context=context):
+            raise
+
+
 def run(node_factory, name: str, args=None) -> int:
     """Init, construct, spin and shut down one node; return its exit code (module doc)."""
     try:
@@ -105,7 +117,7 @@ def run(node_factory, name: str, args=None) -> int:
         node = node_factory()
     except (ParameterError, ValueError) as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
-        rclpy.try_shutdown()
+        shutdown()
         return 2
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
@@ -123,5 +135,5 @@ def run(node_factory, name: str, args=None) -> int:
         if hasattr(node, 'close'):
             node.close()
         node.destroy_node()
-        rclpy.try_shutdown()
+        shutdown()
     return code
