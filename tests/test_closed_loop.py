@@ -212,27 +212,8 @@ def test_tracking_amfc3_a_hat_stays_bounded():
     carries the drone weight's perpendicular part: with beta2 = 1 the AMFC-3 A_hat of link 1
     reaches ~0.6 by 12 s (and ~1.8 by 60 s, raising the link-loop gain); beta2 = 100 keeps it
     more than an order of magnitude smaller (measured 0.05 vs 0.63)."""
-    from drone_agent import agent_control
-    from payload_bringup.inprocess import agent_inputs, build, controller_inputs
-    from payload_controller import payload_control
-    from payload_sim import simulator
-
     def a_hat_after(seconds, **over):
-        cores = build(_flat('tracking', seconds, **over))
-        for _ in range(cores.sim_cfg.n_steps):
-            meas = simulator.measure(cores.sim_cfg, cores.sim)
-            t = cores.sim.t_ns(cores.sim_cfg) * 1e-9
-            cores.ctrl_state, out = payload_control.step(
-                cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
-            cmds = []
-            for i in range(4):
-                cores.agent_states[i], o = agent_control.step(
-                    cores.agent_cfgs[i], cores.agent_states[i],
-                    agent_inputs(meas, out.links[i], i), cores.dt)
-                cmds.append(o)
-            cores.sim = simulator.advance(cores.sim_cfg, cores.sim,
-                                          np.array([o.thrust for o in cmds]),
-                                          np.array([o.torque_body for o in cmds]))
+        cores = _cores_after(seconds, **over)
         return float(np.max(np.abs(cores.agent_states[0].amfc3.a_hat)))
 
     leaky = a_hat_after(12.0, **BEFORE_S12)

@@ -83,14 +83,19 @@ def bench_fly(args) -> None:
         trees = {'working tree': _tree_at('HEAD', tmp / 'work') if args.committed else
                  ROOT / 'ros_ws' / 'src',
                  f'baseline {args.baseline}': _tree_at(args.baseline, tmp)}
-        walls = {k: [] for k in trees}
-        printed = {}
-        for r in range(args.repeats):
-            for i, (label, src) in enumerate(trees.items()):
-                wall, metrics = _fly(src, tmp / f'bag_{r}_{i}', args.duration)
-                walls[label].append(wall)
-                printed.setdefault(label, metrics)
-                print(f'{label:<28} run {r + 1}: {wall:6.2f} s', flush=True)
+        _alternate(_fly, trees, tmp, args)
+
+
+def _alternate(fly, trees: dict, tmp: pathlib.Path, args) -> None:
+    """``fly(tree, bag, duration)`` of every tree in turn, ``args.repeats`` times; summary."""
+    walls = {k: [] for k in trees}
+    printed = {}
+    for r in range(args.repeats):
+        for i, (label, tree) in enumerate(trees.items()):
+            wall, metrics = fly(tree, tmp / f'bag_{r}_{i}', args.duration)
+            walls[label].append(wall)
+            printed.setdefault(label, metrics)
+            print(f'{label:<28} run {r + 1}: {wall:6.2f} s', flush=True)
     _summary(walls, printed)
 
 
@@ -117,15 +122,7 @@ def bench_graph(args) -> None:
         roots = {'working tree': ROOT, f'baseline {args.baseline}': clone}
         for i, root in enumerate(roots.values()):  # set-up and warm caches, not timed
             _fly_graph(root, tmp / f'warm_{i}', 0.5)
-        walls = {k: [] for k in roots}
-        printed = {}
-        for r in range(args.repeats):
-            for i, (label, root) in enumerate(roots.items()):
-                wall, metrics = _fly_graph(root, tmp / f'bag_{r}_{i}', args.duration)
-                walls[label].append(wall)
-                printed.setdefault(label, metrics)
-                print(f'{label:<28} run {r + 1}: {wall:6.2f} s', flush=True)
-    _summary(walls, printed)
+        _alternate(_fly_graph, roots, tmp, args)
 
 
 def _summary(walls: dict, printed: dict) -> None:
