@@ -65,13 +65,19 @@ def _fly(src: pathlib.Path, bag: pathlib.Path, duration: float) -> tuple:
     ament = [str(_share_shim(src, bag.parent)), os.environ.get('AMENT_PREFIX_PATH', '')]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in paths if p),
                AMENT_PREFIX_PATH=os.pathsep.join(p for p in ament if p))
+    return _timed([sys.executable, '-m', 'payload_bringup.fly', '--mode', 'inprocess',
+                   '--duration', str(duration), '--seed', '0', '--quiet', '--bag', str(bag)],
+                  env, None)
+
+
+def _timed(cmd: list, env: dict, cwd) -> tuple:
+    """Run ``cmd``; its wall time [s] and the metric lines it printed (exit on failure)."""
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, '-m', 'payload_bringup.fly', '--mode', 'inprocess',
-                           '--duration', str(duration), '--seed', '0', '--quiet',
-                           '--bag', str(bag)], env=env, capture_output=True, text=True)
+    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
-        sys.exit(f'fly in {src} failed ({proc.returncode}):\n{proc.stderr[-3000:]}')
+        sys.exit(f'{" ".join(cmd[:3])} in {cwd or env.get("PYTHONPATH")} failed '
+                 f'({proc.returncode}):\n{proc.stderr[-3000:]}')
     metrics = [ln for ln in proc.stdout.splitlines() if not ln.startswith('analyze:')]
     return wall, metrics
 
@@ -102,15 +108,8 @@ def _alternate(fly, trees: dict, tmp: pathlib.Path, args) -> None:
 def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float) -> tuple:
     env = {k: v for k, v in os.environ.items() if not k.startswith(('AMENT', 'PAYLOAD_VENV',
                                                                    'COLCON', 'PYTHONPATH'))}
-    t0 = time.perf_counter()
-    proc = subprocess.run([str(root / 'fly'), '--duration', str(duration), '--seed', '0',
-                           '--quiet', '--no-figures', '--bag', str(bag)], cwd=root, env=env,
-                          capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        sys.exit(f'./fly in {root} failed ({proc.returncode}):\n{proc.stderr[-3000:]}')
-    metrics = [ln for ln in proc.stdout.splitlines() if not ln.startswith('analyze:')]
-    return wall, metrics
+    return _timed([str(root / 'fly'), '--duration', str(duration), '--seed', '0', '--quiet',
+                   '--no-figures', '--bag', str(bag)], env, root)
 
 
 def bench_graph(args) -> None:
