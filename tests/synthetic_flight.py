@@ -69,5 +69,12 @@ def synthetic_log(n: int = 400, rate_hz: float = 200.0, flat: dict | None = None
     a['ref_pos'][:] = a['pos'] + np.stack([0.05 * np.sin(t), 0.02 * one, 0 * t], axis=1)
     a['ref_quat'][:] = np.stack([so3.rot_to_quat(so3.euler_zyx_to_rot([0.0, 0.0, 0.1 * s]))
                                  for s in np.sin(t)])
+    # what the payload transmitted (the radio's payload part): its noise-free state
+    a['tx_pos'][:], a['tx_quat'][:], a['tx_vel'][:] = a['pos'], a['quat'], a['vel']
+    a['tx_omega_body'][:] = a['omega_body']
+    a['tx_acc'][:] = np.stack([-0.048 * np.pi ** 2 * np.sin(0.2 * np.pi * t),
+                               -0.042 * np.pi ** 2 * np.cos(0.1 * np.pi * t),
+                               -0.1 * np.sin(t)], axis=1)
+    a['tx_domega_body'][:] = np.stack([0.1 * np.cos(t), -0.2 * np.sin(t), 0 * t], axis=1)
     buf.steps = n
     return buf.finish()

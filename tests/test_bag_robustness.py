@@ -22,7 +22,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph]
 NS = 1_000_000_000
 LOCKSTEP_TOPICS = ['/clock', '/payload/state', '/sim/payload/odom', '/payload/reference'] + [
     f'/drone_{i}/{t}' for i in range(1, 5)
-    for t in ('relative_measurement', 'imu', 'link_setpoint', 'cmd')] + [
+    for t in ('relative_measurement', 'imu', 'radio', 'cmd')] + [
     f'/sim/drone_{i}/odom' for i in range(1, 5)]
 
 

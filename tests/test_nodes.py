@@ -162,28 +162,27 @@ def _agent_inputs(k, nan_field=None):
     rel = {**s, 'frame_id': 'world_ned', 'step': k, 'drone_index': 1,
            'relative_position_world': (1.0 + 2 * h, 0.0, -2 * c)}
     imu = {**s, 'frame_id': 'drone_1/base_link_frd', 'orientation': (0.0, 0.0, 0.0, 1.0)}
-    sp = {**s, 'frame_id': 'world_ned', 'step': k, 'drone_index': 1,
-          'q_des_world': (-h, 0.0, c), 'force_des': 12.0}
+    radio = {**state, 'seq': k, 'drone_index': 1, 'q_des_world': (-h, 0.0, c),
+             'force_des': 12.0}
     if nan_field == 'relative':
         rel['relative_acceleration_world'] = (math.nan, 0.0, 0.0)
     if nan_field == 'setpoint':
-        sp['force_des'] = math.inf
+        radio['force_des'] = math.inf
     if nan_field == 'negative_force':
-        sp['force_des'] = -3.0
-    return state, rel, imu, sp
+        radio['force_des'] = -3.0
+    return rel, imu, radio
 
 
 def test_agent_rejects_bad_inputs_and_keeps_flying(processes, rclpy_context):
-    from payload_msgs.msg import DroneCommand, LinkSetpoint, PayloadState, RejectCount
+    from payload_msgs.msg import DroneCommand, PayloadRadio, RejectCount
     from payload_msgs.msg import RelativeMeasurement
     from sensor_msgs.msg import Imu
     processes.start_node('drone_1', 'drone_agent', 'drone_agent_node', ros_args(
         overrides={'drone_index': 1}, namespace='/drone_1'))
     probe = _Probe(rclpy_context)
-    pubs = [probe.pub(PayloadState, '/payload/state'),
-            probe.pub(RelativeMeasurement, '/drone_1/relative_measurement'),
-            probe.pub(Imu, '/drone_1/imu'), probe.pub(LinkSetpoint, '/drone_1/link_setpoint')]
-    codecs = [wire.PAYLOAD_STATE, wire.RELATIVE_MEASUREMENT, wire.IMU, wire.LINK_SETPOINT]
+    pubs = [probe.pub(RelativeMeasurement, '/drone_1/relative_measurement'),
+            probe.pub(Imu, '/drone_1/imu'), probe.pub(PayloadRadio, '/drone_1/radio')]
+    codecs = [wire.RELATIVE_MEASUREMENT, wire.IMU, wire.PAYLOAD_RADIO]
     probe.sub(DroneCommand, '/drone_1/cmd')
     probe.sub(RejectCount, '/drone_1/drone_agent/rejected', raw=False)
     assert probe.wait_matched(pubs), processes.procs[0].log_text()
@@ -203,11 +202,11 @@ def test_agent_rejects_bad_inputs_and_keeps_flying(processes, rclpy_context):
 
 
 def test_controller_rejects_non_finite_state(processes, rclpy_context):
-    from payload_msgs.msg import LinkSetpoint, PayloadState, RejectCount
+    from payload_msgs.msg import PayloadRadio, PayloadState, RejectCount
     processes.start_node('ctrl', 'payload_controller', 'payload_controller_node', ros_args())
     probe = _Probe(rclpy_context)
     pub = probe.pub(PayloadState, '/payload/state')
-    probe.sub(LinkSetpoint, '/drone_2/link_setpoint')
+    probe.sub(PayloadRadio, '/drone_2/radio')
     probe.sub(RejectCount, '/payload_controller/rejected', raw=False)
     assert probe.wait_matched([pub]), processes.procs[0].log_text()
     probe.spin(1.0)
@@ -218,12 +217,13 @@ def test_controller_rejects_non_finite_state(processes, rclpy_context):
     for values in (bad, good, unnormalised):
         pub.publish(wire.PAYLOAD_STATE.encode(values))
     probe.spin(5.0, lambda: len(probe.got['/payload_controller/rejected']) >= 2
-               and probe.got['/drone_2/link_setpoint'])
+               and probe.got['/drone_2/radio'])
     rejected = probe.got['/payload_controller/rejected']
     assert [r.rejected_messages for r in rejected] == [1, 2]
     assert 'unit quaternion' in rejected[1].last_reason
-    steps = [wire.LINK_SETPOINT.decode(m)['step'] for m in probe.got['/drone_2/link_setpoint']]
-    assert steps == [1]
+    radios = [wire.PAYLOAD_RADIO.decode(m) for m in probe.got['/drone_2/radio']]
+    assert [r['step'] for r in radios] == [1]
+    assert [r['seq'] for r in radios] == [0] and radios[0]['position'] == good['position']
 
 
 def test_simulator_never_integrates_a_non_finite_command(processes, rclpy_context):

@@ -57,9 +57,22 @@ def test_registry_is_consistent():
         assert t.codec is None or t.codec.type_name == t.type
     assert len([t for t in topics.TOPICS.values() if t.relative == topics.DRONE_CMD]) == 4
     gate = {(name, kind): n for name, kind, n in topics.start_gate(1)}
-    assert gate[(topics.PAYLOAD_STATE, 'sub')] == 1 + 4 + 1
+    assert gate[(topics.PAYLOAD_STATE, 'sub')] == 1 + 1  # the controller (agents: radio)
     assert gate[(topics.drone_cmd(3), 'sub')] == 2 and gate[(topics.drone_cmd(3), 'pub')] == 1
-    assert gate[(topics.link_setpoint(2), 'pub')] == 1
+    assert gate[(topics.radio(2), 'pub')] == 1 and gate[(topics.radio(2), 'sub')] == 2
+    radio = topics.topic(topics.radio(2))
+    assert radio.qos_for('lockstep') == topics.LOCKSTEP
+    assert radio.qos_for('realtime') == topics.QosSpec('best_effort', 'volatile', 1)
+    assert topics.topic(topics.drone_cmd(2)).qos_for('realtime') == topics.LOCKSTEP
+    with pytest.raises(ValueError, match='timing'):
+        radio.qos_for('fast')
+    assert topics.recorder_qos(topics.radio(2), 'realtime') == topics.QosSpec(
+        'best_effort', 'volatile', topics.LOCKSTEP.depth)
+    assert topics.recorder_qos(topics.radio(2), 'lockstep') == topics.LOCKSTEP
+    # the agents read no simulator topic about the payload: only their radio
+    assert {t.name for t in topics.subscribed_by(topics.agent(2))} == {
+        topics.relative_measurement(2), topics.imu(2), topics.radio(2)}
+    assert topics.link_setpoint(2) not in topics.TOPICS  # bags before issue 10 only
     assert gate[(topics.PAYLOAD_ODOM, 'sub')] == 1 and gate[(topics.CLOCK, 'sub')] == 1
     assert (topics.SIM_STATUS, 'sub') not in gate
     assert (topics.PAYLOAD_ODOM, 'sub') not in {(n, k) for n, k, _ in topics.start_gate(0)}

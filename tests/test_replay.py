@@ -2,9 +2,10 @@
 give the recorded outputs (B6 layer 6).
 
 - In process: every step of the bag, for the payload controller and the four agents, through
-  the nodes' own conversions (``controller_node.to_measurement``, ``drone_agent_node.to_inputs``)
+  the nodes' own conversions (``controller_node.to_measurement``, ``agent_io.to_inputs``)
   and configurations (``config.build``) into the cores; outputs equal the recorded
-  ``/drone_<i>/link_setpoint``, ``/payload/reference`` and ``/drone_<i>/cmd`` to 1e-9.
+  ``/drone_<i>/link_setpoint``, ``/payload/reference`` and ``/drone_<i>/cmd`` to 1e-9. The
+  bag predates the radio: ``/drone_<i>/radio`` is composed from it (:func:`compose_radio`).
 - Over DDS: the recorded serialized bytes (plus /clock) published, one step at a time, into
   a live ``drone_agent_node`` and ``payload_controller_node`` (lockstep pacing: a step's
   inputs, wait for that step's outputs, then the next); published outputs equal the recorded.
@@ -48,7 +49,28 @@ def _codec(topic: str) -> wire.Codec:
     if topic == '/payload/state':
         return wire.PAYLOAD_STATE
     return {'relative_measurement': wire.RELATIVE_MEASUREMENT, 'imu': wire.IMU,
-            'link_setpoint': wire.LINK_SETPOINT, 'cmd': wire.DRONE_COMMAND}[topic.rsplit('/')[-1]]
+            'link_setpoint': wire.LINK_SETPOINT, 'radio': wire.PAYLOAD_RADIO,
+            'cmd': wire.DRONE_COMMAND}[topic.rsplit('/')[-1]]
+
+
+def compose_radio(raw: dict) -> None:
+    """Add ``/drone_<i>/radio`` to ``raw``: the reference bag predates the radio (issue 10),
+    so each radio message is composed from the recorded /payload/state and
+    /drone_<i>/link_setpoint exactly as the controller composes it
+    (payload_controller.radio.radio_values; its sequence number is the step in lockstep)."""
+    from types import SimpleNamespace
+
+    from payload_controller.radio import radio_values
+    for i in range(1, N_DRONES + 1):
+        out = raw.setdefault(f'/drone_{i}/radio', {})
+        for ns, data in raw[f'/drone_{i}/link_setpoint'].items():
+            if ns not in raw['/payload/state'] or ns in out:
+                continue
+            state = wire.PAYLOAD_STATE.decode(raw['/payload/state'][ns])
+            sp = wire.LINK_SETPOINT.decode(data)
+            link = SimpleNamespace(q_des_world=sp['q_des_world'],
+                                   dq_des_world=sp['dq_des_world'], force_des=sp['force_des'])
+            out[ns] = wire.PAYLOAD_RADIO.encode(radio_values(state, link, i, state['step']))
 
 
 REPLAYED = ['/clock', '/payload/state', '/payload/reference'] + [
@@ -90,6 +112,7 @@ def load_reference(bag: pathlib.Path = REFERENCE) -> Recording:
     sim = params.parse_param_text(sim_text, None, '/sim/params')
     # Parameters the schema no longer has are dropped; new ones take their defaults.
     flat = params.resolve(params.read_param_file(bag / 'params.yaml'), strict=False)
+    compose_radio(raw)
     return Recording(flat=flat, sim_params=sim, raw=raw,
                      steps=tuple(sorted(raw['/payload/state'])))
 
@@ -116,11 +139,11 @@ def replay_agent(rec: Recording, index: int, flat: dict | None = None,
     """
     from drone_agent import agent_control as core
     from drone_agent import config as agent_config
-    from drone_agent.drone_agent_node import to_inputs
+    from drone_agent.agent_io import to_inputs
     cfg, dt = agent_config.build(rec.flat if flat is None else flat, index)
     state = core.initial_state(cfg)
-    topics = {'payload': '/payload/state', 'relative': f'/drone_{index}/relative_measurement',
-              'imu': f'/drone_{index}/imu', 'setpoint': f'/drone_{index}/link_setpoint'}
+    topics = {'relative': f'/drone_{index}/relative_measurement',
+              'imu': f'/drone_{index}/imu', 'radio': f'/drone_{index}/radio'}
     cmd_topic = f'/drone_{index}/cmd'
     errs = dict.fromkeys(CMD_FIELDS, 0.0)
     n = 0
@@ -132,7 +155,7 @@ def replay_agent(rec: Recording, index: int, flat: dict | None = None,
         if ns not in rec.raw[cmd_topic]:
             break
         cmd = rec.decoded(cmd_topic, ns)
-        assert (cmd['step'], cmd['drone_index']) == (msgs['payload']['step'], index)
+        assert (cmd['step'], cmd['drone_index']) == (msgs['relative']['step'], index)
         for field, attr in CMD_FIELDS.items():
             errs[field] = max(errs[field], _err(cmd[field], getattr(out, attr)))
         n += 1
@@ -305,9 +328,8 @@ def _replay_agent_dds(processes, context, index: int, n_steps: int, overrides=No
         {'use_sim_time': True, 'drone_index': index, **(overrides or {})},
         namespace=f'/drone_{index}'))
     cmd = f'/drone_{index}/cmd'
-    player = _Player(context, ['/clock', '/payload/state',
-                               f'/drone_{index}/relative_measurement', f'/drone_{index}/imu',
-                               f'/drone_{index}/link_setpoint'], [cmd])
+    player = _Player(context, ['/clock', f'/drone_{index}/relative_measurement',
+                               f'/drone_{index}/imu', f'/drone_{index}/radio'], [cmd])
     assert player.wait_connected(), processes.procs[-1].log_text()
     t0 = time.perf_counter()
     played = player.play(rec, n_steps)
@@ -325,13 +347,13 @@ def _replay_controller_dds(processes, context, n_steps: int, overrides=None) -> 
     processes.start_node('payload_controller', 'payload_controller', 'payload_controller_node',
                          ros_args([REFERENCE / 'params.yaml'],
                                   {'use_sim_time': True, **(overrides or {})}))
-    outputs = [f'/drone_{i}/link_setpoint' for i in range(1, N_DRONES + 1)]
+    outputs = [f'/drone_{i}/radio' for i in range(1, N_DRONES + 1)]
     player = _Player(context, ['/clock', '/payload/state'], outputs + ['/payload/reference'])
     assert player.wait_connected(), processes.procs[-1].log_text()
     t0 = time.perf_counter()
     played = player.play(rec, n_steps)
     wall = time.perf_counter() - t0
-    fields = {t: list(SETPOINT_FIELDS) for t in outputs}
+    fields = {t: [*SETPOINT_FIELDS, 'seq', 'position', 'orientation'] for t in outputs}
     fields['/payload/reference'] = ['position', 'orientation']
     errs = _compare(rec, player.got, fields)
     print(f'controller over DDS: {played} steps in {wall:.2f} s '

@@ -19,13 +19,13 @@ def test_matches_needed_are_the_partners_own_endpoints():
     """Pure registry: what each node's own endpoints must match before step 0."""
     ctrl = topics.matches_needed(topics.CONTROLLER)
     assert ctrl == {(topics.PAYLOAD_STATE, 'sub'): 1,
-                    **{(topics.link_setpoint(i), 'pub'): 1 for i in range(1, N + 1)}}
+                    **{(topics.radio(i), 'pub'): 1 for i in range(1, N + 1)}}
+    # the agents read no simulator topic about the payload: their radio only
     assert topics.matches_needed(topics.agent(2)) == {
-        (topics.PAYLOAD_STATE, 'sub'): 1, (topics.relative_measurement(2), 'sub'): 1,
-        (topics.imu(2), 'sub'): 1, (topics.link_setpoint(2), 'sub'): 1,
-        (topics.drone_cmd(2), 'pub'): 1}
+        (topics.relative_measurement(2), 'sub'): 1, (topics.imu(2), 'sub'): 1,
+        (topics.radio(2), 'sub'): 1, (topics.drone_cmd(2), 'pub'): 1}
     sim = topics.matches_needed(topics.SIM, extra_subscribers=1)
-    assert sim[(topics.PAYLOAD_STATE, 'pub')] == 1 + N + 1   # controller, agents, recorder
+    assert sim[(topics.PAYLOAD_STATE, 'pub')] == 1 + 1   # controller, recorder
     assert sim[(topics.CLOCK, 'pub')] == 1                    # the recorder only
     assert sim[(topics.drone_cmd(3), 'sub')] == 1
     assert (topics.CLOCK, 'pub') not in topics.matches_needed(topics.SIM)  # nobody waits
@@ -68,14 +68,11 @@ def test_gate_stays_closed_until_the_partners_have_announced(rclpy_context):
     try:
         step0 = []   # what the simulator publishes once it steps
         keep.append(subscription(fake, topics.PAYLOAD_STATE, step0.append, raw=True))
-        for _ in range(N):
-            keep.append(subscription(fake, topics.PAYLOAD_STATE, lambda _m: None))
         keep.append(publisher(fake, topics.REFERENCE))
         for i in range(1, N + 1):
-            for name in (topics.relative_measurement(i), topics.imu(i),
-                         topics.link_setpoint(i)):
+            for name in (topics.relative_measurement(i), topics.imu(i), topics.radio(i)):
                 keep.append(subscription(fake, name, lambda _m: None))
-            keep.append(publisher(fake, topics.link_setpoint(i)))
+            keep.append(publisher(fake, topics.radio(i)))
             keep.append(publisher(fake, topics.drone_cmd(i)))
         assert _spin_until(ex, _old_gate(sim)), 'the stand-in graph never matched'
         _spin_until(ex, lambda: False, 3.0)   # three times the settle time (1 s)
@@ -115,16 +112,16 @@ def test_ready_announcer_waits_for_its_own_matches(rclpy_context):
         absent = missing_matches(node, topics.CONTROLLER)   # no lockstep endpoint yet
         assert len(absent) == 1 + N and all('no such endpoint' in m for m in absent)
         sub = subscription(node, topics.PAYLOAD_STATE, lambda _m: None)
-        outs = [publisher(node, topics.link_setpoint(i)) for i in range(1, N + 1)]
+        outs = [publisher(node, topics.radio(i)) for i in range(1, N + 1)]
         announcer = ReadyAnnouncer(node, topics.CONTROLLER)
         publisher(other, topics.PAYLOAD_STATE)
         for i in range(1, N):   # every set-point but the last has its subscriber
-            subscription(other, topics.link_setpoint(i), lambda _m: None)
+            subscription(other, topics.radio(i), lambda _m: None)
         assert _spin_until(ex, lambda: sub.get_publisher_count() > 0
                            and outs[N - 2].get_subscription_count() > 0)
         _spin_until(ex, lambda: False, 0.5)
         assert not announcer.sent and not heard
-        subscription(other, topics.link_setpoint(N), lambda _m: None)
+        subscription(other, topics.radio(N), lambda _m: None)
         assert _spin_until(ex, lambda: heard)
         _spin_until(ex, lambda: False, 0.3)
         assert [m.data for m in heard] == ['/payload_controller'] and announcer.sent

@@ -53,7 +53,8 @@ def radio_sample(msg: dict, index: int) -> tuple:
         R_world_payload=so3.quat_to_rot(fa(msg['orientation'], 'payload orientation', True)),
         omega_payload_frd=fa(msg['angular_velocity_body'], 'angular_velocity'),
         domega_payload_frd=fa(msg['angular_acceleration_body'], 'angular_acceleration'),
-        q_des_world=q_des, dq_des_world=fa(msg['dq_des_world'], 'dq_des'), force_des=force)
+        q_des_world=q_des, dq_des_world=fa(msg['dq_des_world'], 'dq_des'), force_des=force,
+        acc_payload_world=fa(msg['acceleration_world'], 'acceleration'))
 
 
 def to_inputs(msgs: dict, index: int):

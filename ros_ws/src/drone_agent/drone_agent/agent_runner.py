@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from drone_agent import agent_control as core
+from drone_agent import config as agent_config
 from drone_agent import radio_fallback as rf
 from payload_common import lockstep
 from payload_common.timing import lost_from_sequence
@@ -57,7 +58,9 @@ class AgentRunner:
 
     Parameters
     ----------
-    cfg : AgentConfig
+    cfg : AgentConfig or BaselineAgentConfig
+        Its law (``agent_control`` or ``baseline_agent``) is
+        :func:`drone_agent.config.law`.
     dt : float
         Control period [s].
     fallback : radio_fallback.FallbackConfig
@@ -65,12 +68,12 @@ class AgentRunner:
         ``'lockstep'`` or ``'realtime'``.
     """
 
-    def __init__(self, cfg: core.AgentConfig, dt: float, fallback: rf.FallbackConfig,
-                 timing: str) -> None:
+    def __init__(self, cfg, dt: float, fallback: rf.FallbackConfig, timing: str) -> None:
         if timing not in (LOCKSTEP, REALTIME):
             raise ValueError(f'timing must be {LOCKSTEP!r} or {REALTIME!r}, got {timing!r}')
         self.cfg, self.dt, self.fallback, self.timing = cfg, dt, fallback, timing
-        self.state = core.initial_state(cfg)
+        self.law = agent_config.law(cfg)
+        self.state = self.law.initial_state(cfg)
         slots = ONBOARD_SLOTS + (('radio',) if timing == LOCKSTEP else ())
         self._sync = lockstep.StepCollector(slots)
         self.radio: rf.RadioSample | None = None
@@ -114,6 +117,6 @@ class AgentRunner:
             self.counts[case] += 1
             return Computed(stamp_ns, None, case, None)
         inputs = core.AgentInputs(**rel, **imu, **fields)
-        self.state, out = core.step(self.cfg, self.state, inputs, self.dt)
+        self.state, out = self.law.step(self.cfg, self.state, inputs, self.dt)
         self.counts[case] += 1
         return Computed(stamp_ns, out, case, age_s)

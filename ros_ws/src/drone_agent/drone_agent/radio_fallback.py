@@ -15,12 +15,15 @@ real time). Each case is counted by the node:
     (exact for a fixed rotation axis, second order otherwise); the set-point moves on its
     great circle at constant rate: with ``s = |P dq_d|`` (``P = I - q_d q_d^T``,
     ``e = P dq_d / s``), ``q_d(a) = q_d cos(s a) + e sin(s a)`` and
-    ``dq_d(a) = s (e cos(s a) - q_d sin(s a))``; ``f_d`` held.
+    ``dq_d(a) = s (e cos(s a) - q_d sin(s a))``; ``f_d`` held; the payload's linear
+    acceleration ``ddp_o`` held (its rate, the jerk, is not transmitted).
 ``hold`` (``a > max_input_age_s``)
     The documented hold: the payload attitude and the desired link direction stay where the
     extrapolation put them at ``a = max_input_age_s``, every rate is zero (``w_o = dw_o =
-    0``, ``dq_d = 0``) and ``f_d`` is the last one. The attitude loop (AMFC-4 on the drone's
-    own IMU) keeps running, so the drone holds its last desired link direction and force.
+    0``, ``dq_d = 0``, and ``ddp_o = 0``: the payload is taken as at rest, the only
+    consistent guess without its state) and ``f_d`` is the last one. The attitude loop
+    (AMFC-4 on the drone's own IMU) keeps running, so the drone holds its last desired link
+    direction and force.
 ``none`` (no radio message yet: an agent that just started, or joined mid-flight)
     The link Kalman filter runs on the onboard measurements with a level, non-rotating
     payload (``R_o = I``, ``w_o = dw_o = 0``: the payload's reference attitude), so it is
@@ -102,6 +105,9 @@ class RadioSample:
         ``dq_i^d/dt``, ``world_ned`` [1/s].
     force_des : float
         ``f_i^d`` [N].
+    acc_payload_world : (3,) array
+        ``ddp_o``, ``world_ned`` [m/s^2] (transmitted; the own-weight estimate and the
+        baseline read it).
     """
 
     stamp_ns: int
@@ -111,6 +117,7 @@ class RadioSample:
     q_des_world: np.ndarray
     dq_des_world: np.ndarray
     force_des: float
+    acc_payload_world: np.ndarray
 
 
 def classify(cfg: FallbackConfig, age_s: float | None) -> str:
@@ -145,7 +152,8 @@ def extrapolate(sample: RadioSample, age_s: float) -> dict:
         q_a, dq_a = q_d, dq_t
     return {'R_world_payload': sample.R_world_payload @ rot,
             'omega_payload_frd': w + a * dw, 'domega_payload_frd': dw,
-            'q_des_world': q_a, 'dq_des_world': dq_a, 'force_des': sample.force_des}
+            'q_des_world': q_a, 'dq_des_world': dq_a, 'force_des': sample.force_des,
+            'acc_payload_world': sample.acc_payload_world}
 
 
 def radio_fields(cfg: FallbackConfig, sample: RadioSample | None, now_ns: int) -> tuple:
@@ -159,7 +167,8 @@ def radio_fields(cfg: FallbackConfig, sample: RadioSample | None, now_ns: int) -
         ``(now_ns - sample.stamp_ns) * 1e-9`` [s] (None without a sample).
     fields : dict or None
         ``R_world_payload``, ``omega_payload_frd``, ``domega_payload_frd``,
-        ``q_des_world``, ``dq_des_world``, ``force_des`` (None for ``none``).
+        ``q_des_world``, ``dq_des_world``, ``force_des``, ``acc_payload_world`` (None for
+        ``none``).
     """
     if sample is None:
         return NONE, None, None
@@ -171,11 +180,12 @@ def radio_fields(cfg: FallbackConfig, sample: RadioSample | None, now_ns: int) -
             'omega_payload_frd': sample.omega_payload_frd,
             'domega_payload_frd': sample.domega_payload_frd,
             'q_des_world': sample.q_des_world, 'dq_des_world': sample.dq_des_world,
-            'force_des': sample.force_des}
+            'force_des': sample.force_des, 'acc_payload_world': sample.acc_payload_world}
     if case == EXTRAPOLATED:
         return case, age_s, extrapolate(sample, age_s)
     held = extrapolate(sample, cfg.max_input_age_s)
-    held.update(omega_payload_frd=_ZERO3, domega_payload_frd=_ZERO3, dq_des_world=_ZERO3)
+    held.update(omega_payload_frd=_ZERO3, domega_payload_frd=_ZERO3, dq_des_world=_ZERO3,
+                acc_payload_world=_ZERO3)
     return case, age_s, held
 
 

@@ -35,7 +35,8 @@ def _onboard(k, rng):
 def _radio(k, force=14.0):
     return rf.RadioSample(stamp_ns=k * DT_NS, R_world_payload=np.eye(3),
                           omega_payload_frd=np.zeros(3), domega_payload_frd=np.zeros(3),
-                          q_des_world=Q, dq_des_world=np.zeros(3), force_des=force)
+                          q_des_world=Q, dq_des_world=np.zeros(3), force_des=force,
+                          acc_payload_world=np.array([0.1, -0.2, 0.3]))
 
 
 def test_bad_timing():
@@ -59,12 +60,33 @@ def test_lockstep_computes_once_all_three_inputs_are_in_and_equals_the_core():
             **rel, **imu, R_world_payload=sample.R_world_payload,
             omega_payload_frd=sample.omega_payload_frd,
             domega_payload_frd=sample.domega_payload_frd, q_des_world=sample.q_des_world,
-            dq_des_world=sample.dq_des_world, force_des=sample.force_des), DT)
+            dq_des_world=sample.dq_des_world, force_des=sample.force_des,
+            acc_payload_world=sample.acc_payload_world), DT)
         assert done.outputs.thrust == out.thrust
         np.testing.assert_array_equal(done.outputs.torque_body, out.torque_body)
     # a repeat of the last step is a duplicate (the simulator's re-request)
     assert run.on_onboard('imu', 29 * DT_NS, imu)[0] == lockstep.DUPLICATE
     assert run.counts[rf.FRESH] == 30 and run.radio_lost == 0
+
+
+def test_lockstep_runs_the_baseline_law_of_its_configuration():
+    """controller: baseline -> the runner steps drone_agent.baseline_agent (it needs the
+    payload acceleration, which the radio carries)."""
+    from drone_agent import baseline_agent
+    cfg = agent_config.build({**schema.defaults(), 'controller': 'baseline'}, 1)[0]
+    run = ar.AgentRunner(cfg, DT, rf.FallbackConfig(DT, 0.1), ar.LOCKSTEP)
+    assert run.law is baseline_agent
+    state = baseline_agent.initial_state(cfg)
+    rng = np.random.default_rng(2)
+    for k in range(5):
+        rel, imu = _onboard(k, rng)
+        sample = _radio(k)
+        run.on_onboard('imu', k * DT_NS, imu)
+        run.on_radio(k, sample)
+        _, done = run.on_onboard('relative', k * DT_NS, rel)
+        _, _, fields = rf.radio_fields(run.fallback, sample, k * DT_NS)
+        state, out = baseline_agent.step(cfg, state, ac.AgentInputs(**rel, **imu, **fields), DT)
+        assert done.outputs.thrust == out.thrust
 
 
 def test_realtime_triggers_on_onboard_samples_with_the_newest_radio():

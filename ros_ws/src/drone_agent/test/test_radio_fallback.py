@@ -22,7 +22,7 @@ def _sample(stamp_ns=0, **kw):
                 domega_payload_frd=np.array([0.0, 0.0, 0.0]),
                 q_des_world=np.array([-0.25, 0.0, math.sqrt(1 - 0.25 ** 2)]),
                 dq_des_world=np.array([0.3, 0.4, 0.075 / math.sqrt(1 - 0.25 ** 2)]),
-                force_des=14.0)
+                force_des=14.0, acc_payload_world=np.array([0.2, -0.1, 0.05]))
     base.update(kw)
     return rf.RadioSample(**base)
 
@@ -60,6 +60,7 @@ def test_fresh_sample_is_used_as_it_is():
         assert f['dq_des_world'] is s.dq_des_world
         assert f['omega_payload_frd'] is s.omega_payload_frd
         assert f['force_des'] == s.force_des
+        assert f['acc_payload_world'] is s.acc_payload_world
 
 
 def test_no_sample_is_none():
@@ -88,6 +89,7 @@ def test_extrapolated_set_point_follows_its_great_circle_exactly():
         np.testing.assert_allclose(f['q_des_world'], q_at(age), atol=1e-12)
         np.testing.assert_allclose(f['dq_des_world'], dq_at(age), atol=1e-12)
         assert f['force_des'] == s.force_des
+        assert f['acc_payload_world'] is s.acc_payload_world  # held: no jerk transmitted
         # the stale set-point is worse than the extrapolated one
         assert np.linalg.norm(s.q_des_world - q_at(age)) > 100 * np.linalg.norm(
             f['q_des_world'] - q_at(age))
@@ -120,6 +122,7 @@ def test_hold_freezes_the_extrapolation_at_the_limit_with_zero_rates():
         np.testing.assert_allclose(f['q_des_world'], at_limit['q_des_world'], atol=1e-15)
         assert not f['dq_des_world'].any()
         assert not f['omega_payload_frd'].any() and not f['domega_payload_frd'].any()
+        assert not f['acc_payload_world'].any()  # the payload taken as at rest
         assert f['force_des'] == s.force_des
     # continuous in the held quantities at the limit
     _, _, just_before = rf.radio_fields(CFG, s, _ns(0.1))
@@ -153,7 +156,7 @@ def test_fresh_inputs_give_the_same_step_as_direct_inputs():
                             omega_payload_frd=s.omega_payload_frd,
                             domega_payload_frd=s.domega_payload_frd,
                             q_des_world=s.q_des_world, dq_des_world=s.dq_des_world,
-                            force_des=s.force_des)
+                            force_des=s.force_des, acc_payload_world=s.acc_payload_world)
     _, out_b = ac.step(cfg, ac.initial_state(cfg), direct, DT)
     assert out_a.thrust == out_b.thrust
     np.testing.assert_array_equal(out_a.torque_body, out_b.torque_body)

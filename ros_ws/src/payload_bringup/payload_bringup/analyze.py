@@ -10,7 +10,8 @@ and builds a :class:`payload_bringup.metrics.FlightSeries` (all world_ned):
   geometry (``link.length``, ``payload.joint_offset_x/y``) and ``formation.r_x/r_y`` from
   ``/sim/params`` (the defaults of payload_common.params, with a warning, if absent);
 - ``q_1`` and ``dq_1`` estimates from the diagnostics of ``/drone_1/cmd``, ``q_1`` desired from
-  ``/drone_1/link_setpoint``, thrust and torque from ``/drone_<i>/cmd``.
+  ``/drone_1/radio`` (``/drone_1/link_setpoint`` in bags before issue 10), thrust and torque
+  from ``/drone_<i>/cmd``.
 
 Series are aligned by header stamp (integer ns): a step is kept when it is present in every
 ground-truth topic that the bag has (payload and drone odometries, reference); other series are
@@ -31,8 +32,8 @@ import numpy as np
 from payload_common import geometry
 from payload_common import params as pparams
 
-from payload_bringup import bagcontract, bagio, bagread, kinematics, metrics
-from payload_bringup.bagcontract import (drone_cmd, drone_odom, link_setpoint, N_DRONES,
+from payload_bringup import bagcontract, bagio, bagread, kinematics, metrics, timing_report
+from payload_bringup.bagcontract import (drone_cmd, drone_odom, link_setpoint, N_DRONES, radio,
                                          PARAMS, PAYLOAD_ODOM, REFERENCE, STATUS)
 from payload_bringup.bagread import BagError
 
@@ -80,7 +81,9 @@ def load_series(bag) -> tuple:
     read), ``params`` (resolved), ``params_from_bag``, ``topics`` ({topic: messages}),
     ``n_steps``, ``missing`` (topics), ``present`` ({series: (N,) bool mask of the steps
     it has}) and ``rows_present`` (their counts),
-    ``status`` (last /sim/status as a dict, if any) and ``warnings`` (list of str).
+    ``status`` (last /sim/status as a dict, if any), ``timing``
+    (:func:`payload_bringup.timing_report.from_bag`: the nodes' ``~/timing``, the drones'
+    flight controllers, the command stamps) and ``warnings`` (list of str).
 
     Raises
     ------
@@ -124,7 +127,8 @@ def load_series(bag) -> tuple:
     for topic, codec in bagcontract.analysed_topics().items():
         msgtype, datas = raw.get(topic, ('', []))
         if not datas:
-            missing.append(topic)
+            if topic not in bagcontract.LEGACY_TOPICS:
+                missing.append(topic)
             continue
         if msgtype != codec.type_name:
             warnings.append(f'{topic} has type {msgtype}, expected {codec.type_name}: ignored')
@@ -137,6 +141,12 @@ def load_series(bag) -> tuple:
             warnings.append(f'{topic}: cannot decode ({type(exc).__name__}: {exc}): ignored')
             missing.append(topic)
     info['missing'] = missing
+    try:   # ~/timing, /sim/command_status (payload_bringup.timing_report)
+        info['timing'] = timing_report.from_bag(raw, store, {
+            i: dec[drone_cmd(i)]['t_ns'] for i in range(1, N_DRONES + 1) if drone_cmd(i) in dec})
+    except Exception as exc:  # noqa: BLE001 - a bad timing message must not stop the report
+        info['timing'] = None
+        warnings.append(f'timing topics unreadable ({type(exc).__name__}: {exc}): ignored')
     if PAYLOAD_ODOM not in dec:
         note = (f'; truncated bag, {sum(r["messages"] for r in truncated)} messages '
                 'recovered' if truncated else '')
@@ -179,9 +189,13 @@ def load_series(bag) -> tuple:
     # for the 3D figures (payload_bringup.animation): drone attitudes, desired links
     info['scene'] = {'drone_quat': np.full((t_common.size, N_DRONES, 4), np.nan),
                      'q_des': np.full((t_common.size, N_DRONES, 3), np.nan)}
+
+    def setpoints(i):  # the radio; a bag from before issue 10 has link_setpoint
+        return radio(i) if radio(i) in dec or link_setpoint(i) not in dec else link_setpoint(i)
+
     for i in range(1, N_DRONES + 1):
-        if link_setpoint(i) in dec:
-            info['scene']['q_des'][:, i - 1], _ = get(link_setpoint(i), 'q_des_world')
+        if setpoints(i) in dec:
+            info['scene']['q_des'][:, i - 1], _ = get(setpoints(i), 'q_des_world')
         topic = drone_odom(i)
         if topic in dec:
             drones[:, i - 1], _ = get(topic, 'position')
@@ -211,10 +225,10 @@ def load_series(bag) -> tuple:
         data['dq1_est_world'], rows['dq1_est_world'] = get(cmd1, 'dq_hat_world')
     else:
         warnings.append(f'no {cmd1}: KF estimates of q_1, dq_1 skipped')
-    if link_setpoint(1) in dec:
-        data['q1_des_world'], rows['q1_des_world'] = get(link_setpoint(1), 'q_des_world')
+    if setpoints(1) in dec:
+        data['q1_des_world'], rows['q1_des_world'] = get(setpoints(1), 'q_des_world')
     else:
-        warnings.append(f'no {link_setpoint(1)}: desired q_1 not shown')
+        warnings.append(f'no {radio(1)}: desired q_1 not shown')
     cmds = [drone_cmd(i) for i in range(1, N_DRONES + 1)]
     if any(c in dec for c in cmds):
         thrust = np.full((t_common.size, N_DRONES), np.nan)

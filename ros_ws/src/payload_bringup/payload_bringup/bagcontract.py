@@ -14,7 +14,8 @@ timestamps are sim time [ns]):
   ``q_world_child`` [x, y, z, w]; twist.linear = ``R_world_child^T v_world`` (child frame,
   REP-105), twist.angular = body rates; covariances zero;
 - ``/payload/reference`` geometry_msgs/PoseStamped (``world_ned``);
-- ``/drone_<i>/link_setpoint`` payload_msgs/LinkSetpoint (``world_ned``, drone_index i);
+- ``/drone_<i>/radio`` payload_msgs/PayloadRadio (``world_ned``, drone_index i, seq = k):
+  what the payload transmitted at step k and link i's set-point;
 - ``/drone_<i>/cmd`` payload_msgs/DroneCommand (``drone_<i>/base_link_frd``, drone_index i).
 
 Once at the first step: ``/sim/params`` std_msgs/String (the YAML of
@@ -39,7 +40,9 @@ TF_STATIC_TYPE = topics.topic(TF_STATIC).type
 STATUS_TYPE = topics.topic(STATUS).type
 drone_odom = topics.drone_odom
 drone_cmd = topics.drone_cmd
-link_setpoint = topics.link_setpoint
+radio = topics.radio
+link_setpoint = topics.link_setpoint   # bags recorded before issue 10
+LEGACY_TOPICS = tuple(link_setpoint(i) for i in range(1, N_DRONES + 1))
 
 
 @dataclass(frozen=True)
@@ -72,7 +75,7 @@ def step_topics() -> list:
     out = [StepTopic(CLOCK), _odom(PAYLOAD_ODOM, frames.PAYLOAD_FRD)]
     out += [_odom(drone_odom(i), frames.drone_frame(i)) for i in range(1, N_DRONES + 1)]
     out.append(StepTopic(REFERENCE, {'frame_id': frames.WORLD_NED}))
-    out += [StepTopic(link_setpoint(i), {'frame_id': frames.WORLD_NED}, {'drone_index': i})
+    out += [StepTopic(radio(i), {'frame_id': frames.WORLD_NED}, {'drone_index': i})
             for i in range(1, N_DRONES + 1)]
     out += [StepTopic(drone_cmd(i), {'frame_id': frames.drone_frame(i)}, {'drone_index': i})
             for i in range(1, N_DRONES + 1)]
@@ -80,5 +83,8 @@ def step_topics() -> list:
 
 
 def analysed_topics() -> dict:
-    """``{topic: codec}`` of the topics the analysis decodes (all but /clock)."""
-    return {t.name: t.codec for t in step_topics() if t.name != CLOCK}
+    """``{topic: codec}`` of the topics the analysis decodes (all but /clock; and the
+    set-points of bags recorded before issue 10)."""
+    out = {t.name: t.codec for t in step_topics() if t.name != CLOCK}
+    out.update(dict.fromkeys(LEGACY_TOPICS, wire.LINK_SETPOINT))
+    return out

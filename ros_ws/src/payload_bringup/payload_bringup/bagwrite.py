@@ -50,8 +50,13 @@ def step_values(log, topic: bagcontract.StepTopic) -> dict:
                           linear=kinematics.child_velocity(log.drone_quat[:, j],
                                                            log.drone_vel[:, j]),
                           angular=log.drone_omega_body[:, j])
-        elif name == bagcontract.link_setpoint(i):
-            values.update(step=np.arange(log.steps, dtype=np.uint64),
+        elif name == bagcontract.radio(i):
+            steps = np.arange(log.steps, dtype=np.uint64)
+            values.update(seq=steps, step=steps, position=log.tx_pos,
+                          orientation=log.tx_quat, velocity_world=log.tx_vel,
+                          acceleration_world=log.tx_acc,
+                          angular_velocity_body=log.tx_omega_body,
+                          angular_acceleration_body=log.tx_domega_body,
                           q_des_world=log.q_des[:, j], dq_des_world=log.dq_des[:, j],
                           force_des=log.force_des[:, j])
         elif name == bagcontract.drone_cmd(i):

@@ -26,6 +26,8 @@ ROW_SHAPES = {
     'dq_hat': (N_DRONES, 3),
     'thrust_applied': (N_DRONES,), 'torque_applied': (N_DRONES, 3),
     'saturated': (N_DRONES, 4), 'cmd_saturated': (N_DRONES, 4),
+    'tx_pos': (3,), 'tx_quat': (4,), 'tx_vel': (3,), 'tx_acc': (3,), 'tx_omega_body': (3,),
+    'tx_domega_body': (3,),
 }
 
 
@@ -46,6 +48,10 @@ class FlightLog:
     ``saturated`` (N, 4, 4) (1.0 where the mixer cut thrust, roll, pitch, yaw; NaN in the last
     row; equal to the commands / 0 with ideal actuators); ``cmd_saturated`` (N, 4, 4): 1.0
     where the agent cut its own request to its rotor limits (thrust, roll, pitch, yaw).
+    What the payload transmitted over the radio (its sensor sample of step k, equal to the
+    truth while the payload sensor noises are zero): ``tx_pos``, ``tx_vel``, ``tx_acc``
+    (N, 3) world_ned [m, m/s, m/s^2], ``tx_quat`` (N, 4), ``tx_omega_body`` [rad/s],
+    ``tx_domega_body`` [rad/s^2] (N, 3) payload_frd.
     ``t_ns`` (N,) int64 sim time [ns]. ``failure``: '' or why the flight stopped early;
     ``wall_s``: wall time of the run [s].
     """
@@ -76,6 +82,12 @@ class FlightLog:
     torque_applied: np.ndarray
     saturated: np.ndarray
     cmd_saturated: np.ndarray
+    tx_pos: np.ndarray
+    tx_quat: np.ndarray
+    tx_vel: np.ndarray
+    tx_acc: np.ndarray
+    tx_omega_body: np.ndarray
+    tx_domega_body: np.ndarray
     failure: str = ''
     wall_s: float = 0.0
 

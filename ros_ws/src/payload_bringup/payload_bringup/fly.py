@@ -5,6 +5,9 @@ Modes:
 - ``graph`` (default): the simulator, the payload controller, four drone agents and a
   recorder as separate processes over DDS (loopback), in lockstep sim time; the bag is
   recorded by the recorder node.
+  ``--timing realtime``: the simulator paced to the wall clock, every node on its own
+  trigger, dead nodes respawned; ``--kill I@T`` kills agent I at sim time T
+  (docs/realtime.md).
 - ``inprocess``: the same cores composed in one Python process (no DDS), same dataflow;
   writes the same ground-truth topics to a bag, so both modes are analysed by one code path.
 Subcommands (argparse; ``fly SUBCOMMAND --help``):
@@ -87,6 +90,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--bag', default=None, metavar='DIR',
                         help='rosbag2 output folder (must not exist; default: a new folder '
                              'under bags/)')
+    parser.add_argument('--timing', choices=('lockstep', 'realtime'), default=None,
+                        help='lockstep: deterministic sim time, every node waits for its '
+                             'inputs; realtime: the simulator paced to the wall clock, every '
+                             'node on its own trigger (docs/realtime.md; default: the '
+                             'parameter file\'s timing, lockstep)')
+    parser.add_argument('--kill', action='append', default=[], metavar='I@T',
+                        help='test aid: SIGKILL agent I (1..4) at sim time T [s] '
+                             '(repeatable); in real time it is respawned and joins mid-flight')
+    parser.add_argument('--respawn', type=int, default=None, metavar='N',
+                        help='real time: restart dead nodes at most N times in all '
+                             '(default 3)')
     parser.add_argument('--no-figures', action='store_true',
                         help='skip the figures (PNGs, flight.gif)')
     parser.add_argument('--quiet', action='store_true',
@@ -158,6 +172,20 @@ def make_hosts(args):
     return hosts.HostsRun(loss, outages)
 
 
+def supervision(args, flat: dict, hosts) -> tuple:
+    """``(kills, max respawns)`` of ``--kill`` / ``--respawn`` (payload_bringup.supervise)."""
+    from payload_bringup import supervise
+    kills = [supervise.parse_kill(k) for k in args.kill]
+    respawns = supervise.DEFAULT_RESPAWNS if args.respawn is None else args.respawn
+    if respawns < 0:
+        raise ValueError(f'--respawn must be >= 0, got {respawns}')
+    if args.mode == 'inprocess' and (flat['timing'] != 'lockstep' or kills):
+        raise ValueError('--mode inprocess is lockstep only (no --timing realtime, no --kill)')
+    if hosts is not None and kills:
+        raise ValueError('--kill is for one host (not --hosts netns)')
+    return kills, respawns
+
+
 def resolve_params(args) -> dict:
     from payload_common import params
     overrides = _parse_set(args.set)
@@ -167,6 +195,8 @@ def resolve_params(args) -> dict:
         overrides['controller'] = args.controller
     if args.seed is not None:
         overrides['seed'] = args.seed
+    if args.timing is not None:
+        overrides['timing'] = args.timing
     files = [default_params_file(), *args.params]
     return params.load_files(files, overrides), files, overrides
 
@@ -188,6 +218,7 @@ def main(argv=None) -> int:
     try:
         flat, files, overrides = resolve_params(args)
         hosts = make_hosts(args)
+        kills, respawns = supervision(args, flat, hosts)
     except (ValueError, RuntimeError) as exc:
         print(f'fly: error: {exc}', file=sys.stderr)
         return EXIT_USAGE
@@ -201,7 +232,8 @@ def main(argv=None) -> int:
         code = inprocess.fly(flat, bag, progress=not args.quiet)
     elif hosts is None:
         from payload_bringup import graph
-        code = graph.fly(flat, files, overrides, bag, progress=not args.quiet)
+        code = graph.fly(flat, files, overrides, bag, progress=not args.quiet, kills=kills,
+                         max_respawns=respawns)
     else:
         from payload_bringup import hosts as hosts_mod
         code = hosts_mod.fly(hosts, flat, files, overrides, bag, progress=not args.quiet)

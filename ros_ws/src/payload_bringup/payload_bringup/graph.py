@@ -18,12 +18,16 @@ import time
 
 import yaml
 
+from payload_bringup import supervise
 from payload_bringup.processes import ProcessGroup, ros_args, ros_env
 from payload_bringup.progress import SimProgress
 from payload_common import params
 from payload_common import topics
 
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+# Scheduling policy of the nodes in real time (payload_common.ros.node_runtime; measured in
+# docs/realtime.md); lockstep uses SCHED_BATCH.
+REALTIME_SCHED = 'other'
 N_DRONES = topics.N_DRONES
 
 
@@ -47,13 +51,15 @@ def pick_domain_id() -> int:
 
 
 def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Path | None,
-                extra_args: dict | None = None, recorder: bool = True) -> None:
+                extra_args: dict | None = None, recorder: bool = True,
+                timing: str = 'lockstep') -> None:
     """Start recorder (optional), controller, four agents and the simulator."""
     extra_args = extra_args or {}
     sim_time = {'use_sim_time': True}
     if recorder and bag is not None:
         group.start_node('recorder', 'payload_bringup', 'recorder_node', ros_args(
-            overrides={**sim_time, 'bag_path': str(bag), 'topics': contract_topics()}))
+            overrides={**sim_time, 'bag_path': str(bag), 'topics': contract_topics(),
+                       'timing': timing}))
     group.start_node('payload_controller', 'payload_controller', 'payload_controller_node',
                      ros_args([params_file], sim_time))
     for i in range(1, N_DRONES + 1):
@@ -65,11 +71,14 @@ def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Pat
 
 
 def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
-        log_dir: pathlib.Path | None = None, hosts=None) -> int:
+        log_dir: pathlib.Path | None = None, hosts=None, kills=(),
+        max_respawns: int = supervise.DEFAULT_RESPAWNS) -> int:
     """Run the graph until the simulator finishes; return an exit code (module doc).
 
     ``hosts`` (a :class:`payload_bringup.hosts.HostsRun`, or None for one host) puts every
-    process and this monitor on the host of its own (network namespaces).
+    process and this monitor on the host of its own (network namespaces). ``kills``:
+    ``[(agent index, sim time [s])]`` to SIGKILL (``--kill``); in real time a dead node is
+    respawned up to ``max_respawns`` times (payload_bringup.supervise).
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -83,7 +92,9 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     env = ros_env(domain, log_dir or run_dir / 'ros_log')
     # SCHED_BATCH for every node (payload_common.ros.node_runtime): fewer context switches per
     # lockstep step; PAYLOAD_SCHED_POLICY=other in the caller's environment turns it off.
-    env.setdefault('PAYLOAD_SCHED_POLICY', 'batch')
+    realtime = flat['timing'] == 'realtime'
+    env.setdefault('PAYLOAD_SCHED_POLICY', REALTIME_SCHED if realtime else 'batch')
+    sup = supervise.Supervisor(respawn=realtime, max_respawns=max_respawns, kills=list(kills))
     group = ProcessGroup(env=env, log_dir=run_dir / 'logs')
     if hosts is not None:
         group.env, group.wrap = hosts.node_env(env), hosts.wrap
@@ -108,7 +119,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     code, reason = EXIT_OK, ''
     first = None
     try:
-        start_graph(group, params_file, bag)
+        start_graph(group, params_file, bag, timing=flat['timing'])
         if hosts is not None:
             hosts.start_extra(group, run_dir)
         (run_dir / 'pids.yaml').write_text(yaml.safe_dump({p.name: p.pid for p in group.procs}))
@@ -141,7 +152,18 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
                     if msg.reason != 'duration reached':
                         code, reason = EXIT_FLIGHT_FAILED, f'simulator: {msg.reason}'
                     break
+                for name in sup.due_kills(t_sim):
+                    proc = group.get(name)
+                    print(f'fly: --kill: SIGKILL to {name} (pid {proc.pid}) at t = '
+                          f'{t_sim:.2f} s sim', file=sys.stderr)
+                    os.kill(proc.pid, signal.SIGKILL)
             dead = [p for p in group.procs if p.popen.poll() is not None]
+            restart = [sup.on_death(p.name, p.popen.returncode) + (p,) for p in dead]
+            for ok, text, p in restart:
+                print(f'fly: {text} (log {p.log_path})', file=sys.stderr)
+                if ok:
+                    group.respawn(p)
+            dead = [p for ok, _text, p in restart if not ok]
             if dead:
                 p = dead[0]
                 code = EXIT_FLIGHT_FAILED

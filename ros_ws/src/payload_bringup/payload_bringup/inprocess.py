@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 from drone_agent import agent_control
 from drone_agent import config as agent_config
+from drone_agent import radio_fallback
 from payload_common import so3
 from payload_common.conversions import ns_to_seconds
 from payload_controller import config as ctrl_config
@@ -29,6 +30,8 @@ from payload_bringup.flightlog import FlightBuffer, FlightLog
 from payload_bringup.progress import SimProgress
 
 N_DRONES = 4
+# The radio in lockstep is always fresh (age 0): used as it is (drone_agent.radio_fallback).
+_LOCKSTEP_RADIO = radio_fallback.FallbackConfig(period_s=1.0, max_input_age_s=1.0)
 
 
 @dataclass(eq=False)
@@ -63,17 +66,21 @@ def controller_inputs(meas) -> payload_control.PayloadMeasurement:
 
 
 def agent_inputs(meas, link, i: int) -> agent_control.AgentInputs:
-    """What drone agent ``i`` (0-based) builds from its four input messages."""
+    """What drone agent ``i`` (0-based) builds from its three input messages: its onboard
+    relative measurement and IMU, and the radio from the controller (what the payload
+    transmits and the link set-point; fresh in lockstep: drone_agent.radio_fallback)."""
     p = meas.payload
+    sample = radio_fallback.RadioSample(
+        stamp_ns=0, R_world_payload=so3.quat_to_rot(p.quat_world_payload),
+        omega_payload_frd=p.omega_body, domega_payload_frd=p.domega_body,
+        q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
+        force_des=float(link.force_des), acc_payload_world=p.acc_world)
+    _case, _age, radio = radio_fallback.radio_fields(_LOCKSTEP_RADIO, sample, 0)
     return agent_control.AgentInputs(
         rel_pos_world=meas.relative.pos_rel_world[i],
         rel_acc_world=meas.relative.acc_rel_world[i],
-        R_world_payload=so3.quat_to_rot(p.quat_world_payload),
-        omega_payload_frd=p.omega_body, domega_payload_frd=p.domega_body,
         R_world_drone=so3.quat_to_rot(meas.drones.quat_world_drone[i]),
-        omega_drone_frd=meas.drones.omega_body[i],
-        q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
-        force_des=float(link.force_des), acc_payload_world=p.acc_world)
+        omega_drone_frd=meas.drones.omega_body[i], **radio)
 
 
 def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_outs) -> None:
@@ -114,6 +121,11 @@ def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_out
     a['q_hat'][k] = [out.q_hat for out in agent_outs]
     a['dq_hat'][k] = [out.dq_hat for out in agent_outs]
     a['cmd_saturated'][k] = [out.saturated for out in agent_outs]
+    p = meas.payload    # what the payload transmitted (the radio's payload part)
+    a['tx_pos'][k], a['tx_quat'][k], a['tx_vel'][k] = p.pos_world, p.quat_world_payload, \
+        p.vel_world
+    a['tx_acc'][k], a['tx_omega_body'][k], a['tx_domega_body'][k] = p.acc_world, \
+        p.omega_body, p.domega_body
 
 
 def _log_applied(log: FlightBuffer, k: int, sim_run: simulator.SimRun, thrust, torque) -> None:

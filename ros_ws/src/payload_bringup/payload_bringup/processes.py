@@ -195,6 +195,28 @@ class ProcessGroup:
         exe = resolve_executable(package, executable, env or self.env)
         return self.start(name, [exe, *args], env)
 
+    def get(self, name: str) -> ManagedProcess:
+        """The (current) process named ``name``; KeyError if none."""
+        for proc in self.procs:
+            if proc.name == name:
+                return proc
+        raise KeyError(f'no process named {name!r}')
+
+    def respawn(self, proc: ManagedProcess) -> ManagedProcess:
+        """Start ``proc``'s argv again under the same name (it must have exited); its log
+        goes to ``<name>.<n>.log`` (n = 1, 2, ...) and it replaces ``proc`` in the group."""
+        if proc.popen.poll() is None:
+            raise RuntimeError(f'{proc.name} is still running')
+        n = sum(1 for p in self.log_dir.glob(f'{proc.name}.*.log')) + 1
+        log_path = self.log_dir / f'{proc.name}.{n}.log'
+        with open(log_path, 'wb') as log:
+            popen = subprocess.Popen([str(a) for a in proc.argv], env=self.env, stdout=log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True)
+        new = ManagedProcess(proc.name, list(proc.argv), popen, log_path)
+        self.procs[self.procs.index(proc)] = new
+        return new
+
     def cpu_seconds(self) -> dict:
         """User + system CPU time [s] of each running process (from /proc)."""
         out = {}

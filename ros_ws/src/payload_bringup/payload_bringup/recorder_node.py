@@ -7,18 +7,17 @@ unknown topics. Bag timestamps: the node's clock when a message is taken (sim ti
 
 Polling: the subscriptions belong to a second node that no executor spins; a steady timer
 takes everything queued every ``poll_period_s`` (DDS keeps receiving into the readers'
-RELIABLE KEEP_LAST 1000 histories), so the recorder wakes 20 times a second instead of ~25
-times per lockstep step and leaves the cores to the lockstep nodes (docs/results.md). Bag
-timestamps come in batches (analysis uses the header stamps).
+KEEP_LAST 1000 histories), so the recorder wakes 20 times a second instead of ~25 times per
+lockstep step (docs/results.md). Bag timestamps come in batches (analysis: header stamps).
 
 Durability: the MCAP chunk is closed and the file flushed every ``flush_period_s`` (under
-1 ms each), so a SIGKILL loses about that much wall time plus one poll (0.035-0.165 s of sim
-time measured, tests/test_bag_robustness.py, bags/README.md); SIGINT/SIGTERM close the bag
-(metadata.yaml written). With ``stop_on_finish`` the recorder ends ``drain_s`` after
-/sim/status reports ``finished``. Start-up handshake: once every topic of ``topics`` has a
-matched publisher, the recorder publishes its name on ``/recorder/ready`` (the simulator
-waits for ``sim.wait_extra_subscribers`` of them). Parameters: bag_path (required), topics
-('name:pkg/msg/Type'), discover, poll_period_s, flush_period_s, drain_s, stop_on_finish.
+1 ms each): a SIGKILL loses that much wall time plus one poll (0.035-0.165 s of sim time,
+tests/test_bag_robustness.py, bags/README.md); SIGINT/SIGTERM close the bag (metadata.yaml).
+With ``stop_on_finish`` the recorder ends ``drain_s`` after /sim/status reports
+``finished``. Start-up: once every topic of ``topics`` has a matched publisher, it says so
+on ``/recorder/ready`` (the simulator waits for ``sim.wait_extra_subscribers``). Parameters:
+bag_path (required), topics ('name:pkg/msg/Type'), discover, poll_period_s, flush_period_s,
+drain_s, stop_on_finish, timing (lockstep | realtime: the registry's QoS of that mode).
 """
 import pathlib
 import signal
@@ -43,7 +42,7 @@ class RecorderNode(Node):
         p = {name: self.declare_parameter(name, default).value for name, default in (
             ('bag_path', ''), ('topics', [topics.topic(topics.CLOCK).entry]),
             ('discover', True), ('flush_period_s', 0.1), ('drain_s', 1.0),
-            ('stop_on_finish', True), ('poll_period_s', 0.05))}
+            ('stop_on_finish', True), ('poll_period_s', 0.05), ('timing', 'lockstep'))}
         for pname in ('flush_period_s', 'poll_period_s'):
             if not 0.0 < p[pname] <= 10.0:
                 raise ValueError(f'{pname} must be in (0, 10] s, got {p[pname]}')
@@ -52,7 +51,8 @@ class RecorderNode(Node):
             raise ValueError('parameter bag_path is required (a directory that does not exist)')
         if pathlib.Path(bag_path).exists():
             raise ValueError(f'bag_path {bag_path} exists already: rosbag2 bags are new folders')
-        self._discover, self._drain_s = p['discover'], p['drain_s']
+        self._discover, self._drain_s, self._timing = p['discover'], p['drain_s'], p['timing']
+        topics.recorder_qos(topics.CLOCK, self._timing)  # checks the timing's name
         self._stop_on_finish = p['stop_on_finish']
         self._store = bagio.typestore()
         self._writer = Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
@@ -83,7 +83,7 @@ class RecorderNode(Node):
             self.get_logger().warning(f'not recording {name} ({type_name}): {exc}')
             self._subs[name] = None
             return
-        qos = qos_profile(topics.TOPICS[name].qos if name in topics.TOPICS else topics.LOCKSTEP)
+        qos = qos_profile(topics.recorder_qos(name, self._timing))
         self._connections[name] = conn  # the callback is never called (module doc)
         sub = self._sub_node.create_subscription(cls, name, lambda _data: None, qos, raw=True)
         self._subs[name] = sub

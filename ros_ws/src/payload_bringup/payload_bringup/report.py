@@ -12,7 +12,7 @@ from __future__ import annotations
 import pathlib
 import sys
 
-from payload_bringup import analyze, metrics
+from payload_bringup import analyze, metrics, timing_report
 from payload_bringup.analyze import BagError
 from payload_bringup.bagcontract import PARAMS
 
@@ -67,7 +67,9 @@ def write_markdown(path: pathlib.Path, series, info: dict, m, t_from: float,
     if shown:   # payload_bringup.animation: the flight in 3D
         lines += ['## The flight in 3D', '']
         lines += [f'![{p.stem}]({p.name})' for p in shown] + ['']
-    lines += ['## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '', '## Figures', '']
+    lines += ['## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '']
+    lines += info.get('timing_lines') or []
+    lines += ['## Figures', '']
     lines += [f'- [{p.name}]({p.name})' for p in figures] or ['- none']
     lines += ['', '## Warnings', '']
     lines += [f'- {w}' for w in info['warnings']] or ['- none']
@@ -118,6 +120,14 @@ def report(bag, figures: bool = True, out_dir=None):
         except Exception as exc:  # noqa: BLE001 - the same for the 3D figures
             info['warnings'].append(f'3D figures failed: {type(exc).__name__}: {exc}')
             _err(f'warning: 3D figures failed: {type(exc).__name__}: {exc}')
+    try:   # the Timing section and the outage figure (payload_bringup.timing_report)
+        flat = info['params']
+        info['timing_lines'], fig = timing_report.section(
+            series, info.get('timing'), float(flat['formation.r_x']),
+            float(flat['formation.r_y']), out if figures else None)
+        written += [fig] if fig is not None else []
+    except Exception as exc:  # noqa: BLE001 - the timing section must not lose the report
+        info['warnings'].append(f'timing section failed: {type(exc).__name__}: {exc}')
     path = write_markdown(out / 'report.md', series, info, m, t_from, written)
     _append_radio(path, bag)
     print(f'analyze: report {path}' + (f', {len(written)} figures' if written else ''))

@@ -29,6 +29,63 @@ RECOVERED_M = 0.05      # [m] formation error below which the formation has reco
 STATUS_TOPIC = '/sim/command_status'
 
 
+NODE_TIMING_TYPE = 'payload_msgs/msg/NodeTiming'
+COMMAND_STATUS_TYPE = 'payload_msgs/msg/CommandStatus'
+
+
+def from_bag(raw: dict, store, cmd_t_ns: dict) -> dict:
+    """The timing data of a bag (``info['timing']`` of :func:`payload_bringup.analyze.
+    load_series`).
+
+    Parameters
+    ----------
+    raw : dict
+        ``{topic: (msgtype, [serialized messages])}`` (payload_bringup.bagread).
+    store
+        The rosbags typestore (payload_bringup.bagio).
+    cmd_t_ns : dict
+        ``{drone index: (M,) int array of /drone_<i>/cmd stamps [ns]}``.
+
+    Returns
+    -------
+    dict
+        ``summaries`` (:func:`node_summaries` of the last ``~/timing`` of each node), ``status``
+        (the last /sim/command_status as a dict of lists, or None), ``status_series`` (``t``
+        [s], ``age`` (K, 4) [s], ``mode`` (K, 4), or None) and ``cmd_stamps_s``.
+    """
+    msgs = {t: [store.deserialize_cdr(datas[-1], NODE_TIMING_TYPE)]
+            for t, (mtype, datas) in raw.items() if mtype == NODE_TIMING_TYPE and datas}
+    out = {'summaries': node_summaries(msgs), 'status': None, 'status_series': None,
+           'cmd_stamps_s': {i: np.sort(np.asarray(t, dtype=np.int64)) * 1e-9
+                            for i, t in cmd_t_ns.items()}}
+    mtype, datas = raw.get(STATUS_TOPIC, ('', []))
+    if mtype == COMMAND_STATUS_TYPE and datas:
+        st = [store.deserialize_cdr(d, COMMAND_STATUS_TYPE) for d in datas]
+        last = st[-1]
+        out['status'] = {n: [int(v) for v in getattr(last, n)] for n in (
+            'hold_ticks', 'level_ticks', 'hold_events', 'level_events')}
+        out['status']['late_ticks'] = int(last.late_ticks)
+        out['status_series'] = {
+            't': np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in st]),
+            'age': np.array([np.asarray(m.command_age, dtype=float) for m in st]),
+            'mode': np.array([np.asarray(m.mode, dtype=float) for m in st])}
+    return out
+
+
+def section(series, timing: dict, r_x: float, r_y: float, out_dir=None) -> tuple:
+    """``(markdown lines, outage figure path or None)`` of the report's timing section
+    (empty lines when the bag has no ``~/timing``: an in-process bag). ``out_dir``: where
+    the figure goes (None: no figure)."""
+    if not timing or not timing['summaries']:
+        return [], None
+    outs = outages(timing['cmd_stamps_s'], float(series.t[-1]))
+    rows = outage_rows(series, outs, r_x, r_y)
+    lines = markdown(timing['summaries'], timing['status'], rows)
+    fig = None if out_dir is None else outage_figure(series, timing['status_series'], rows,
+                                                     r_x, r_y, out_dir)
+    return lines, fig
+
+
 def timing_topic(node: str) -> str:
     """``~/timing`` of the node ``node`` (fully qualified name, leading slash optional)."""
     return '/' + node.strip('/') + '/timing'

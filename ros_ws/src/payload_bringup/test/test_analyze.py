@@ -179,7 +179,8 @@ def test_truncated_bag_is_read_up_to_the_last_complete_chunk(bag, log, tmp_path,
     dst = tmp_path / 'killed'
     dst.mkdir()
     data = (bag / 'flight.mcap').read_bytes()
-    (dst / 'killed.mcap').write_bytes(data[:int(0.7 * len(data))])
+    # 60 % of the bytes: the steps (the scene of the whole flight follows them, bagwrite)
+    (dst / 'killed.mcap').write_bytes(data[:int(0.6 * len(data))])
     assert not (dst / 'metadata.yaml').exists()
     with pytest.raises(Exception):
         Reader(dst).open()

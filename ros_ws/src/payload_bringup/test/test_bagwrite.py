@@ -101,9 +101,11 @@ def test_bag_follows_the_contract(tmp_path, log, flat, store):
     cmd = seen['/drone_1/cmd'][0][1]
     assert (cmd.header.frame_id, cmd.drone_index, cmd.step) == ('drone_1/base_link_frd', 1, 0)
     assert cmd.thrust == log.thrust[0, 0] and cmd.q_hat_world.z == log.q_hat[0, 0, 2]
-    sp = seen['/drone_4/link_setpoint'][0][1]
-    assert (sp.header.frame_id, sp.drone_index) == ('world_ned', 4)
+    sp = seen['/drone_4/radio'][0][1]
+    assert (sp.header.frame_id, sp.drone_index, sp.seq, sp.step) == ('world_ned', 4, 0, 0)
     assert sp.force_des == log.force_des[0, 3]
+    assert sp.acceleration_world.y == log.tx_acc[0, 1]
+    assert sp.pose.orientation.w == log.tx_quat[0, 3]
 
 
 def test_log_of_a_short_flight_writes_its_rows(tmp_path, flat):

@@ -72,3 +72,54 @@ def test_outage_figure(tmp_path):
     path = tr.outage_figure(series, status, rows, 3.0, 3.0, tmp_path)
     assert path.is_file() and path.stat().st_size > 1000
     assert tr.outage_figure(series, status, [], 3.0, 3.0, tmp_path) is None
+
+
+def test_from_bag_and_section_read_the_timing_topics(tmp_path):
+    """NodeTiming and CommandStatus as serialized CDR (as the recorder stores them) -> the
+    report's timing section, with the outage of drone 3 and its figure."""
+    from payload_bringup import bagio
+    store = bagio.typestore()
+    t = store.types
+    stamp = t['builtin_interfaces/msg/Time']
+    header = t['std_msgs/msg/Header']
+
+    def timing(node, lat):
+        return store.serialize_cdr(t[tr.NODE_TIMING_TYPE](
+            header=header(stamp=stamp(sec=5, nanosec=0), frame_id=''), node=node,
+            timing='realtime', samples=100, latency_median_ms=lat, latency_p99_ms=2 * lat,
+            latency_max_ms=3 * lat, input_names=['radio'],
+            input_age_median_ms=np.array([5.0]), input_age_p99_ms=np.array([10.0]),
+            input_age_max_ms=np.array([200.0]), counter_names=['radio_lost'],
+            counter_values=np.array([7], dtype=np.uint64)), tr.NODE_TIMING_TYPE)
+
+    def status(sec, mode3):
+        u4 = np.array([0, 0, 3, 0], dtype=np.uint64)
+        return store.serialize_cdr(t[tr.COMMAND_STATUS_TYPE](
+            header=header(stamp=stamp(sec=sec, nanosec=0), frame_id=''), step=200 * sec,
+            command_age=np.array([0.0, 0.0, 0.6 * mode3, 0.0]),
+            mode=np.array([0, 0, mode3, 0], dtype=np.uint8), hold_ticks=u4, level_ticks=u4,
+            hold_events=u4, level_events=u4, late_ticks=4), tr.COMMAND_STATUS_TYPE)
+
+    raw = {'/drone_3/drone_agent/timing': (tr.NODE_TIMING_TYPE,
+                                           [timing('/drone_3/drone_agent', 9.0),
+                                            timing('/drone_3/drone_agent', 0.5)]),
+           '/payload_sim/timing': (tr.NODE_TIMING_TYPE, [timing('/payload_sim', 0.2)]),
+           tr.STATUS_TOPIC: (tr.COMMAND_STATUS_TYPE, [status(1, 0), status(2, 2)])}
+    ts = np.arange(0.0, 10.0, 0.005)
+    cmd = {i: np.round(ts * 1e9).astype(np.int64) for i in (1, 2, 4)}
+    cmd[3] = cmd[1][(ts < 3.0) | (ts >= 4.0)]
+    timing_data = tr.from_bag(raw, store, cmd)
+    s = timing_data['summaries']
+    assert set(s) == {'/drone_3/drone_agent', '/payload_sim'}
+    assert s['/drone_3/drone_agent']['latency_ms'] == (0.5, 1.0, 1.5)   # the last message
+    assert s['/drone_3/drone_agent']['counters'] == {'radio_lost': 7}
+    assert timing_data['status']['late_ticks'] == 4
+    assert timing_data['status']['level_events'] == [0, 0, 3, 0]
+    np.testing.assert_array_equal(timing_data['status_series']['mode'][:, 2], [0, 2])
+    series = _series(ts, np.where((ts > 3.0) & (ts < 5.0), 0.2, 0.01))
+    lines, fig = tr.section(series, timing_data, 3.0, 3.0, tmp_path)
+    text = '\n'.join(lines)
+    assert '## Timing' in text and '| /payload_sim | realtime |' in text
+    assert 'outage: agent 3 silent from t = 3.00 s' in text and 'late simulator ticks 4' in text
+    assert fig is not None and fig.is_file()
+    assert tr.section(series, {'summaries': {}}, 3.0, 3.0) == ([], None)

@@ -74,8 +74,13 @@ LOCKSTEP = QosSpec('reliable', 'volatile', 1000)
 # One-shot configuration (/tf_static, /sim/params, /recorder/ready): a late subscriber still
 # gets it. Depth 10 leaves room for several publishers of an unkeyed topic (/tf_static).
 LATCHED = QosSpec('reliable', 'transient_local', 10)
-# Events of a node (its ~/rejected counter), watched by tools.
+# Events of a node (its ~/rejected counter, its ~/timing), watched by tools.
 EVENTS = QosSpec('reliable', 'volatile', 10)
+# The radio in real time (docs/realtime.md): a late sample is worth less than none, so
+# BEST_EFFORT, KEEP_LAST 1; its deadline is the parameter radio.deadline_s. In lockstep the
+# radio is a lockstep topic like the others (LOCKSTEP).
+RADIO_REALTIME = QosSpec('best_effort', 'volatile', 1)
+TIMINGS = ('lockstep', 'realtime')
 # The start-up handshake (/graph/ready): latched, and deep enough to hold one message of
 # every lockstep partner for a simulator that matches late.
 READY = QosSpec('reliable', 'transient_local', 100)
@@ -90,7 +95,8 @@ class Topic:
     :class:`payload_common.wire.Codec` of its fixed-layout messages (None: built as message
     objects). ``recorded``: part of the bag contract (the recorder subscribes at start and
     waits until each one has a publisher). ``lockstep``: the simulator starts only when this
-    topic has all its publishers and subscribers.
+    topic has all its publishers and subscribers. ``realtime_qos``: its QoS in
+    ``timing: realtime`` when it differs from ``qos`` (:meth:`qos_for`).
     """
 
     name: str
@@ -102,6 +108,7 @@ class Topic:
     recorded: bool = True
     lockstep: bool = False
     relative: str = ''
+    realtime_qos: QosSpec | None = None
 
     def __post_init__(self) -> None:
         if not self.name.startswith('/'):
@@ -110,6 +117,12 @@ class Topic:
             object.__setattr__(self, 'relative', self.name)
         if self.codec is not None and self.codec.type_name != self.type:
             raise ValueError(f'{self.name}: codec {self.codec.type_name} for type {self.type}')
+
+    def qos_for(self, timing: str) -> QosSpec:
+        """The QoS of this topic in ``timing`` ('lockstep' or 'realtime')."""
+        if timing not in TIMINGS:
+            raise ValueError(f'timing must be one of {TIMINGS}, got {timing!r}')
+        return self.realtime_qos if timing == 'realtime' and self.realtime_qos else self.qos
 
     @property
     def entry(self) -> str:
@@ -127,6 +140,12 @@ def rejected(node: str) -> str:
     return f'/{node}/rejected'
 
 
+def timing(node: str) -> str:
+    """The ``~/timing`` statistics topic of ``node`` (payload_msgs/NodeTiming;
+    payload_common.ros.timing)."""
+    return f'/{node}/timing'
+
+
 # Names outside the drones' namespaces.
 CLOCK = '/clock'
 TF_STATIC = '/tf_static'
@@ -139,10 +158,12 @@ PAYLOAD_STATE = '/payload/state'
 REFERENCE = '/payload/reference'
 RECORDER_READY = '/recorder/ready'
 GRAPH_READY = '/graph/ready'
+COMMAND_STATUS = '/sim/command_status'
 # Relative names inside each drone's namespace.
 RELATIVE_MEASUREMENT = 'relative_measurement'
 IMU = 'imu'
-LINK_SETPOINT = 'link_setpoint'
+RADIO = 'radio'
+LEGACY_LINK_SETPOINT = 'link_setpoint'
 DRONE_CMD = 'cmd'
 
 
@@ -160,8 +181,17 @@ def imu(index: int) -> str:
     return drone_topic(index, IMU)
 
 
+def radio(index: int) -> str:
+    """The radio from the payload's computer (the controller node) to drone ``index``:
+    what the payload transmits and the drone's link set-point (payload_msgs/PayloadRadio)."""
+    return drone_topic(index, RADIO)
+
+
 def link_setpoint(index: int) -> str:
-    return drone_topic(index, LINK_SETPOINT)
+    """The set-point topic of bags recorded before issue 10 (payload_msgs/LinkSetpoint;
+    not a topic of the graph any more: :func:`radio` carries the set-point). Read only by
+    the analysis and the replay of such bags."""
+    return drone_topic(index, LEGACY_LINK_SETPOINT)
 
 
 def drone_cmd(index: int) -> str:
@@ -184,13 +214,19 @@ def _registry() -> dict:
         Topic(SIM_PARAMS, 'std_msgs/msg/String', LATCHED, (SIM,), rec, recorded=False),
         Topic(PAYLOAD_ODOM, 'nav_msgs/msg/Odometry', ls, (SIM,), rec, wire.ODOMETRY,
               lockstep=True),
+        # the payload's own sensors -> the payload's computer (onboard); the agents get
+        # what the payload transmits over their radio topics only
         Topic(PAYLOAD_STATE, 'payload_msgs/msg/PayloadState', ls, (SIM,),
-              (CONTROLLER, *AGENTS, RECORDER), wire.PAYLOAD_STATE, lockstep=True),
+              (CONTROLLER, RECORDER), wire.PAYLOAD_STATE, lockstep=True),
         Topic(REFERENCE, 'geometry_msgs/msg/PoseStamped', ls, (CONTROLLER,), rec,
               wire.POSE_STAMPED, lockstep=True),
         Topic(rejected(CONTROLLER), 'payload_msgs/msg/RejectCount', EVENTS, (CONTROLLER,),
               rec),
         Topic(rejected(SIM), 'payload_msgs/msg/RejectCount', EVENTS, (SIM,), rec),
+        # real time: the drones' own flight controllers (payload_sim.flight_controller)
+        Topic(COMMAND_STATUS, 'payload_msgs/msg/CommandStatus', ls, (SIM,), rec),
+        Topic(timing(SIM), 'payload_msgs/msg/NodeTiming', EVENTS, (SIM,), rec),
+        Topic(timing(CONTROLLER), 'payload_msgs/msg/NodeTiming', EVENTS, (CONTROLLER,), rec),
         Topic(RECORDER_READY, 'std_msgs/msg/String', LATCHED, (RECORDER,), (SIM,),
               recorded=False),
         Topic(GRAPH_READY, 'std_msgs/msg/String', READY, PARTNERS, (SIM,), recorded=False),
@@ -205,16 +241,28 @@ def _registry() -> dict:
                   relative=RELATIVE_MEASUREMENT),
             Topic(imu(i), 'sensor_msgs/msg/Imu', ls, (SIM,), (me, RECORDER), wire.IMU,
                   lockstep=True, relative=IMU),
-            Topic(link_setpoint(i), 'payload_msgs/msg/LinkSetpoint', ls, (CONTROLLER,),
-                  (me, RECORDER), wire.LINK_SETPOINT, lockstep=True, relative=LINK_SETPOINT),
+            Topic(radio(i), 'payload_msgs/msg/PayloadRadio', ls, (CONTROLLER,),
+                  (me, RECORDER), wire.PAYLOAD_RADIO, lockstep=True, relative=RADIO,
+                  realtime_qos=RADIO_REALTIME),
             Topic(drone_cmd(i), 'payload_msgs/msg/DroneCommand', ls, (me,), (SIM, RECORDER),
                   wire.DRONE_COMMAND, lockstep=True, relative=DRONE_CMD),
             Topic(rejected(me), 'payload_msgs/msg/RejectCount', EVENTS, (me,), rec),
+            Topic(timing(me), 'payload_msgs/msg/NodeTiming', EVENTS, (me,), rec),
         ]
     return {t.name: t for t in topics}
 
 
 TOPICS = _registry()
+
+
+def recorder_qos(name: str, timing: str) -> QosSpec:
+    """The recorder's QoS for ``name`` in ``timing``: the registry's reliability (a RELIABLE
+    reader never matches a BEST_EFFORT writer, so the real-time radio is recorded
+    BEST_EFFORT) with at least the lockstep depth (it takes its queues every poll period)."""
+    if timing not in TIMINGS:
+        raise ValueError(f'timing must be one of {TIMINGS}, got {timing!r}')
+    spec = TOPICS[name].qos_for(timing) if name in TOPICS else LOCKSTEP
+    return QosSpec(spec.reliability, spec.durability, max(spec.depth, LOCKSTEP.depth))
 
 
 def topic(name: str) -> Topic:

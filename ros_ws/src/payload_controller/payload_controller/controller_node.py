@@ -1,22 +1,24 @@
 """ROS wrapper of the payload controller (``payload_control`` / ``baseline_control``); no maths.
 
-Topics, types and QoS from the registry (payload_common.topics; RELIABLE, KEEP_LAST 1000):
+Topics, types and QoS from the registry (payload_common.topics):
 Subscribes:
-    /payload/state          payload_msgs/PayloadState   the payload's sensor module
+    /payload/state     payload_msgs/PayloadState  the payload's own sensors (onboard link)
 Publishes:
-    /drone_<i>/link_setpoint payload_msgs/LinkSetpoint  q_i^d, dq_i^d (world_ned), f_i^d [N]
-    /payload/reference       geometry_msgs/PoseStamped  desired payload pose (world_ned)
-    /viz/scene               visualization_msgs/MarkerArray, every viz.period_steps steps:
-                             desired links and reference (payload_common.scene)
-    ~/rejected               payload_msgs/RejectCount   count of rejected input messages
-    /graph/ready             std_msgs/String            once, when its endpoints are matched
-Parameters: the ``controller`` role of payload_common.params (payload mass and inertia,
-joint offsets, link length, formation, reference, gains.<controller>.*).
+    /drone_<i>/radio   payload_msgs/PayloadRadio  the radio to drone i: what the payload
+                       transmits and link i's set-point q_i^d, dq_i^d (world_ned), f_i^d [N],
+                       with a sequence number (lockstep: RELIABLE; real time: BEST_EFFORT,
+                       KEEP_LAST 1, deadline radio.deadline_s, missed deadlines counted)
+    /payload/reference geometry_msgs/PoseStamped  desired payload pose (world_ned)
+    /viz/scene         visualization_msgs/MarkerArray, every viz.period_steps steps
+    ~/rejected, ~/timing, /graph/ready (once, when its endpoints are matched)
+Parameters: the ``controller`` role of payload_common.params.
 
-Lockstep: one output set per input stamp; a repeat of the last input re-publishes the
-cached outputs (the simulator's re-request after a lost message). Messages travel as
+Trigger: each payload sample, in both timing modes. Lockstep: a repeat of the last input
+re-publishes the cached outputs (the simulator's re-request). Messages travel as
 serialized CDR (raw subscription, payload_common.wire) for speed.
 """
+import time
+
 from payload_common import conversions as cv
 from payload_common import frames
 from payload_common import lockstep
@@ -29,9 +31,12 @@ from payload_common import topics
 from payload_common import wire
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role
+from payload_common.ros.timing import TimingPublisher
 from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
+from payload_common.timing import TimingStats
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
+from payload_controller.radio import radio_values
 from rclpy.node import Node
 
 
@@ -46,7 +51,13 @@ class PayloadControllerNode(Node):
         self._state = self._law.initial_state(self._cfg)
         self._sync = lockstep.StepCollector(('payload',))
         self._last = None
-        self._pubs = [publisher(self, topics.link_setpoint(i))
+        self._seq = 0
+        self._stamp_ns = 0
+        timing = flat['timing']
+        self._stats = TimingStats(counters=('deadline_missed',))
+        deadline = flat['radio.deadline_s'] if timing == 'realtime' else None
+        self._pubs = [publisher(self, topics.radio(i), timing=timing, deadline_s=deadline,
+                                on_deadline=self._on_deadline if deadline else None)
                       for i in range(1, topics.N_DRONES + 1)]
         self._pub_ref = publisher(self, topics.REFERENCE)
         self._scene = scene.SceneConfig.from_params(flat)
@@ -55,10 +66,15 @@ class PayloadControllerNode(Node):
             dt_ns_from_rate(flat['rate_hz']), self._scene)
         self._pub_scene = publisher(self, topics.SCENE)
         self._reject = RejectCounter(self)
+        self._timing = TimingPublisher(self, self._stats, timing, lambda: self._stamp_ns)
         subscription(self, topics.PAYLOAD_STATE, self._on_state, raw=True)
         self._ready = ReadyAnnouncer(self, topics.CONTROLLER)  # the simulator's start gate
 
+    def _on_deadline(self, info) -> None:
+        self._stats.count('deadline_missed', info.total_count_change)
+
     def _on_state(self, data: bytes) -> None:
+        t0 = time.perf_counter()
         try:
             msg = wire.PAYLOAD_STATE.decode(data)
         except wire.WireError as exc:
@@ -77,16 +93,17 @@ class PayloadControllerNode(Node):
         except ValueError as exc:
             self._reject(topics.PAYLOAD_STATE, str(exc))
             return
-        stamp = {'sec': msg['sec'], 'nanosec': msg['nanosec'], 'frame_id': frames.WORLD_NED}
-        setpoints = [wire.LINK_SETPOINT.encode({
-            **stamp, 'step': msg['step'], 'drone_index': i, 'q_des_world': link.q_des_world,
-            'dq_des_world': link.dq_des_world, 'force_des': link.force_des})
-            for i, link in enumerate(out.links, start=1)]
+        radios = [wire.PAYLOAD_RADIO.encode(radio_values(msg, link, i, self._seq))
+                  for i, link in enumerate(out.links, start=1)]
+        self._seq += 1
         ref = wire.POSE_STAMPED.encode({
-            **stamp, 'position': out.ref.pos_world,
+            'sec': msg['sec'], 'nanosec': msg['nanosec'], 'frame_id': frames.WORLD_NED,
+            'position': out.ref.pos_world,
             'orientation': so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des))})
-        self._last = (setpoints, ref)
-        self._publish(setpoints, ref)
+        self._last = (radios, ref)
+        self._publish(radios, ref)
+        self._stamp_ns = ns
+        self._stats.latency(time.perf_counter() - t0)
         if self._scene.is_scene_step(msg['step']):   # after the lockstep outputs
             self._pub_scene.publish(self._desired_scene(msg['step'], ns, meas, out))
 
@@ -96,10 +113,13 @@ class PayloadControllerNode(Node):
             [link.q_des_world for link in out.links], out.ref.pos_world, self._window(k))
         return scene_cdr.encode_marker_array(markers, ns)
 
-    def _publish(self, setpoints, ref) -> None:
-        for pub, sp in zip(self._pubs, setpoints):
-            pub.publish(sp)
+    def _publish(self, radios, ref) -> None:
+        for pub, r in zip(self._pubs, radios):
+            pub.publish(r)
         self._pub_ref.publish(ref)
+
+    def close(self) -> None:
+        self._timing.close()
 
 
 def to_measurement(msg: dict) -> core.PayloadMeasurement:

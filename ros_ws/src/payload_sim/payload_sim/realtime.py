@@ -12,12 +12,19 @@ lockstep graph, the agents' set-points being one radio sample older.
 
 The newest command is the one with the highest stamp: a command older than the one held
 (reordered, or a restarted agent's first answers to an old sample) is ignored.
+
+:class:`RealtimeServer` is the driver logic of the node in real time (start gate, ticks,
+finish), with the same actions as :mod:`payload_sim.lockstep_server` so that the node
+carries them out with the same code; there are no timeouts: the simulator never waits, a
+drone without commands is flown by its own flight controller.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from payload_sim import dynamics, flight_controller as fc, simulator
+from payload_sim import dynamics, flight_controller as fc, lockstep_server as ls, simulator
 
 
 class RealtimeSim:
@@ -69,3 +76,107 @@ class RealtimeSim:
         self.modes, self.ages_s = modes, ages
         self.run = simulator.advance(self.cfg, self.run, thrust, torque)
         return self.run
+
+
+@dataclass(frozen=True)
+class ModeChange:
+    """Drone ``drone`` (1..4) switched its flight-controller mode at ``step``."""
+
+    step: int
+    drone: int
+    mode: int
+    age_s: float
+
+
+@dataclass(frozen=True)
+class CommandStatus:
+    """Time to publish /sim/command_status (every ``clock_period`` ticks and at the end)."""
+
+    step: int
+
+
+class RealtimeServer:
+    """The simulator's driver logic in real time, with the actions of
+    :mod:`payload_sim.lockstep_server` (``Start``, ``Publish``, ``Status``, ``Finish``)
+    plus :class:`ModeChange` and :class:`CommandStatus`.
+
+    Events: :meth:`on_tick` (the node's periodic timer: the start gate), :meth:`tick` (a
+    tick released by the pacer), :meth:`on_command`, :meth:`sent`.
+    """
+
+    def __init__(self, cfg: simulator.SimConfig, fc_cfg: fc.FlightControllerConfig,
+                 policy: ls.Policy, clock_period: int, n_steps: int | None = None) -> None:
+        self.cfg, self.policy, self.clock_period = cfg, policy, int(clock_period)
+        self.n_steps = cfg.n_steps if n_steps is None else min(int(n_steps), cfg.n_steps)
+        self.sim = RealtimeSim(cfg, fc_cfg)
+        self.started = False
+        self.finished: ls.Finish | None = None
+        self.finished_at = 0.0
+        self._ready_since = None
+
+    @property
+    def run(self) -> simulator.SimRun:
+        return self.sim.run
+
+    def t_ns(self) -> int:
+        """Sim time of the current step [ns]."""
+        return self.sim.run.t_ns(self.cfg)
+
+    def on_tick(self, now: float, ready: bool) -> list:
+        """Start gate (as lockstep: ``settle_s`` after the graph is first seen ready)."""
+        if self.started or self.finished is not None:
+            return []
+        if not ready:
+            self._ready_since = None
+            return []
+        if self._ready_since is None:
+            self._ready_since = now
+            return []
+        if now - self._ready_since < self.policy.settle_s:
+            return []
+        self.started = True
+        return [ls.Start()]
+
+    def on_command(self, index: int, ns: int, thrust: float, torque, now=None) -> list:
+        if self.finished is None:
+            self.sim.command(index, ns, thrust, torque)
+        return []
+
+    def sent(self, now: float) -> None:
+        """The driver sent a tick's inputs (nothing to time in real time)."""
+
+    def tick(self, k: int, now: float) -> list:
+        """Tick ``k`` of the pacer: integrate to ``k`` (for ``k >= 1``) and publish it."""
+        if self.finished is not None:
+            return []
+        acts = []
+        if k > 0:
+            before = self.sim.modes
+            try:
+                self.sim.advance()
+            except ValueError as exc:
+                return self._finish(f'simulation failed at step {self.sim.k}: {exc}', 1, now)
+            for i, (m0, m1) in enumerate(zip(before, self.sim.modes), start=1):
+                if m0 != m1:
+                    acts.append(ModeChange(self.sim.k, i, m1, self.sim.ages_s[i - 1]))
+            why = ls.divergence(self.sim.run)
+            if why:
+                return acts + self._finish(why, 1, now)
+        step = self.sim.k
+        acts.append(ls.Publish(step))
+        last = step >= self.n_steps
+        if step % self.clock_period == 0 or last:
+            acts.append(CommandStatus(step))
+        if last:
+            return acts + self._finish(ls.DURATION_REACHED, 0, now)
+        if step % self.policy.status_every == 0:
+            acts.append(ls.Status(step, missing=self._silent()))
+        return acts
+
+    def _silent(self) -> tuple:
+        return tuple(i for i, m in enumerate(self.sim.modes, start=1) if m != fc.OFFBOARD)
+
+    def _finish(self, reason: str, code: int, now: float) -> list:
+        self.finished = ls.Finish(self.sim.k, reason, self._silent(), exit_code=code)
+        self.finished_at = now
+        return [self.finished]

@@ -1,27 +1,22 @@
-"""ROS wrapper of ``payload_sim.lockstep_server`` (sim time, start gate, timeouts, re-requests,
-give-up, divergence check, latency statistics; ``sim_messages`` encodes): converts, calls.
-
-A failed run (gave up, simulator error, divergence) ends with /sim/status ``finished=true``
-and its reason, exit code 1. The start gate (``ros.topics.StartGate``) opens when every
-lockstep topic has its endpoints (``topics.start_gate``), the controller and the agents have
-said on ``/graph/ready`` that their own endpoints are matched, ``sim.wait_extra_subscribers``
-recorders on ``/recorder/ready``, and the simulator's own endpoints are matched.
-
-Topics, types, QoS: the registry (``payload_common.topics``). /clock every
-sim.clock_period_steps steps and the last; /tf, /viz/scene every viz.period_steps."""
+"""ROS wrapper of the simulator's server (``payload_sim.lockstep_server``; real time:
+``payload_sim.realtime`` ticked on the wall clock by ``payload_sim.realtime_loop``, docs/
+realtime.md): converts, calls (``sim_messages`` encodes). A failed run ends with /sim/status
+``finished=true``, its reason, exit code 1. Start gate: ``ros.topics.StartGate``. Topics,
+QoS: the registry (``payload_common.topics``); /clock and (real time) /sim/command_status
+every sim.clock_period_steps steps; /tf, /viz/scene every viz.period_steps; ~/timing."""
 import time
 
 from payload_common import conversions as cv
-from payload_common import frames
 from payload_common import params
 from payload_common import topics
 from payload_common import wire
 from payload_common.ros import conversions as rcv
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role, declare_int
+from payload_common.ros.timing import TimingPublisher
 from payload_common.ros.topics import publisher, StartGate, subscription
-from payload_msgs.msg import SimStatus
 from payload_sim import lockstep_server as ls
+from payload_sim import realtime_loop as rtl
 from payload_sim import simulator
 from payload_sim.sim_messages import (decode_command, lockstep_messages, SceneMessages,
                                       truth_messages)
@@ -41,7 +36,7 @@ class PayloadSimNode(Node):
         self._extra = declare_int(self, 'sim.wait_extra_subscribers', 0, 0, 100,
                                   'observers (recorders) to wait for on every published topic')
         self._cfg = simulator.build(self._flat)
-        self._server = ls.LockstepServer(self._cfg, ls.Policy.from_params(self._flat))
+        self._server = rtl.server(self._cfg, self._flat)
         self._clock_period = self._flat['sim.clock_period_steps']
         self.exit_code, self._step_msgs, self._truth_msgs = 0, None, None
         self._pub_clock = publisher(self, topics.CLOCK)
@@ -50,9 +45,8 @@ class PayloadSimNode(Node):
         self._pub_imu = [publisher(self, topics.imu(i)) for i in DRONES]
         self._pub_odom = publisher(self, topics.PAYLOAD_ODOM)
         self._pub_drone_odom = [publisher(self, topics.drone_odom(i)) for i in DRONES]
-        self._pub_status = publisher(self, topics.SIM_STATUS)
-        self._pub_params = publisher(self, topics.SIM_PARAMS)
-        self._pub_tf = publisher(self, topics.TF_STATIC)
+        self._pub_status, self._pub_params, self._pub_tf = (publisher(self, name) for name in (
+            topics.SIM_STATUS, topics.SIM_PARAMS, topics.TF_STATIC))
         self._scene = SceneMessages(self._flat, self._cfg)  # /tf, /viz/scene: module doc
         self._pub_viz = (publisher(self, topics.TF), publisher(self, topics.SCENE))
         self._reject = RejectCounter(self, lambda: rcv.ns_to_stamp(self._server.t_ns()))
@@ -61,14 +55,18 @@ class PayloadSimNode(Node):
                          raw=True)
         self._gate = StartGate(self, self._extra)
         self.create_timer(0.05, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        timing = self._flat['timing']
+        stats = rtl.stats_for(timing)
+        self._timing = TimingPublisher(self, stats, timing, self._server.t_ns)
+        pub_cs = publisher(self, topics.COMMAND_STATUS)  # in the contract in both modes
+        self._loop = rtl.RealtimeLoop(self._server, stats, self._do, lambda f: pub_cs.publish(
+            rcv.command_status(f)), self.get_logger().warning, timing == 'realtime')
 
     def _on_timer(self) -> None:
-        server = self._server
-        why = None if server.started else self._gate.why_closed()
+        why = None if self._server.started else self._gate.why_closed()
         if why:
             self.get_logger().info(f'start gate closed: {why}', throttle_duration_sec=5.0)
-        ready = why is None
-        self._do(server.on_tick(time.monotonic(), ready))
+        self._do(self._server.on_tick(time.monotonic(), why is None))
 
     def _on_cmd(self, index: int, data: bytes) -> None:
         if self._server.finished is not None:
@@ -78,7 +76,8 @@ class PayloadSimNode(Node):
         except (wire.WireError, cv.BadMessage) as exc:
             self._reject(topics.drone_cmd(index), str(exc))
             return
-        self._do(self._server.on_command(index, ns, thrust, torque, time.monotonic()))
+        with self._loop.lock:  # real time: the tick thread integrates with the held commands
+            self._do(self._server.on_command(index, ns, thrust, torque, time.monotonic()))
 
     def _do(self, actions: list) -> None:
         """Carry out the server's actions (lockstep_server module doc)."""
@@ -102,6 +101,7 @@ class PayloadSimNode(Node):
         self._pub_params.publish(String(data=params.params_file_text(self._flat)))
         self.get_logger().info(
             f'graph complete: flying {self._cfg.n_steps} steps of {self._cfg.dt * 1e3:g} ms')
+        self._loop.start()  # real time: the tick thread
 
     def _send(self) -> None:
         """Lockstep inputs first (the critical path), then clock and ground truth."""
@@ -123,21 +123,19 @@ class PayloadSimNode(Node):
 
     def _status(self, act: ls.Status) -> None:
         finished = isinstance(act, ls.Finish)
-        msg = SimStatus(step=act.step, command_timeouts=act.timeouts,
-                        missing_drones=[int(i) for i in act.missing],
-                        rejected_messages=self._reject.count, finished=finished,
-                        reason=act.reason)
-        if act.latency_ms is not None:
-            msg.step_latency_median_ms, msg.step_latency_p99_ms = act.latency_ms
-        msg.header.stamp = rcv.ns_to_stamp(self._server.t_ns())
-        msg.header.frame_id = frames.WORLD_NED
-        self._pub_status.publish(msg)
+        self._pub_status.publish(rcv.sim_status(act, finished, self._reject.count,
+                                                self._server.t_ns()))
         if finished:
             self.exit_code = act.exit_code
+            self._timing.publish()   # the run's final figures
             log = self.get_logger().error if act.exit_code else self.get_logger().info
             log(f'finished: {act.reason}')
         elif act.reason:
             self.get_logger().error(act.reason)
+
+    def close(self) -> None:
+        self._loop.close()
+        self._timing.close()
 
     @property
     def done(self) -> bool:

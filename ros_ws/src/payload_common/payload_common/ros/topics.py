@@ -14,6 +14,8 @@ import functools
 import importlib
 
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from payload_common import topics
@@ -24,11 +26,15 @@ _DURABILITY = {'volatile': DurabilityPolicy.VOLATILE,
                'transient_local': DurabilityPolicy.TRANSIENT_LOCAL}
 
 
-def qos_profile(spec: topics.QosSpec) -> QoSProfile:
-    """The rclpy profile of ``spec`` (KEEP_LAST ``spec.depth``)."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(spec.depth),
-                      reliability=_RELIABILITY[spec.reliability],
-                      durability=_DURABILITY[spec.durability])
+def qos_profile(spec: topics.QosSpec, deadline_s: float | None = None) -> QoSProfile:
+    """The rclpy profile of ``spec`` (KEEP_LAST ``spec.depth``), with a QoS deadline of
+    ``deadline_s`` [s] if given."""
+    profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(spec.depth),
+                         reliability=_RELIABILITY[spec.reliability],
+                         durability=_DURABILITY[spec.durability])
+    if deadline_s:
+        profile.deadline = Duration(nanoseconds=int(round(deadline_s * 1e9)))
+    return profile
 
 
 @functools.lru_cache(maxsize=None)
@@ -42,18 +48,29 @@ def _name(topic: topics.Topic, relative: bool) -> str:
     return topic.relative if relative else topic.name
 
 
-def publisher(node, name: str, relative: bool = False):
-    """A publisher of registry topic ``name`` (absolute) on ``node``, with its type and QoS;
-    ``relative`` uses the name inside the node's namespace (the agents)."""
+def publisher(node, name: str, relative: bool = False, timing: str = 'lockstep',
+              deadline_s: float | None = None, on_deadline=None):
+    """A publisher of registry topic ``name`` (absolute) on ``node``, with its type and its
+    QoS in ``timing``; ``relative`` uses the name inside the node's namespace (the agents).
+    ``deadline_s`` adds a QoS deadline, ``on_deadline(info)`` is rclpy's offered-deadline
+    event callback (``info.total_count``, ``info.total_count_change``)."""
     t = topics.topic(name)
-    return node.create_publisher(msg_class(t.type), _name(t, relative), qos_profile(t.qos))
+    events = PublisherEventCallbacks(deadline=on_deadline) if on_deadline else None
+    return node.create_publisher(msg_class(t.type), _name(t, relative),
+                                 qos_profile(t.qos_for(timing), deadline_s),
+                                 event_callbacks=events)
 
 
-def subscription(node, name: str, callback, relative: bool = False, raw: bool = False):
-    """A subscription to registry topic ``name`` (see :func:`publisher`)."""
+def subscription(node, name: str, callback, relative: bool = False, raw: bool = False,
+                 timing: str = 'lockstep', deadline_s: float | None = None,
+                 on_deadline=None):
+    """A subscription to registry topic ``name`` (see :func:`publisher`; ``on_deadline`` is
+    the requested-deadline event callback)."""
     t = topics.topic(name)
+    events = SubscriptionEventCallbacks(deadline=on_deadline) if on_deadline else None
     return node.create_subscription(msg_class(t.type), _name(t, relative), callback,
-                                    qos_profile(t.qos), raw=raw)
+                                    qos_profile(t.qos_for(timing), deadline_s), raw=raw,
+                                    event_callbacks=events)
 
 
 def gate_open(node, extra_subscribers: int) -> bool:
