@@ -64,12 +64,12 @@ class DroneAgentNode(Node):
 
         def own(name):
             return topics.drone_topic(self._index, name)
-        self._pub_cmd = publisher(self, own(topics.DRONE_CMD), relative=True)
+        self._pub_cmd = publisher(self, own(topics.DRONE_CMD), relative=True, timing=timing)
         self._reject = RejectCounter(self)
         self._timing = TimingPublisher(self, self._stats, timing, lambda: self._stamp_ns)
         for slot, (name, codec) in ONBOARD.items():
             subscription(self, own(name), lambda d, s=slot, c=codec: self._on_onboard(s, c, d),
-                         relative=True, raw=True)
+                         relative=True, raw=True, timing=timing)
         deadline = flat['radio.deadline_s'] if timing == agent_runner.REALTIME else None
         subscription(self, own(topics.RADIO), self._on_radio, relative=True, raw=True,
                      timing=timing, deadline_s=deadline,

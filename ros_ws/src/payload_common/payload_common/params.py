@@ -412,6 +412,10 @@ SCHEMA_LIST = [
     ParamSpec('sim.failsafe_level_s', 0.5, 'real time: a drone command older than this makes '
               'the drone\'s own flight controller level its attitude and keep its last thrust '
               '(Crazyflie: 0.5 s) [s]; >= sim.command_hold_s', 0.001, 60.0, roles=(SIM,)),
+    ParamSpec('sim.realtime_factor', 1.0, 'real time: sim time per wall time; 1 is the '
+              'vehicles\' pace, below 1 a slowed clock for a machine that cannot keep rate_hz '
+              '(a test aid: the wall-time figures are then not those of the vehicles; scale '
+              'radio.deadline_s with it) [-]', 0.01, 1.0, roles=(SIM,)),
     ParamSpec('sim.failsafe_level_bandwidth', 8.0, 'bandwidth w_n of the flight '
               'controller\'s levelling attitude loop (critically damped) [rad/s]', 0.1, 100.0,
               roles=(SIM,)),

@@ -80,6 +80,11 @@ EVENTS = QosSpec('reliable', 'volatile', 10)
 # BEST_EFFORT, KEEP_LAST 1; its deadline is the parameter radio.deadline_s. In lockstep the
 # radio is a lockstep topic like the others (LOCKSTEP).
 RADIO_REALTIME = QosSpec('best_effort', 'volatile', 1)
+# The onboard links in real time: RELIABLE (on a vehicle they are a wire) but a short queue,
+# so a node that fell behind computes on the newest samples instead of working through
+# seconds of stale ones (the recorder keeps its depth: recorder_qos). Depth 2 lets an
+# agent pair the relative measurement and the IMU of one stamp when it is one sample behind.
+ONBOARD_REALTIME = QosSpec('reliable', 'volatile', 2)
 TIMINGS = ('lockstep', 'realtime')
 # The start-up handshake (/graph/ready): latched, and deep enough to hold one message of
 # every lockstep partner for a simulator that matches late.
@@ -217,7 +222,8 @@ def _registry() -> dict:
         # the payload's own sensors -> the payload's computer (onboard); the agents get
         # what the payload transmits over their radio topics only
         Topic(PAYLOAD_STATE, 'payload_msgs/msg/PayloadState', ls, (SIM,),
-              (CONTROLLER, RECORDER), wire.PAYLOAD_STATE, lockstep=True),
+              (CONTROLLER, RECORDER), wire.PAYLOAD_STATE, lockstep=True,
+              realtime_qos=ONBOARD_REALTIME),
         Topic(REFERENCE, 'geometry_msgs/msg/PoseStamped', ls, (CONTROLLER,), rec,
               wire.POSE_STAMPED, lockstep=True),
         Topic(rejected(CONTROLLER), 'payload_msgs/msg/RejectCount', EVENTS, (CONTROLLER,),
@@ -238,14 +244,15 @@ def _registry() -> dict:
                   lockstep=True),
             Topic(relative_measurement(i), 'payload_msgs/msg/RelativeMeasurement', ls, (SIM,),
                   (me, RECORDER), wire.RELATIVE_MEASUREMENT, lockstep=True,
-                  relative=RELATIVE_MEASUREMENT),
+                  relative=RELATIVE_MEASUREMENT, realtime_qos=ONBOARD_REALTIME),
             Topic(imu(i), 'sensor_msgs/msg/Imu', ls, (SIM,), (me, RECORDER), wire.IMU,
-                  lockstep=True, relative=IMU),
+                  lockstep=True, relative=IMU, realtime_qos=ONBOARD_REALTIME),
             Topic(radio(i), 'payload_msgs/msg/PayloadRadio', ls, (CONTROLLER,),
                   (me, RECORDER), wire.PAYLOAD_RADIO, lockstep=True, relative=RADIO,
                   realtime_qos=RADIO_REALTIME),
             Topic(drone_cmd(i), 'payload_msgs/msg/DroneCommand', ls, (me,), (SIM, RECORDER),
-                  wire.DRONE_COMMAND, lockstep=True, relative=DRONE_CMD),
+                  wire.DRONE_COMMAND, lockstep=True, relative=DRONE_CMD,
+                  realtime_qos=ONBOARD_REALTIME),
             Topic(rejected(me), 'payload_msgs/msg/RejectCount', EVENTS, (me,), rec),
             Topic(timing(me), 'payload_msgs/msg/NodeTiming', EVENTS, (me,), rec),
         ]

@@ -67,7 +67,7 @@ class PayloadControllerNode(Node):
         self._pub_scene = publisher(self, topics.SCENE)
         self._reject = RejectCounter(self)
         self._timing = TimingPublisher(self, self._stats, timing, lambda: self._stamp_ns)
-        subscription(self, topics.PAYLOAD_STATE, self._on_state, raw=True)
+        subscription(self, topics.PAYLOAD_STATE, self._on_state, raw=True, timing=timing)
         self._ready = ReadyAnnouncer(self, topics.CONTROLLER)  # the simulator's start gate
 
     def _on_deadline(self, info) -> None:

@@ -105,8 +105,12 @@ class RealtimeServer:
     """
 
     def __init__(self, cfg: simulator.SimConfig, fc_cfg: fc.FlightControllerConfig,
-                 policy: ls.Policy, clock_period: int, n_steps: int | None = None) -> None:
+                 policy: ls.Policy, clock_period: int, n_steps: int | None = None,
+                 realtime_factor: float = 1.0) -> None:
         self.cfg, self.policy, self.clock_period = cfg, policy, int(clock_period)
+        if not 0.0 < realtime_factor <= 1.0:
+            raise ValueError(f'realtime_factor must be in (0, 1], got {realtime_factor}')
+        self.realtime_factor = float(realtime_factor)   # sim time per wall time (pacer)
         self.n_steps = cfg.n_steps if n_steps is None else min(int(n_steps), cfg.n_steps)
         self.sim = RealtimeSim(cfg, fc_cfg)
         self.started = False

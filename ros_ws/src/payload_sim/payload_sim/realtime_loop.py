@@ -33,7 +33,8 @@ def server(cfg, flat: dict):
     policy = ls.Policy.from_params(flat)
     if flat['timing'] == 'realtime':
         return realtime.RealtimeServer(cfg, fc.build(flat), policy,
-                                       flat['sim.clock_period_steps'])
+                                       flat['sim.clock_period_steps'],
+                                       realtime_factor=flat['sim.realtime_factor'])
     return ls.LockstepServer(cfg, policy)
 
 
@@ -53,7 +54,10 @@ class RealtimeLoop:
         self._server, self._stats, self.enabled = server, stats, bool(enabled)
         self._do, self._status, self._log = do, status, log
         self.lock = threading.Lock()
-        self.pacer = pacing.Pacer(server.cfg.dt_ns, time.monotonic_ns, time.sleep)
+        # sim.realtime_factor < 1: a wall-clock period longer than dt (a slowed clock)
+        factor = getattr(server, 'realtime_factor', 1.0)
+        self.pacer = pacing.Pacer(int(round(server.cfg.dt_ns / factor)), time.monotonic_ns,
+                                  time.sleep)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name='realtime_ticks', daemon=True)
 

@@ -37,12 +37,14 @@ class PayloadSimNode(Node):
                                   'observers (recorders) to wait for on every published topic')
         self._cfg = simulator.build(self._flat)
         self._server = rtl.server(self._cfg, self._flat)
+        timing = self._flat['timing']   # the onboard links' QoS (topics.ONBOARD_REALTIME)
         self._clock_period = self._flat['sim.clock_period_steps']
         self.exit_code, self._step_msgs, self._truth_msgs = 0, None, None
         self._pub_clock = publisher(self, topics.CLOCK)
-        self._pub_state = publisher(self, topics.PAYLOAD_STATE)
-        self._pub_rel = [publisher(self, topics.relative_measurement(i)) for i in DRONES]
-        self._pub_imu = [publisher(self, topics.imu(i)) for i in DRONES]
+        self._pub_state = publisher(self, topics.PAYLOAD_STATE, timing=timing)
+        self._pub_rel = [publisher(self, topics.relative_measurement(i), timing=timing)
+                         for i in DRONES]
+        self._pub_imu = [publisher(self, topics.imu(i), timing=timing) for i in DRONES]
         self._pub_odom = publisher(self, topics.PAYLOAD_ODOM)
         self._pub_drone_odom = [publisher(self, topics.drone_odom(i)) for i in DRONES]
         self._pub_status, self._pub_params, self._pub_tf = (publisher(self, name) for name in (
@@ -52,10 +54,9 @@ class PayloadSimNode(Node):
         self._reject = RejectCounter(self, lambda: rcv.ns_to_stamp(self._server.t_ns()))
         for i in DRONES:
             subscription(self, topics.drone_cmd(i), lambda m, i=i: self._on_cmd(i, m),
-                         raw=True)
+                         raw=True, timing=timing)
         self._gate = StartGate(self, self._extra)
         self.create_timer(0.05, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        timing = self._flat['timing']
         stats = rtl.stats_for(timing)
         self._timing = TimingPublisher(self, stats, timing, self._server.t_ns)
         pub_cs = publisher(self, topics.COMMAND_STATUS)  # in the contract in both modes
