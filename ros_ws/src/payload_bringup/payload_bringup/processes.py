@@ -209,8 +209,9 @@ class ProcessGroup:
             raise RuntimeError(f'{proc.name} is still running')
         n = sum(1 for p in self.log_dir.glob(f'{proc.name}.*.log')) + 1
         log_path = self.log_dir / f'{proc.name}.{n}.log'
+        cmd = self.wrap(proc.name, proc.argv) if self.wrap is not None else proc.argv
         with open(log_path, 'wb') as log:
-            popen = subprocess.Popen([str(a) for a in proc.argv], env=self.env, stdout=log,
+            popen = subprocess.Popen([str(a) for a in cmd], env=self.env, stdout=log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                      start_new_session=True)
         new = ManagedProcess(proc.name, list(proc.argv), popen, log_path)

@@ -39,3 +39,37 @@ def test_lockstep_never_respawns():
     assert not ok and msg == 'drone_1 exited with code 1'
     with pytest.raises(ValueError):
         sv.Supervisor(respawn=True, max_respawns=-1)
+
+
+def test_process_group_respawns_a_dead_process_under_its_name(tmp_path):
+    """ProcessGroup.respawn: the same argv again, a new log <name>.<n>.log, the same slot."""
+    import os
+    import sys
+    from payload_bringup.processes import ProcessGroup
+    group = ProcessGroup(env=dict(os.environ), log_dir=tmp_path)
+    code = 'import sys; print("run"); sys.exit(3)'
+    first = group.start('drone_3', [sys.executable, '-c', code])
+    assert first.popen.wait(30) == 3
+    second = group.respawn(first)
+    assert group.get('drone_3') is second and group.procs == [second]
+    assert second.popen.wait(30) == 3 and second.log_path.name == 'drone_3.1.log'
+    third = group.respawn(second)
+    assert third.popen.wait(30) == 3 and third.log_path.name == 'drone_3.2.log'
+    assert third.log_path.read_text().strip() == 'run'
+    live = group.start('sleeper', [sys.executable, '-c', 'import time; time.sleep(30)'])
+    with pytest.raises(RuntimeError, match='still running'):
+        group.respawn(live)
+    live.popen.kill()
+    live.popen.wait(30)
+    with pytest.raises(KeyError, match='nobody'):
+        group.get('nobody')
+
+
+def test_fly_rejects_kill_and_realtime_where_they_do_not_apply(capsys):
+    from payload_bringup import fly
+    for argv in (['--mode', 'inprocess', '--timing', 'realtime'],
+                 ['--mode', 'inprocess', '--kill', '3@2'], ['--kill', '5@2'],
+                 ['--respawn', '-1']):
+        assert fly.main(argv) == fly.EXIT_USAGE, argv
+    err = capsys.readouterr().err
+    assert 'lockstep only' in err and '--kill' in err and '--respawn must be >= 0' in err

@@ -303,6 +303,12 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
     accel_des = np.concatenate([u1 + cfg.acc_ff_gain * ref.acc_world, u2])
 
     res = pinv.solve(cfg.pinv, r_o, omega, accel_des)
+    if not (validate.all_finite(res.force) and validate.all_finite(res.q_des_world)):
+        # e.g. a formation separation without solution after a large disturbance: a clear
+        # error (the node rejects the sample and keeps its state), never a NaN set-point
+        raise ValueError(f'payload controller at t = {t:.3f} s: the PINV gave non-finite '
+                         f'link set-points (k = {res.k.tolist()}, accel_des = '
+                         f'{accel_des.tolist()})')
     q_des = res.q_des_world
 
     dq = state.dq_des

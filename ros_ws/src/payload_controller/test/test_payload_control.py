@@ -111,6 +111,28 @@ def test_outputs_contract_and_link_setpoints():
         out.links[0].force_des = 1.0
 
 
+def test_non_finite_pinv_output_is_an_error_not_a_nan_set_point(monkeypatch):
+    """A PINV result with a NaN (a formation separation without solution after a large
+    disturbance: the k of erratum 6) raises ValueError naming it, so the node rejects the
+    sample and keeps its state instead of radioing NaN set-points."""
+    from payload_controller import pinv
+    cfg = tracking_config()
+    st0 = pc.initial_state(cfg)
+    meas = _meas([0.3, 4.0, -0.6], [0.1, -0.1, 0.05])
+    good = pinv.solve
+
+    def nan_k(*args, **kw):
+        res = good(*args, **kw)
+        return dataclasses.replace(res, force=np.full(4, math.nan),
+                                   k=np.array([math.nan, 0.0]))
+    monkeypatch.setattr(pinv, 'solve', nan_k)
+    with pytest.raises(ValueError, match='non-finite link set-points'):
+        pc.step(cfg, st0, meas, 3.0, 0.005)
+    monkeypatch.setattr(pinv, 'solve', good)
+    _st, out = pc.step(cfg, st0, meas, 3.0, 0.005)
+    assert all(math.isfinite(link.force_des) for link in out.links)
+
+
 def test_step_is_pure_and_deterministic():
     cfg = tracking_config()
     st0 = pc.initial_state(cfg)
