@@ -43,9 +43,11 @@ def test_realtime_flight_keeps_its_pace_and_meets_the_bounds(ros_domain_id, tmp_
     assert time.monotonic() - t0 >= 14.0 / FACTOR  # paced, not faster than its clock
     series, info = analyze.load_series(bag)
     assert info['topics']['/sim/payload/odom'] == 2801
-    # steps in every ground-truth topic: the controller skips a stale payload sample (and
-    # its /payload/reference) when it fell behind (onboard queue of 2, docs/realtime.md)
-    assert info['n_steps'] >= 0.99 * 2801
+    # the steps of every ground-truth topic: all but the payload samples the controller
+    # skipped (and so has no /payload/reference for) when it fell behind (onboard queue of
+    # 2, docs/realtime.md); it counts them
+    skipped = info['timing']['summaries']['/payload_controller']['counters']['samples_skipped']
+    assert info['n_steps'] == 2801 - skipped
     m = metrics.compute_metrics(series, r_x=flat['formation.r_x'], r_y=flat['formation.r_y'],
                                 t_from=10.0)
     assert m.pos_err_max <= 0.06

@@ -33,7 +33,7 @@ from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role
 from payload_common.ros.timing import TimingPublisher
 from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
-from payload_common.timing import TimingStats
+from payload_common.timing import lost_from_sequence, TimingStats
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
 from payload_controller.radio import radio_values
@@ -51,10 +51,11 @@ class PayloadControllerNode(Node):
         self._state = self._law.initial_state(self._cfg)
         self._sync = lockstep.StepCollector(('payload',))
         self._last = None
-        self._seq = 0
+        self._seq, self._step = 0, None
         self._stamp_ns = 0
         timing = flat['timing']
-        self._stats = TimingStats(counters=('deadline_missed',))
+        # samples_skipped: payload samples never computed (real time, behind: newest first)
+        self._stats = TimingStats(counters=('deadline_missed', 'samples_skipped'))
         deadline = flat['radio.deadline_s'] if timing == 'realtime' else None
         self._pubs = [publisher(self, topics.radio(i), timing=timing, deadline_s=deadline,
                                 on_deadline=self._on_deadline if deadline else None)
@@ -104,6 +105,8 @@ class PayloadControllerNode(Node):
         self._publish(radios, ref)
         self._stamp_ns = ns
         self._stats.latency(time.perf_counter() - t0)
+        self._stats.count('samples_skipped', lost_from_sequence(self._step, msg['step']))
+        self._step = max(msg['step'], -1 if self._step is None else self._step)
         if self._scene.is_scene_step(msg['step']):   # after the lockstep outputs
             self._pub_scene.publish(self._desired_scene(msg['step'], ns, meas, out))
 
