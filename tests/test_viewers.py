@@ -9,7 +9,9 @@
   QoS that matches the registry's publisher (a RELIABLE or TRANSIENT_LOCAL subscription
   never matches a weaker publisher);
 - every Foxglove message path (``/topic.field.field``, ``.@rpy.roll``) resolves in the
-  topic's message definition (rosbags' ROS 2 Jazzy type store plus the project's types);
+  topic's message definition (rosbags' ROS 2 Jazzy type store plus the project's types), or,
+  for a ``/studio_script/...`` topic, in what the layout's user script of that output
+  returns (the scripts run on one step of inputs; their values: tests/test_foxglove_scripts.py);
 - every frame (3D panel follow frame, grid frame, RViz fixed and target frame) is one of
   ``payload_common.frames`` and on ``/tf`` or ``/tf_static``;
 - every panel of the Foxglove layout tree has a configuration.
@@ -25,6 +27,7 @@ import re
 import pytest
 import yaml
 
+import foxglove_scripts as fs
 from payload_common import frames, topics
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -45,16 +48,44 @@ def store():
     return bagio.typestore()
 
 
+@pytest.fixture(scope='module')
+def script_fields():
+    """``{output topic: field names}`` of the layout's user scripts, from one output each."""
+    return outputs_of(json.loads(FOXGLOVE.read_text()))
+
+
+def outputs_of(layout: dict) -> dict:
+    out = {}
+    for source in fs.layout_scripts(layout).values():
+        probe = fs.run(source, [])
+        events = [fs.odom_event(t, 0, (0, 0, 0), (0, 0, 0, 1)) if t.startswith('/sim/')
+                  else fs.pose_event(t, 0, (0, 0, 0), (0, 0, 0, 1)) for t in probe['inputs']]
+        for t in probe['inputs']:
+            _recorded(t)
+        globals_ = layout['globalVariables']
+        result = fs.run(source, events, globals_)
+        assert result['output'].startswith('/studio_script/'), result['output']
+        assert len(result['messages']) == 1, result
+        out[result['output']] = set(result['messages'][0])
+    return out
+
+
 def _recorded(name: str) -> topics.Topic:
     t = topics.topic(name)
     assert t.recorded, f'{name} is not recorded: not in a bag'
     return t
 
 
-def check_message_path(store, path: str) -> None:
-    """``/topic.a.b`` resolves field by field in the topic's type (``@rpy`` on a Quaternion)."""
+def check_message_path(store, path: str, script_fields: dict) -> None:
+    """``/topic.a.b`` resolves field by field in the topic's type (``@rpy`` on a Quaternion);
+    a user script's output topic, in the fields its messages have."""
     m = re.fullmatch(r'(/[\w/]+)((?:\.[\w@]+)*)', path)
     assert m, f'not a message path: {path!r}'
+    if m.group(1).startswith('/studio_script/'):
+        parts = [p for p in m.group(2).split('.') if p]
+        assert m.group(1) in script_fields, f'{path}: no user script outputs {m.group(1)}'
+        assert len(parts) == 1 and parts[0] in script_fields[m.group(1)], path
+        return
     msgtype = _recorded(m.group(1)).type
     parts = [p for p in m.group(2).split('.') if p]
     while parts:
@@ -78,7 +109,7 @@ def _panel_ids(node) -> list:
     return _panel_ids(node['first']) + _panel_ids(node['second'])
 
 
-def check_foxglove(store, layout: dict) -> None:
+def check_foxglove(store, layout: dict, script_fields: dict) -> None:
     configs = layout['configById']
     for pid in _panel_ids(layout['layout']):
         assert pid in configs, f'panel {pid} has no configuration'
@@ -97,9 +128,9 @@ def check_foxglove(store, layout: dict) -> None:
         elif kind == 'Plot':
             assert cfg['paths'], pid
             for p in cfg['paths']:
-                check_message_path(store, p['value'])
+                check_message_path(store, p['value'], script_fields)
         elif kind == 'RawMessages':
-            check_message_path(store, cfg['topicPath'])
+            check_message_path(store, cfg['topicPath'], script_fields)
         else:
             raise AssertionError(f'panel kind {kind} not checked by this test')
 
@@ -137,15 +168,17 @@ def test_viewer_config_is_installed(src):
     assert _installed(src.name).read_bytes() == src.read_bytes()
 
 
-def test_foxglove_layout_names_what_the_graph_has(store):
-    check_foxglove(store, json.loads(FOXGLOVE.read_text()))
+def test_foxglove_layout_names_what_the_graph_has(store, script_fields):
+    assert set(script_fields) == {'/studio_script/payload_position_error_world_ned',
+                                  '/studio_script/formation_error'}
+    check_foxglove(store, json.loads(FOXGLOVE.read_text()), script_fields)
 
 
 def test_rviz_config_names_what_the_graph_has():
     check_rviz(yaml.safe_load(RVIZ.read_text()))
 
 
-def test_the_checks_can_fail(store):
+def test_the_checks_can_fail(store, script_fields):
     layout = json.loads(FOXGLOVE.read_text())
     for mutate in (
             lambda c: c['configById']['Plot!position']['paths'][0].update(
@@ -154,11 +187,15 @@ def test_the_checks_can_fail(store):
                 value='/sim/payload/odom.pose.pose.position.@rpy.roll'),
             lambda c: c['configById']['3D!scene'].update(followTf='payload'),
             lambda c: c['configById']['3D!scene']['topics'].update({'/viz/scenes': {}}),
-            lambda c: c['configById'].pop('Plot!formation')):
+            lambda c: c['configById'].pop('Plot!formation'),
+            lambda c: c['configById']['Plot!formation']['paths'][0].update(
+                value='/studio_script/formation_error.err_13_m'),
+            lambda c: c['configById']['Plot!position_error']['paths'][0].update(
+                value='/studio_script/position_error.x_m')):
         bad = copy.deepcopy(layout)
         mutate(bad)
         with pytest.raises((AssertionError, KeyError)):
-            check_foxglove(store, bad)
+            check_foxglove(store, bad, script_fields)
     config = yaml.safe_load(RVIZ.read_text())
     displays = config['Visualization Manager']['Displays']
     marker = next(d for d in displays if d['Class'] == 'rviz_default_plugins/MarkerArray')

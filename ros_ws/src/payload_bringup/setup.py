@@ -14,6 +14,7 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.xml')),
         ('share/' + package_name + '/viewers', glob('viewers/*.json') + glob('viewers/*.rviz')),
+        ('share/' + package_name + '/viewers/scripts', glob('viewers/scripts/*.ts')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
