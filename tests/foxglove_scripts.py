@@ -21,7 +21,8 @@ LAYOUT = VIEWERS / 'payload_transport.foxglove.json'
 _LOADER = """
 var __exports = {};
 var System = {register: function (deps, body) {
-  var mod = body(function (name, value) { __exports[name] = value; return value; }, {id: 'script'});
+  var mod = body(function (name, value) { __exports[name] = value; return value; },
+                 {id: 'script'});
   mod.execute();
 }};
 """

@@ -130,8 +130,9 @@ def test_the_checks_can_fail(flight):
     bad = json.loads(json.dumps(events))
     ev = next(e for e in bad if e['topic'] == '/sim/drone_1/odom')
     ev['message']['pose']['pose']['position']['x'] += 1e-6
-    out = fs.run(fs.layout_scripts()['formation_error'], bad,
-                 {'formation_r_x_m': flat['formation.r_x'], 'formation_r_y_m': flat['formation.r_y']})
+    globals_ = {'formation_r_x_m': flat['formation.r_x'],
+                'formation_r_y_m': flat['formation.r_y']}
+    out = fs.run(fs.layout_scripts()['formation_error'], bad, globals_)
     got = _by_step(log, out['messages'])
     e12, e34 = _formation_truth(log, flat['formation.r_x'], flat['formation.r_y'])
     with pytest.raises(AssertionError):

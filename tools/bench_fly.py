@@ -18,6 +18,12 @@ alternating. With ``--graph``: the whole ``./fly`` (graph mode: five node proces
 recorder over loopback DDS, bag, metrics; ``--no-figures``) of this checkout and of a clone of
 it at ``REV`` (``git clone --shared``, set up by its own ``./fly`` on a first 0.5 s warm-up
 flight that is not timed), alternating; the same figures as above.
+
+``--set NAME=VALUE`` (repeatable) is passed to the working tree's ``./fly`` only: a feature
+added since ``REV`` (e.g. ``actuators.enabled=false``: the rotor model; ``viz.period_steps=
+1000000``: the scene at step 0 only) is switched off so both trees fly the same flight and the
+ratio is the cost of the structure; ``--no-figures`` leaves out the figures and the report's
+animation, so that the timed work is the flight, the bag and the metrics.
 """
 from __future__ import annotations
 
@@ -60,14 +66,14 @@ def _share_shim(src: pathlib.Path, where: pathlib.Path) -> pathlib.Path:
     return prefix
 
 
-def _fly(src: pathlib.Path, bag: pathlib.Path, duration: float) -> tuple:
+def _fly(src: pathlib.Path, bag: pathlib.Path, duration: float, extra: list) -> tuple:
     paths = [str(src / p) for p in PACKAGES] + [os.environ.get('PYTHONPATH', '')]
     ament = [str(_share_shim(src, bag.parent)), os.environ.get('AMENT_PREFIX_PATH', '')]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in paths if p),
                AMENT_PREFIX_PATH=os.pathsep.join(p for p in ament if p))
     return _timed([sys.executable, '-m', 'payload_bringup.fly', '--mode', 'inprocess',
-                   '--duration', str(duration), '--seed', '0', '--quiet', '--bag', str(bag)],
-                  env, None)
+                   '--duration', str(duration), '--seed', '0', '--quiet', '--bag', str(bag),
+                   *extra], env, None)
 
 
 def _timed(cmd: list, env: dict, cwd) -> tuple:
@@ -93,23 +99,28 @@ def bench_fly(args) -> None:
 
 
 def _alternate(fly, trees: dict, tmp: pathlib.Path, args) -> None:
-    """``fly(tree, bag, duration)`` of every tree in turn, ``args.repeats`` times; summary."""
+    """``fly(tree, bag, duration, extra)`` of every tree in turn, ``args.repeats`` times
+    (``extra``: the ``--set`` and ``--no-figures`` options, for the working tree); summary."""
+    work = [a for item in args.set for a in ('--set', item)]
+    both = ['--no-figures'] if args.no_figures else []
     walls = {k: [] for k in trees}
     printed = {}
     for r in range(args.repeats):
         for i, (label, tree) in enumerate(trees.items()):
-            wall, metrics = fly(tree, tmp / f'bag_{r}_{i}', args.duration)
+            extra = both + (work if label == 'working tree' else [])
+            wall, metrics = fly(tree, tmp / f'bag_{r}_{i}', args.duration, extra)
             walls[label].append(wall)
             printed.setdefault(label, metrics)
             print(f'{label:<28} run {r + 1}: {wall:6.2f} s', flush=True)
     _summary(walls, printed)
 
 
-def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float) -> tuple:
+def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float, extra: list) -> tuple:
     env = {k: v for k, v in os.environ.items() if not k.startswith(('AMENT', 'PAYLOAD_VENV',
                                                                    'COLCON', 'PYTHONPATH'))}
     return _timed([str(root / 'fly'), '--duration', str(duration), '--seed', '0', '--quiet',
-                   '--no-figures', '--bag', str(bag)], env, root)
+                   '--no-figures', '--bag', str(bag), *[a for a in extra if a != '--no-figures']],
+                  env, root)
 
 
 def bench_graph(args) -> None:
@@ -120,7 +131,7 @@ def bench_graph(args) -> None:
         subprocess.run(['git', '-C', str(clone), 'checkout', '-q', args.baseline], check=True)
         roots = {'working tree': ROOT, f'baseline {args.baseline}': clone}
         for i, root in enumerate(roots.values()):  # set-up and warm caches, not timed
-            _fly_graph(root, tmp / f'warm_{i}', 0.5)
+            _fly_graph(root, tmp / f'warm_{i}', 0.5, [])
         _alternate(_fly_graph, roots, tmp, args)
 
 
@@ -169,6 +180,10 @@ def main(argv=None) -> int:
     ap.add_argument('--graph', action='store_true', help='the graph mode of ./fly')
     ap.add_argument('--committed', action='store_true',
                     help='in-process: fly HEAD (git archive) instead of the working tree')
+    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                    help="a parameter override for the working tree's ./fly only")
+    ap.add_argument('--no-figures', action='store_true',
+                    help='in-process: both trees without figures (graph mode: always)')
     args = ap.parse_args(argv)
     (bench_bag_write if args.bag_write else bench_graph if args.graph else bench_fly)(args)
     return 0

@@ -24,6 +24,11 @@ versions at git revision ``REV``, so both columns fly the same controllers; with
 archive``). The trees alternate repetition by repetition (a fresh subprocess each), and the
 results are printed side by side.
 
+``--set NAME=VALUE`` (repeatable) overrides a parameter of the working tree only: a feature
+added since ``REV`` (e.g. ``actuators.enabled=false``, the rotor model that ``REV`` does not
+have) is switched off so that both columns fly the same flight and the ratio is the cost
+of the code's structure, not of the new feature. The overrides are printed with the table.
+
 Wall clock vs CPU time: the real-time factor is a wall-clock figure, but on a shared
 machine other processes inflate it. So the flight is reported both ways (``wall`` from
 ``perf_counter``, ``cpu`` from ``process_time``: the cost of the loop itself), and the
@@ -71,8 +76,9 @@ def _timed(fn, bucket: list):
     return wrapper
 
 
-def measure(src: pathlib.Path, repeats: int, duration_s: float) -> dict:
-    """Run the benchmark on the sources under ``src``; returns a JSON-able dict."""
+def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict) -> dict:
+    """Run the benchmark on the sources under ``src`` with the parameter ``overrides``;
+    returns a JSON-able dict."""
     _setup_path(src)
     from drone_agent import agent_control
     from payload_bringup import inprocess
@@ -80,7 +86,8 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float) -> dict:
     from payload_controller import payload_control
     from payload_sim import simulator
 
-    flat = params.load_files([src / YAML], {'controller': 'paper', 'duration_s': duration_s})
+    flat = params.load_files([src / YAML], {'controller': 'paper', 'duration_s': duration_s,
+                                            **overrides})
     dt = 1.0 / flat['rate_hz']
     inprocess.run(flat, max_steps=50)   # warm-up (imports, caches)
 
@@ -162,9 +169,9 @@ def _overlay(rev: str, dest: pathlib.Path) -> pathlib.Path:
     return src
 
 
-def _run_child(src: pathlib.Path, args) -> dict:
+def _run_child(src: pathlib.Path, args, overrides: dict) -> dict:
     cmd = [sys.executable, __file__, '--child', str(src), '--repeats', '1',
-           '--duration', str(args.duration)]
+           '--duration', str(args.duration), '--child-overrides', json.dumps(overrides)]
     env = dict(os.environ, PYTHONPATH='')
     out = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if out.returncode != 0:
@@ -210,11 +217,22 @@ def main() -> None:
                         help='also benchmark the working tree with the OWNED files at REV')
     parser.add_argument('--baseline-tree', metavar='REV',
                         help='also benchmark the whole ros_ws/src at REV')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='parameter override of the working tree only (YAML value)')
     parser.add_argument('--child', help=argparse.SUPPRESS)
+    parser.add_argument('--child-overrides', default='{}', help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        json.dump(measure(pathlib.Path(args.child), args.repeats, args.duration), sys.stdout)
+        json.dump(measure(pathlib.Path(args.child), args.repeats, args.duration,
+                          json.loads(args.child_overrides)), sys.stdout)
         return
+    import yaml
+    overrides = {}
+    for item in args.set:
+        name, sep, value = item.partition('=')
+        if not sep:
+            parser.error(f'--set {item!r}: expected NAME=VALUE')
+        overrides[name] = yaml.safe_load(value)
     with tempfile.TemporaryDirectory() as tmp:
         trees = [('working tree', ROOT / 'ros_ws' / 'src')]
         if args.baseline_tree:
@@ -226,7 +244,8 @@ def main() -> None:
         parts = {label: [] for label, _ in trees}
         for _ in range(args.repeats):
             for label, src in trees:
-                parts[label].append(_run_child(src, args))
+                parts[label].append(_run_child(
+                    src, args, overrides if label == 'working tree' else {}))
     results = []
     for label, _ in trees:
         res = _merge(parts[label])
@@ -235,6 +254,8 @@ def main() -> None:
     print(f'inprocess.run, paper scenario, {args.duration:g} s, median of {args.repeats}; '
           f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, '
           f'python {sys.version.split()[0]}')
+    if overrides:
+        print('working tree overrides: ' + ', '.join(f'{k}={v}' for k, v in overrides.items()))
     _report(results)
 
 
