@@ -63,7 +63,12 @@ def test_registry_is_consistent():
     radio = topics.topic(topics.radio(2))
     assert radio.qos_for('lockstep') == topics.LOCKSTEP
     assert radio.qos_for('realtime') == topics.QosSpec('best_effort', 'volatile', 1)
-    assert topics.topic(topics.drone_cmd(2)).qos_for('realtime') == topics.LOCKSTEP
+    # the onboard links stay RELIABLE in real time, with a short queue (docs/realtime.md)
+    for name in (topics.drone_cmd(2), topics.imu(2), topics.relative_measurement(2),
+                 topics.PAYLOAD_STATE):
+        assert topics.topic(name).qos_for('realtime') == topics.ONBOARD_REALTIME
+    assert topics.ONBOARD_REALTIME.reliability == 'reliable'
+    assert topics.topic(topics.drone_odom(2)).qos_for('realtime') == topics.LOCKSTEP
     with pytest.raises(ValueError, match='timing'):
         radio.qos_for('fast')
     assert topics.recorder_qos(topics.radio(2), 'realtime') == topics.QosSpec(
