@@ -139,11 +139,13 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
                     per_step = {k: round((v - cpu0[k]) / max(msg.step - first[2], 1) * 1e3, 3)
                                 for k, v in cpu.items() if v is not None and cpu0.get(k)}
                     wall = time.monotonic() - first[0]
+                    rtt = ('each node\'s timing in the report (real time)' if realtime else
+                           f'step round trip (measurements -> four commands) median '
+                           f'{msg.step_latency_median_ms:.2f} ms, '
+                           f'p99 {msg.step_latency_p99_ms:.2f} ms')
                     print(f'fly: graph flew {t_sim - first[1]:.2f} s of sim time in '
                           f'{wall:.2f} s wall ({(t_sim - first[1]) / max(wall, 1e-9):.2f}x '
-                          f'real time, {msg.step} steps); step round trip (measurements '
-                          f'-> four commands) median {msg.step_latency_median_ms:.2f} ms, '
-                          f'p99 {msg.step_latency_p99_ms:.2f} ms', file=sys.stderr)
+                          f'real time, {msg.step} steps); {rtt}', file=sys.stderr)
                     summary = {'sim_s': t_sim - first[1], 'wall_s': wall, 'steps': msg.step,
                                'latency_median_ms': msg.step_latency_median_ms,
                                'latency_p99_ms': msg.step_latency_p99_ms,
