@@ -31,9 +31,12 @@ def _float(name: str, value, what: str) -> float:
         raise ValueError(f'{name} must be {what}, got {value!r}') from None
 
 
+# The control loop calls these with Python floats some 30 times per step: ``type(v) is
+# float`` skips the conversion (and its bool check) then, with the same checks after it.
+
 def positive(name: str, value) -> float:
     """``value`` as a float; ValueError naming ``name`` unless it is finite and > 0."""
-    val = _float(name, value, 'a positive finite float')
+    val = value if type(value) is float else _float(name, value, 'a positive finite float')
     if not math.isfinite(val) or val <= 0.0:
         raise ValueError(f'{name} must be a positive finite float, got {value!r}')
     return val
@@ -41,7 +44,7 @@ def positive(name: str, value) -> float:
 
 def nonnegative(name: str, value) -> float:
     """``value`` as a float; ValueError naming ``name`` unless it is finite and >= 0."""
-    val = _float(name, value, 'a finite float >= 0')
+    val = value if type(value) is float else _float(name, value, 'a finite float >= 0')
     if not math.isfinite(val) or val < 0.0:
         raise ValueError(f'{name} must be a finite float >= 0, got {value!r}')
     return val
@@ -49,7 +52,7 @@ def nonnegative(name: str, value) -> float:
 
 def finite(name: str, value) -> float:
     """``value`` as a finite float; ValueError naming ``name`` otherwise."""
-    val = _float(name, value, 'a finite float')
+    val = value if type(value) is float else _float(name, value, 'a finite float')
     if not math.isfinite(val):
         raise ValueError(f'{name} must be a finite float, got {value!r}')
     return val
@@ -57,7 +60,7 @@ def finite(name: str, value) -> float:
 
 def check_dt(dt) -> float:
     """A control period [s]: finite and > 0."""
-    val = _float('dt', dt, 'positive and finite')
+    val = dt if type(dt) is float else _float('dt', dt, 'positive and finite')
     if not math.isfinite(val) or val <= 0.0:
         raise ValueError(f'dt must be positive and finite, got {dt!r}')
     return val
@@ -119,7 +122,8 @@ def finite_array(name: str, value, shape: tuple = None, positive: bool = False,
                              + f', got {value!r}') from None
     if shape is not None and arr.shape != tuple(shape):
         raise ValueError(f'{name} must have shape {tuple(shape)}, got {arr.shape}')
-    if not all_finite(arr):
+    # all_finite(arr), written out: this runs some 50 times per control step
+    if not (math.isfinite(sum(arr.ravel().tolist())) or bool(np.isfinite(arr).all())):
         raise ValueError(f'{name} must be finite, got {arr}')
     if positive and not bool((arr > 0.0).all()):
         raise ValueError(f'{name} must be positive, got {arr}')

@@ -121,8 +121,12 @@ def divergence(run: simulator.SimRun) -> str:
     vx, vy, vz = st.vel_world.tolist()
     speed = math.sqrt(vx * vx + vy * vy + vz * vz)
     omega = st.omega_drone.ravel().tolist()
-    if speed < SPEED_MAX and all(-BODY_RATE_MAX < w < BODY_RATE_MAX for w in omega):
-        return ''
+    if speed < SPEED_MAX:  # a plain loop: this runs every step (a NaN fails both tests)
+        for w in omega:
+            if not -BODY_RATE_MAX < w < BODY_RATE_MAX:
+                break
+        else:
+            return ''
     rate = math.nan if any(w != w for w in omega) else max(abs(w) for w in omega)
     return (f'diverged at step {run.k}: payload speed {speed:.3g} m/s (bound '
             f'{SPEED_MAX:g}), drone body rate {rate:.3g} rad/s (bound {BODY_RATE_MAX:g})')
@@ -188,7 +192,7 @@ class LockstepServer:
         [ns of sim time]; the last one of the current step integrates to the next."""
         if self.finished is not None or not self.started:
             return []
-        if ns != self.run.t_ns(self.cfg):
+        if ns != self.run.k * self.cfg.dt_ns:  # run.t_ns(cfg), inline: 4 calls a step
             return []  # another step's (a late repeat, or a stamp the server is not at)
         _status, cmds = self._sync.add(index, ns, (thrust, torque_body))
         if cmds is None:
