@@ -182,7 +182,12 @@ for k in range(int(sys.argv[3])):
 _RECEIVER = r'''
 import socket, sys
 s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+try:    # a queue for every datagram of a burst even while this process waits for a core
+    s.setsockopt(socket.SOL_SOCKET, 33, 8 << 20)    # SO_RCVBUFFORCE (root)
+except OSError:
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
 s.bind(('0.0.0.0', int(sys.argv[1])))
+print('bound', flush=True)
 s.settimeout(1.5)
 n = {}
 try:
@@ -196,15 +201,25 @@ print(repr(n), flush=True)
 
 
 def _udp_exchange(run, n: int) -> dict:
-    """world and payload each send ``n`` datagrams to drone_1: what drone_1 received."""
+    """world and payload each send ``n`` datagrams to drone_1: what drone_1 received.
+
+    The senders start once the receiver says it is bound (a datagram that arrives before
+    the bind is dropped by drone_1's host, not by the network: under load, a fixed 0.5 s
+    did not cover the receiver's start, docs/test_flakes.md cause 5), and the receiver's
+    queue holds a whole burst."""
     topo = run.topology
     recv = subprocess.Popen([*topo.exec_argv('drone_1'), sys.executable, '-c', _RECEIVER,
                              '5555'], stdout=subprocess.PIPE, text=True)
-    time.sleep(0.5)
-    for src in ('world', 'payload'):
-        topo.run_in(src, [sys.executable, '-c', _SENDER, netns.host_address('drone_1'),
-                          '5555', str(n)])
-    out, _ = recv.communicate(timeout=30)
+    try:
+        assert recv.stdout.readline().strip() == 'bound', 'receiver did not start'
+        for src in ('world', 'payload'):
+            topo.run_in(src, [sys.executable, '-c', _SENDER, netns.host_address('drone_1'),
+                              '5555', str(n)])
+        out, _ = recv.communicate(timeout=30)
+    finally:
+        if recv.poll() is None:
+            recv.kill()
+            recv.wait()
     got = eval(out)  # noqa: S307 - a dict literal printed by our own receiver
     return {h: got.get(netns.host_address(h), 0) for h in ('world', 'payload')}
 
