@@ -28,8 +28,9 @@ import shutil
 import subprocess
 import sys
 import sysconfig
-import tarfile
 import tempfile
+
+from bench_inprocess import _export  # the same git-archive export of ros_ws/src
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent',
@@ -47,15 +48,6 @@ flat = params.load_files([src + '/' + {yaml!r}], dict(json.loads(sys.argv[3]),
 log = inprocess.run(flat, max_steps=int(sys.argv[2]))
 print(json.dumps({{'steps': int(log.steps), 'failure': log.failure or ''}}))
 """
-
-
-def _export(rev: str, dest: pathlib.Path) -> pathlib.Path:
-    archive = dest / 'src.tar'
-    subprocess.run(['git', '-C', str(ROOT), 'archive', '-o', str(archive), rev, 'ros_ws/src'],
-                   check=True)
-    with tarfile.open(archive) as tar:
-        tar.extractall(dest, filter='data')
-    return dest / 'ros_ws' / 'src'
 
 
 def _count(src: pathlib.Path, steps: int, overrides: dict, tmp: pathlib.Path) -> tuple:
