@@ -353,6 +353,10 @@ _INPUT_SHAPES = (
     ('omega_payload_frd', (3,)), ('domega_payload_frd', (3,)), ('R_world_drone', (3, 3)),
     ('omega_drone_frd', (3,)), ('q_des_world', (3,)), ('dq_des_world', (3,)),
 )
+_INPUT_NAMES = tuple(name for name, _ in _INPUT_SHAPES)
+_INPUT_SHAPES_ONLY = tuple(shape for _, shape in _INPUT_SHAPES)
+_INPUT_NAMES_ACC = ('acc_payload_world',) + _INPUT_NAMES
+_INPUT_SHAPES_ACC = ((3,),) + _INPUT_SHAPES_ONLY
 
 
 @dataclass(frozen=True)
@@ -400,15 +404,15 @@ class AgentInputs:
     acc_payload_world: np.ndarray = None
 
     def __post_init__(self):
-        if self.acc_payload_world is not None:
-            object.__setattr__(self, 'acc_payload_world', validate.finite_array(
-                'acc_payload_world', self.acc_payload_world, (3,)))
-        for name, shape in _INPUT_SHAPES:
-            object.__setattr__(self, name,
-                               validate.finite_array(name, getattr(self, name), shape))
-        if self.acc_payload_world is not None:
-            object.__setattr__(self, 'acc_payload_world', validate.finite_array(
-                'acc_payload_world', self.acc_payload_world, (3,)))
+        # every array in one validate call (this runs four times per control step); the
+        # optional acc_payload_world first, as before (the first error is the same)
+        names = _INPUT_NAMES if self.acc_payload_world is None else _INPUT_NAMES_ACC
+        shapes = _INPUT_SHAPES_ONLY if self.acc_payload_world is None else _INPUT_SHAPES_ACC
+        values = [getattr(self, name) for name in names]
+        checked = validate.finite_arrays(tuple(zip(names, values, shapes)))
+        for name, value, arr in zip(names, values, checked):
+            if arr is not value:
+                object.__setattr__(self, name, arr)
         object.__setattr__(self, 'force_des', validate.nonnegative('force_des', self.force_des))
         if not float(self.q_des_world @ self.q_des_world) > 0.0:
             raise ValueError('q_des_world must be non-zero')

@@ -9,7 +9,8 @@ ValueError naming the argument, with one wording everywhere:
 - :func:`integer` -- an int ``>= lo`` (bools refused);
 - :func:`one_of` -- a string among the allowed choices;
 - :func:`finite_array` -- a float64 array of a given shape with every element finite
-  (optionally ``> 0`` or read-only); :func:`all_finite` -- the fast element check;
+  (optionally ``> 0`` or read-only); :func:`finite_arrays` -- several of those in one
+  call (the per-step inputs of a core); :func:`all_finite` -- the fast element check;
   :func:`finite_mask` -- where an array is finite (missing samples of a series);
 - :func:`unit_quaternion` -- a finite 4-vector of norm 1 (to 1e-6);
 - :func:`spd` -- a symmetric positive-definite matrix (or a stack of them).
@@ -20,6 +21,8 @@ their ValueError into its ``BadMessage`` (a ValueError too), which a node counts
 import math
 
 import numpy as np
+
+_F64 = np.dtype(np.float64)
 
 
 def _float(name: str, value, what: str) -> float:
@@ -111,7 +114,8 @@ def finite_array(name: str, value, shape: tuple = None, positive: bool = False,
     A float64 ndarray is used as is (no copy) unless ``readonly`` asks for a read-only copy.
     ``positive`` also requires every element > 0.
     """
-    if type(value) is np.ndarray and value.dtype == np.float64 and not readonly:
+    if type(value) is np.ndarray and (value.dtype is _F64 or value.dtype == _F64) \
+            and not readonly:
         arr = value
     else:
         try:
@@ -130,6 +134,29 @@ def finite_array(name: str, value, shape: tuple = None, positive: bool = False,
     if readonly:
         arr.setflags(write=False)
     return arr
+
+
+def finite_arrays(items) -> tuple:
+    """:func:`finite_array` of each ``(name, value, shape)`` of ``items`` (shape a tuple), in
+    one call: the checked arrays, in order.
+
+    The same result, and on a bad input the same first ValueError, as calling
+    ``finite_array(name, value, shape)`` on each in turn. The per-step inputs of a core
+    (:class:`drone_agent.agent_control.AgentInputs`, ten arrays per drone) are float64
+    arrays of the right shape: they are checked with one sum over all their elements (a
+    finite sum proves each element finite, see :func:`all_finite`) and returned as they are;
+    anything else (another type or shape, or a sum that is not finite, which may be an
+    overflow of finite values) goes through :func:`finite_array` one by one.
+    """
+    total = 0.0
+    for _name, value, shape in items:
+        if type(value) is not np.ndarray or value.dtype is not _F64 or value.shape != shape:
+            break
+        total += sum(value.tolist() if value.ndim == 1 else value.ravel().tolist())
+    else:
+        if math.isfinite(total):
+            return tuple([item[1] for item in items])
+    return tuple([finite_array(name, value, shape) for name, value, shape in items])
 
 
 def unit_quaternion(name: str, value, tol: float = 1e-6) -> np.ndarray:

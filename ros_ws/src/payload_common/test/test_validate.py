@@ -56,3 +56,34 @@ def test_spd():
                      (np.ones((3, 2)), 'square')):
         with pytest.raises(ValueError, match=why):
             validate.spd('J', bad)
+
+
+def _first_error(fn):
+    try:
+        return ('ok', fn())
+    except ValueError as exc:
+        return ('error', str(exc))
+
+
+@pytest.mark.parametrize('values', [
+    [np.zeros(3), np.eye(3), np.ones(4)],                       # fast path
+    [np.zeros(3), np.eye(3), [1.0, 2.0, 3.0, 4.0]],             # a list: converted
+    [np.zeros(3), np.full((3, 3), 1e308), np.ones(4)],          # finite, the sum overflows
+    [np.array([0.0, np.nan, 0.0]), np.eye(3), np.ones(4)],      # NaN
+    [np.zeros(3), np.eye(3), np.array([1.0, np.inf, -np.inf, 0.0])],
+    [np.zeros(3), np.zeros((2, 3)), np.array([np.nan] * 4)],    # bad shape before a NaN
+    [np.array([np.nan] * 3), np.zeros((2, 3)), np.ones(4)],     # NaN before a bad shape
+    [np.zeros(3, dtype=np.float32), np.eye(3), np.ones(4)],     # another dtype: converted
+    [np.zeros(3), np.eye(3), 'x'],
+])
+def test_finite_arrays_equals_finite_array_one_by_one(values):
+    names, shapes = ('a_m', 'R_ab', 'q_ab'), ((3,), (3, 3), (4,))
+    items = tuple(zip(names, values, shapes))
+    many = _first_error(lambda: validate.finite_arrays(items))
+    one = _first_error(lambda: tuple(validate.finite_array(n, v, s) for n, v, s in items))
+    assert many[0] == one[0]
+    if many[0] == 'error':
+        assert many[1] == one[1]
+    else:
+        for a, b in zip(many[1], one[1]):
+            assert a.dtype == np.float64 and np.array_equal(a, b)
