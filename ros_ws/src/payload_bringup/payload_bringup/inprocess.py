@@ -116,18 +116,22 @@ def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_out
     a['cmd_saturated'][k] = [out.saturated for out in agent_outs]
 
 
-def _log_applied(log: FlightBuffer, k: int, sim_run: simulator.SimRun, thrust, torque) -> None:
-    """Row ``k`` of what the actuators delivered for the commands of step ``k``."""
+def _log_applied(log: FlightBuffer, k: int, applied) -> None:
+    """Row ``k`` of what the actuator model delivered for the commands of step ``k``."""
     a = log.arrays
-    applied = sim_run.applied
-    if applied is None:                      # ideal actuators
-        a['thrust_applied'][k] = thrust
-        a['torque_applied'][k] = torque
-        a['saturated'][k] = 0.0
-    else:
-        a['thrust_applied'][k] = applied.thrust
-        a['torque_applied'][k] = applied.torque_body
-        a['saturated'][k] = applied.saturated
+    a['thrust_applied'][k] = applied.thrust
+    a['torque_applied'][k] = applied.torque_body
+    a['saturated'][k] = applied.saturated
+
+
+def _log_ideal_applied(log: FlightBuffer, rows: list) -> None:
+    """Rows ``rows`` with ideal actuators: delivered = commanded (the ``thrust`` and
+    ``torque_body`` rows :func:`_log_step` filled from the same commands), never saturated;
+    in one go after the flight instead of three row assignments per step."""
+    a = log.arrays
+    a['thrust_applied'][rows] = a['thrust'][rows]
+    a['torque_applied'][rows] = a['torque_body'][rows]
+    a['saturated'][rows] = 0.0
 
 
 def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> FlightLog:
@@ -148,6 +152,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     actions = server.start(start)
     ctrl_step = ctrl_config.law(cores.ctrl_cfg).step
     agent_steps = [agent_config.law(c).step for c in cores.agent_cfgs]
+    ideal_rows = []  # rows integrated with ideal actuators (filled after the flight)
     while True:
         if any(type(a) is lockstep_server.Publish for a in actions):
             cores.sim = server.run
@@ -182,9 +187,13 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
         for i in range(N_DRONES):
             actions = server.on_command(i + 1, ns, thrust[i], torque[i], now)
         if server.run.k == k + 1:  # integrated (a simulator error leaves the run at k)
-            _log_applied(log, k, server.run, thrust, torque)
+            if server.run.applied is None:
+                ideal_rows.append(k)
+            else:
+                _log_applied(log, k, server.run.applied)
         bar.update(t)
     cores.sim = server.run
+    _log_ideal_applied(log, ideal_rows)
     bar.close()
     log.wall_s = time.perf_counter() - start
     return log.finish()
