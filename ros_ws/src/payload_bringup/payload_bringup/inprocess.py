@@ -76,8 +76,16 @@ def agent_inputs(meas, link, i: int) -> agent_control.AgentInputs:
         force_des=float(link.force_des), acc_payload_world=p.acc_world)
 
 
-def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_outs) -> None:
-    """Fill row ``k`` of ``log`` (truth at step k, the step's setpoints and commands).
+# Rows of Python scalars (per drone) kept as lists during the flight and written into the
+# log's arrays in one go after it (:func:`_fill_deferred`): a per-step numpy row assignment
+# from a short list costs more than the whole column's conversion at the end.
+DEFERRED = ('thrust', 'force_des', 'cmd_saturated')
+
+
+def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_outs,
+              deferred: dict) -> None:
+    """Fill row ``k`` of ``log`` (truth at step k, the step's setpoints and commands); the
+    :data:`DEFERRED` rows are appended to ``deferred`` instead.
 
     Drone kinematics and ``dq = w x q`` come from the simulator's accelerations at this
     state (:func:`payload_sim.simulator.truth`, ``acc.dq_link_world``), which already hold
@@ -106,14 +114,22 @@ def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_out
     links = ctrl_out.links
     a['q_des'][k] = [link.q_des_world for link in links]
     a['dq_des'][k] = [link.dq_des_world for link in links]
-    a['force_des'][k] = [link.force_des for link in links]
-    a['thrust'][k] = [out.thrust for out in agent_outs]
+    deferred['force_des'].append([link.force_des for link in links])
+    deferred['thrust'].append([out.thrust for out in agent_outs])
     a['torque_body'][k] = [out.torque_body for out in agent_outs]
     a['u_world'][k] = [out.u_world for out in agent_outs]
     a['attitude_des'][k] = [out.Phi_d for out in agent_outs]
     a['q_hat'][k] = [out.q_hat for out in agent_outs]
     a['dq_hat'][k] = [out.dq_hat for out in agent_outs]
-    a['cmd_saturated'][k] = [out.saturated for out in agent_outs]
+    deferred['cmd_saturated'].append([out.saturated for out in agent_outs])
+
+
+def _fill_deferred(log: FlightBuffer, deferred: dict) -> None:
+    """Rows ``0 .. len - 1`` of each :data:`DEFERRED` signal from its list (one per step
+    logged, in order)."""
+    for name, rows in deferred.items():
+        if rows:
+            log.arrays[name][:len(rows)] = rows
 
 
 def _log_applied(log: FlightBuffer, k: int, applied) -> None:
@@ -153,6 +169,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     ctrl_step = ctrl_config.law(cores.ctrl_cfg).step
     agent_steps = [agent_config.law(c).step for c in cores.agent_cfgs]
     ideal_rows = []  # rows integrated with ideal actuators (filled after the flight)
+    deferred = {name: [] for name in DEFERRED}
     while True:
         if any(type(a) is lockstep_server.Publish for a in actions):
             cores.sim = server.run
@@ -173,7 +190,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
             except ValueError as exc:
                 log.failure = f'step {k} (t = {t:.3f} s): {exc}'
                 break
-            _log_step(log, k, cores, meas, ctrl_out, outs)
+            _log_step(log, k, cores, meas, ctrl_out, outs, deferred)
             log.steps = k + 1
         elif server.finished is None:
             raise RuntimeError(f'lockstep server neither stepped nor finished: {actions}')
@@ -193,6 +210,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
                 _log_applied(log, k, server.run.applied)
         bar.update(t)
     cores.sim = server.run
+    _fill_deferred(log, deferred)   # before the ideal rows, which copy ``thrust``
     _log_ideal_applied(log, ideal_rows)
     bar.close()
     log.wall_s = time.perf_counter() - start
