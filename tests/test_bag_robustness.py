@@ -83,8 +83,7 @@ def _fly_with_recorder(processes, tmp_path, flush_period_s=None):
         over['flush_period_s'] = float(flush_period_s)
     recorder = processes.start_node('recorder', 'payload_bringup', 'recorder_node',
                                     ros_args(overrides=over))
-    graph.start_graph(processes, params_file, None, recorder=False,
-                      extra_args={'sim': {'sim.wait_extra_subscribers': 1}})
+    graph.start_graph(processes, params_file, None, recorder=False, observers=1)
     return recorder, bag
 
 

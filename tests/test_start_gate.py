@@ -134,6 +134,54 @@ def test_ready_announcer_waits_for_its_own_matches(rclpy_context):
         other.destroy_node()
 
 
+@pytest.mark.parametrize('recorders', [0, 1])
+@pytest.mark.ros
+def test_ready_announcer_counts_the_recorders(rclpy_context, recorders):
+    """Cause 6 (docs/test_flakes.md): a publisher's match count must not be met by a
+    recorder standing in for the partner it is for. A recorder subscribes to every
+    set-point, no agent does yet: with ``wait_extra_subscribers`` 0 (the count before the
+    fix) the controller already says it is ready, and a step-0 set-point would go to the
+    recorder only; with 1 it waits for each agent as well."""
+    from payload_common.ros.topics import missing_matches, publisher, ReadyAnnouncer
+    from payload_common.ros.topics import subscription
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    import rclpy
+    node = rclpy.create_node('payload_controller', context=rclpy_context, parameter_overrides=[
+        Parameter('wait_extra_subscribers', Parameter.Type.INTEGER, recorders)])
+    other = rclpy.create_node('other', context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(node)
+    ex.add_node(other)
+    try:
+        heard = []
+        subscription(other, topics.GRAPH_READY, heard.append)
+        subscription(node, topics.PAYLOAD_STATE, lambda _m: None)
+        outs = [publisher(node, topics.link_setpoint(i)) for i in range(1, N + 1)]
+        recorded_only = [publisher(node, name) for name in (topics.REFERENCE, topics.SCENE)]
+        announcer = ReadyAnnouncer(node, topics.CONTROLLER)
+        assert announcer.extra_subscribers == recorders
+        publisher(other, topics.PAYLOAD_STATE)
+        for i in range(1, N + 1):   # the recorder's subscriptions
+            subscription(other, topics.link_setpoint(i), lambda _m: None)
+        for pub in recorded_only:
+            subscription(other, pub.topic_name, lambda _m: None)
+        assert _spin_until(ex, lambda: all(p.get_subscription_count() == 1 for p in outs))
+        if recorders == 0:
+            assert _spin_until(ex, lambda: heard), 'the recorder alone met the old count'
+            return
+        _spin_until(ex, lambda: False, 0.5)
+        assert not announcer.sent and not heard
+        for i in range(1, N + 1):   # the agents' subscriptions
+            subscription(other, topics.link_setpoint(i), lambda _m: None)
+        assert _spin_until(ex, lambda: heard), missing_matches(node, topics.CONTROLLER, 1)
+        assert [m.data for m in heard] == ['/payload_controller']
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        other.destroy_node()
+
+
 @pytest.mark.ros
 def test_shutdown_tolerates_the_signal_handlers_race(monkeypatch, ros_domain_id):
     """rclpy's signal handler may shut the context down between ``try_shutdown``'s ``ok()``

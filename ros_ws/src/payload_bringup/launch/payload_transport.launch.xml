@@ -30,12 +30,14 @@
   <node pkg="payload_controller" exec="payload_controller_node" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="controller" value="$(var controller)"/>
   </node>
 
   <node pkg="drone_agent" exec="drone_agent_node" namespace="/drone_1" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="drone_index" value="1"/>
     <param name="controller" value="$(var controller)"/>
   </node>
@@ -43,6 +45,7 @@
   <node pkg="drone_agent" exec="drone_agent_node" namespace="/drone_2" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="drone_index" value="2"/>
     <param name="controller" value="$(var controller)"/>
   </node>
@@ -50,6 +53,7 @@
   <node pkg="drone_agent" exec="drone_agent_node" namespace="/drone_3" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="drone_index" value="3"/>
     <param name="controller" value="$(var controller)"/>
   </node>
@@ -57,6 +61,7 @@
   <node pkg="drone_agent" exec="drone_agent_node" namespace="/drone_4" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="drone_index" value="4"/>
     <param name="controller" value="$(var controller)"/>
   </node>

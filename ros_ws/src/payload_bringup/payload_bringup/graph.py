@@ -47,20 +47,28 @@ def pick_domain_id() -> int:
 
 
 def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Path | None,
-                extra_args: dict | None = None, recorder: bool = True) -> None:
-    """Start recorder (optional), controller, four agents and the simulator."""
+                extra_args: dict | None = None, recorder: bool = True,
+                observers: int = 0) -> None:
+    """Start recorder (optional), controller, four agents and the simulator.
+
+    ``observers``: recorders the caller starts itself. Every lockstep node waits before step
+    0 until each of its recorded publishers has matched the recorders too
+    (``sim.wait_extra_subscribers``, the partners' ``wait_extra_subscribers``).
+    """
     extra_args = extra_args or {}
+    recorders = (1 if recorder and bag is not None else 0) + int(observers)
     sim_time = {'use_sim_time': True}
+    partner = {**sim_time, 'wait_extra_subscribers': recorders}
     if recorder and bag is not None:
         group.start_node('recorder', 'payload_bringup', 'recorder_node', ros_args(
             overrides={**sim_time, 'bag_path': str(bag), 'topics': contract_topics()}))
     group.start_node('payload_controller', 'payload_controller', 'payload_controller_node',
-                     ros_args([params_file], sim_time))
+                     ros_args([params_file], partner))
     for i in range(1, N_DRONES + 1):
         group.start_node(f'drone_{i}', 'drone_agent', 'drone_agent_node', ros_args(
-            [params_file], {**sim_time, 'drone_index': i}, namespace=topics.drone_namespace(i)))
+            [params_file], {**partner, 'drone_index': i}, namespace=topics.drone_namespace(i)))
     group.start_node('payload_sim', 'payload_sim', 'payload_sim_node', ros_args(
-        [params_file], {'sim.wait_extra_subscribers': 1 if recorder and bag else 0,
+        [params_file], {'sim.wait_extra_subscribers': recorders,
                         **extra_args.get('sim', {})}))
 
 

@@ -17,6 +17,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from payload_common import topics
+from payload_common.ros.ros_params import declare_int
 
 _RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
                 'best_effort': ReliabilityPolicy.BEST_EFFORT}
@@ -80,17 +81,30 @@ def missing_matches(node, name: str, extra_subscribers: int = 0) -> list:
 class ReadyAnnouncer:
     """Publishes the node's fully qualified name once on ``/graph/ready`` as soon as its own
     lockstep endpoints are matched (:func:`missing_matches`), checked every 50 ms of wall
-    time. Create it after the node's lockstep endpoints."""
+    time. Create it after the node's lockstep endpoints.
+
+    Declares the node parameter ``wait_extra_subscribers`` (default 0; ``fly`` sets it to
+    the number of recorders, as it sets the simulator's ``sim.wait_extra_subscribers``):
+    each of the node's publishers of a recorded topic must have matched that many
+    subscribers more than the registry's own. A count that leaves the recorders out is met
+    by a recorder alone, while the partner it is for is still unmatched; a step-0 sample is
+    then never sent to it (docs/test_flakes.md, cause 6).
+    """
 
     def __init__(self, node, name: str) -> None:
         self._node, self._name = node, name
+        self.extra_subscribers = declare_int(
+            node, 'wait_extra_subscribers', 0, 0, 100,
+            'recorders each of this node\'s recorded lockstep publishers must also have '
+            'matched before it says it is ready for step 0', read_only=True)
         self._pub = publisher(node, topics.GRAPH_READY)
         self.sent = False
         self._timer = node.create_timer(0.05, self._check,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _check(self) -> None:
-        missing = [] if self.sent else missing_matches(self._node, self._name)
+        missing = [] if self.sent else missing_matches(self._node, self._name,
+                                                       self.extra_subscribers)
         if self.sent or missing:
             if missing:
                 self._node.get_logger().info(
