@@ -31,12 +31,14 @@
   <node pkg="payload_controller" exec="payload_controller_node" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="controller" value="$(var controller)"/>
   </node>
 
   <node pkg="drone_agent" exec="drone_agent_node" namespace="/drone_1" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="drone_index" value="1"/>
     <param name="controller" value="$(var controller)"/>
   </node>
@@ -44,6 +46,7 @@
   <node pkg="drone_agent" exec="drone_agent_node" namespace="/drone_2" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="drone_index" value="2"/>
     <param name="controller" value="$(var controller)"/>
   </node>
@@ -51,6 +54,7 @@
   <node pkg="drone_agent" exec="drone_agent_node" namespace="/drone_3" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="drone_index" value="3"/>
     <param name="controller" value="$(var controller)"/>
   </node>
@@ -58,6 +62,7 @@
   <node pkg="drone_agent" exec="drone_agent_node" namespace="/drone_4" output="screen">
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="true"/>
+    <param name="wait_extra_subscribers" value="1"/>
     <param name="drone_index" value="4"/>
     <param name="controller" value="$(var controller)"/>
   </node>
