@@ -36,9 +36,16 @@ IDEAL = {'actuators.enabled': False}
 
 # tracking as it was before docs/decisions.md section 12 (the causes of sections 7 and 8)
 BEFORE_S12 = {'actuators.enabled': False, 'gains.tracking.weight_ff': False,
-              'gains.tracking.acc_ff_gain': 1.0,
+              'gains.tracking.acc_ff_gain': 1.0, 'gains.tracking.k_a_yaw': 3.0,
               'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
               'gains.tracking.reference_blend_order': 2, 'gains.tracking.attitude_blend_s': 0.0}
+
+HEAVY_SLOW = {'drones.mass': [1.5] * 4, 'drones.inertia_scale': [2.0] * 4}
+
+# the tracking defaults at the merge of section 12 (own-weight feed-forward off, rotor model,
+# C4 start and shaped attitude on)
+NO_WEIGHT_FF = {'gains.tracking.weight_ff': False, 'gains.tracking.acc_ff_gain': 1.0,
+                'gains.tracking.k_a_yaw': 3.0, 'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5]}
 
 
 def _flat(ctrl: str, duration: float, **over):
@@ -112,38 +119,66 @@ def _cores_after(seconds: float, **over):
     return cores
 
 
-WEIGHT_FF = {'gains.tracking.weight_ff': True, 'gains.tracking.acc_ff_gain': 0.0,
-             'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 0.5]}
-
-
 def test_each_agent_estimates_its_own_unknown_mass_onboard():
     """Section 12: drones of four different masses (not told to anyone but the simulator);
     after one second each agent's least-squares weight estimate is within 2 % of its mass."""
     masses = [0.7, 1.5, 1.0, 1.3]
-    cores = _cores_after(1.0, **WEIGHT_FF, **{'drones.mass': masses})
+    cores = _cores_after(1.0, **{'drones.mass': masses})
     est = [s.weight.mass for s in cores.agent_states]
     np.testing.assert_allclose(est, masses, rtol=0.02)
 
 
 def test_start_up_sag_is_the_unknown_drone_weight():
     """Section 12: the start-up sag (26 cm, errata 13) is the drones' weight, which nobody
-    carries until AMFC-1 has integrated it; with the onboard weight estimate (weight_ff, off
-    by default) it stays below 5 cm, without it (the default) above 15 cm."""
+    carries until AMFC-1 has integrated it; with the onboard weight estimate (weight_ff, the
+    default) it stays below 5 cm, without it above 15 cm."""
     def sag(**over):
         log = _fly('tracking', 4.0, **over)
         assert log.failure == ''
         return float(np.max(np.linalg.norm(log.pos - log.ref_pos, axis=1)))
-    assert sag(**WEIGHT_FF) <= 0.05
-    assert sag() > 0.15
+    assert sag() <= 0.05
+    assert sag(**NO_WEIGHT_FF) > 0.15
 
 
-def test_weight_feed_forward_destabilises_heavy_drones():
-    """Section 12: why weight_ff is off by default. 1.5 kg drones diverge with it (at
-    8.4 s, an x-pair link oscillation growing from 5 s) and fly without it
+def test_weight_feed_forward_without_the_amfc3_mass_normalisation_loses_heavy_drones():
+    """Section 12, mechanism (a): with the own weight carried, the link loop of AMFC-3
+    (input gain 1/(m l), B = I in Lemma-1) is too slow on 1.5 kg drones and the payload's
+    lateral mode (payload y against the x-pair links' sideways swing, ~5 rad/s) grows: the
+    flight diverges before 10 s without amfc3_mass_norm (it was 8.4 s) and flies with it
     (test_tracking_heavy_drones_fly)."""
-    log = _fly('tracking', 10.0, **WEIGHT_FF, **{'drones.mass': [1.5] * 4})
+    log = _fly('tracking', 10.0, **{'drones.mass': [1.5] * 4,
+                                    'gains.tracking.amfc3_mass_norm': 0.0})
     assert log.failure != ''
-    assert 6.0 < log.t[-1] < 10.0
+    assert 5.0 < log.t[-1] < 10.0
+
+
+def test_weight_feed_forward_with_the_old_yaw_stiffness_loses_slow_drones():
+    """Section 12, mechanism (b): with the drones' weight off the PINV's link forces the
+    yaw demand turns q_i^d ~1.8x further, so section 8's k_a_yaw = 3 (set for the old,
+    weaker yaw actuator) puts the payload-yaw / tangential-link mode (~10 rad/s) of
+    inertia-x2 drones past its margin; k_a_yaw = 1.5 (the default) flies
+    (test_tracking_heavy_high_inertia_drones_fly)."""
+    log = _fly('tracking', 10.0, **HEAVY_SLOW, **{'gains.tracking.k_a_yaw': 3.0})
+    assert log.failure != ''
+    assert log.t[-1] < 10.0
+
+
+def test_mixed_drones_with_a_light_payload_survive_the_take_over():
+    """Section 12, mechanism (c): mix 23 of tools/robustness.py (0.81 / 1.43 / 1.06 /
+    1.42 kg, J x 1.81 / 0.54 / 1.31 / 0.56, 3.64 kg payload) stopped at 1.5 s while the
+    weight estimates, which took the first command as delivered although the rotors
+    still gave the hover thrust, started 25-40 % low; with the take-over thrust estimated
+    (bumpless) each estimate is within 2 % after 0.1 s and the start-up stays small."""
+    mix = {'drones.mass': [0.808, 1.431, 1.057, 1.417],
+           'drones.inertia_scale': [1.806, 0.536, 1.315, 0.557],
+           'payload.mass': 3.64, 'payload.inertia_diag': [0.60424] * 3}
+    log = _fly('tracking', 3.0, **mix)
+    assert log.failure == ''
+    link_err = np.linalg.norm(log.q - log.q_des, axis=2)
+    assert np.max(link_err) <= 0.05
+    cores = _cores_after(0.1, **mix)
+    np.testing.assert_allclose([s.weight.mass for s in cores.agent_states],
+                               mix['drones.mass'], rtol=0.02)
 
 
 def test_u_par_along_actual_link_diverges():
@@ -173,7 +208,6 @@ def test_tracking_heavy_drones_fly():
     assert m.pos_err_max <= 0.05
 
 
-HEAVY_SLOW = {'drones.mass': [1.5] * 4, 'drones.inertia_scale': [2.0] * 4}
 OLD_YAW = {'gains.tracking.k_a_yaw': 0.0, 'gains.tracking.amfc2.a_hat_max': [0.0] * 3}
 
 
@@ -187,8 +221,9 @@ def test_tracking_heavy_high_inertia_drones_old_yaw_gains_diverge():
 
 
 def test_tracking_heavy_high_inertia_drones_fly():
-    """1.5 kg drones with inertia x2 (not told to the controller): with k_a_yaw = 3 and the
-    AMFC-2 yaw projection A_hat <= 1.5 they fly past the old divergence (11.3 s) with the
+    """1.5 kg drones with inertia x2 (not told to the controller): with the yaw stiffness from
+    the angle loop (k_a_yaw, 3 in section 8, 1.5 with the own-weight feed-forward of section
+    12) and the AMFC-2 yaw projection they fly past the old divergence (11.3 s) with the
     formation, attitude and tracking targets met (60 s: docs/robustness.md)."""
     log = _fly('tracking', 20.0, **HEAVY_SLOW)
     assert log.failure == ''
@@ -255,9 +290,9 @@ def test_paper_configuration_60s_targets():
 
 @pytest.mark.slow
 def test_tracking_configuration_60s_targets():
-    """The 60 s targets of issue 12 (rotor model on), met with the own-weight feed-forward
-    (off by default since it destabilises heavy drones: docs/decisions.md section 12)."""
-    log = _fly('tracking', 60.0, **WEIGHT_FF)
+    """The 60 s targets of issue 12 (rotor model on, own-weight feed-forward on: the
+    defaults; docs/decisions.md section 12)."""
+    log = _fly('tracking', 60.0)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
     assert m.pos_err_rms <= 0.01
@@ -272,10 +307,10 @@ def test_tracking_configuration_60s_targets():
 
 
 @pytest.mark.slow
-def test_tracking_defaults_60s():
-    """The defaults (weight_ff off): the bounds of before issue 12 (measured: 1.48 / 2.01 cm,
-    Euler 0.0178 rad, formation 1.13 cm, t >= 10 s)."""
-    log = _fly('tracking', 60.0)
+def test_tracking_without_weight_ff_60s():
+    """weight_ff off (the defaults at the merge of section 12): the bounds of before issue 12
+    (measured: 1.48 / 2.01 cm, Euler 0.0178 rad, formation 1.13 cm, t >= 10 s)."""
+    log = _fly('tracking', 60.0, **NO_WEIGHT_FF)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
     assert m.pos_err_rms <= 0.02

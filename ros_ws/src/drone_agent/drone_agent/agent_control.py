@@ -86,10 +86,32 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
    ``u <- u + m_hat (ddp_o - G)``: its weight, and (``inertia``) the force that
    accelerates its own mass with the payload, which the PINV (sized for the payload) does
    not provide either -- the drones' share of errata 14's ``m_o / (m_o + sum m_i)``
-   under-response, so ``tracking`` no longer needs the ``c_a`` feed-forward. The first
-   sample pairs the acceleration at ``t_1`` with the command of ``t_0``; before it
-   ``m_hat = 0``. Without the payload's acceleration (``acc_payload_world = None``) the
-   estimate is kept and only the weight is added.
+   under-response, so ``tracking`` no longer needs the ``c_a`` feed-forward. Bumpless
+   take-over: when the agent starts, its motors deliver the hover collective ``T_0`` of
+   the flight controller it takes over from, which it does not know (it is ``m g``-sized:
+   telling it would tell the mass). ``T_0`` is the second unknown of the least squares:
+   the delivered thrust is the motor model's response to the commands plus
+   ``coef_k T_0`` (``coef`` = 1 at the take-over, then decaying with ``tau_m``), and
+   step 0's hover sample and the first commands determine both. Before, the first
+   command was taken as delivered at once: the first samples then underestimated the
+   mass by 25-40 % for ~0.2 s (the command lacked the weight the rotors were still
+   delivering), so mixed drones sagged unequally at the start, the payload tilted,
+   AMFC-2 wound up and the lightest, slowest drone's link flipped (mixes 5 and 23 of
+   tools/robustness.py, 1.5-1.7 s; docs/decisions.md section 12, "Mechanism"). Until
+   both unknowns are determined (step 0) ``m_hat = 0``. Without the payload's acceleration
+   (``acc_payload_world = None``) the estimate is kept and only the weight is added.
+
+9. AMFC-3 input gain (``cfg.weight.mass_norm`` = ``m_n`` > 0, ``tracking``; docs/decisions.md
+   section 12, "Mechanism"). Lemma-1 is model-free with ``B = I``, but the link plant of
+   step 3 has the input gain ``1 / (m_i l)``: Table I's AMFC-3 acts, through ``N_i``, on a
+   link loop whose gain falls with the drone's unknown mass. With the own weight carried
+   (step 8) that loop alone has to turn the link after ``q_i^d``, and the heavy drones'
+   slower link loop let the payload's lateral mode (payload translation against the
+   links' sideways swing, ~5 rad/s) grow: linearised at hover, 1.5 kg drones
+   ``s = +0.21 +- 5.1j`` 1/s, 1.3 kg ``+0.002``, 1.0 kg stable. The agent scales the AMFC-3
+   output by its onboard estimate, ``u_perp = -(m_hat / m_n) P_q N_i``, so every drone's
+   link loop has the gain of the ``m_n`` drone Table I was set for (the paper's 1 kg).
+   Before the first estimate (``m_hat = 0``) the output is unscaled.
 
 The thrust ``T`` [N] is applied by the vehicle along its *actual* body ``-z`` axis; the
 torque ``tau`` [N m] is in ``drone_<i>/base_link_frd``.
@@ -189,14 +211,19 @@ class WeightConfig:
     inertia : bool
         Also carry the drone's own inertia as it moves with the payload,
         ``u += m_hat ddp_o`` (transmitted payload acceleration).
+    mass_norm : float
+        ``m_n`` [kg] of the AMFC-3 input-gain normalisation (module doc, step 9),
+        ``u_perp = -(m_hat / m_n) P_q N_i``; 0: off (``B = I`` as in the paper).
     """
 
     tau: float
     motor_time_constant: float
     gravity: float
     inertia: bool
+    mass_norm: float
 
     def __post_init__(self):
+        object.__setattr__(self, 'mass_norm', validate.nonnegative('mass_norm', self.mass_norm))
         object.__setattr__(self, 'tau', positive('tau', self.tau))
         object.__setattr__(self, 'motor_time_constant',
                            validate.nonnegative('motor_time_constant', self.motor_time_constant))
@@ -206,28 +233,42 @@ class WeightConfig:
 
 @dataclass(frozen=True)
 class WeightState:
-    """Least-squares sums, estimate and thrust history of the weight estimate.
+    """Least-squares sums, estimates and motor prediction of the weight estimate.
+
+    The unknowns are ``m`` and the collective ``T_0`` the motors deliver when the agent
+    takes over (module doc, step 8): each sample's force is
+    ``(thrust_est + coef T_0) g``, ``g = P_q (-R e3)``.
 
     Attributes
     ----------
-    s_yp, s_pp : float
-        Forgetting sums [N m/s^2], [m^2/s^4].
+    s_pp, s_pg, s_gg, s_py, s_gy : float
+        Forgetting sums of the normal equations (``p = P_q (ddp_i - G)``, ``y`` the known
+        part of the force) [m^2/s^4], [m/s^2], [-], [N m/s^2], [N].
     mass : float
-        ``m_hat`` [kg] (0 until the first sample).
-    thrust_cmd : float or None
-        Last commanded thrust [N] (None before the first command).
+        ``m_hat`` [kg] (0 until the estimate is determined).
+    thrust0 : float
+        ``T_0`` estimate [N] (0 until determined).
     thrust_est : float
-        Predicted delivered thrust, mean over the last period [N].
+        Known part of the predicted delivered thrust, mean over the last period [N]
+        (the motor model started from 0).
     thrust_end : float
-        Predicted delivered thrust at the end of the last period [N].
+        Known part at the end of the last period [N].
+    coef, coef_end : float
+        Coefficient of ``T_0`` in the delivered thrust over the last period and at its end
+        [-] (1 before the first command: the motors hold ``T_0``).
     """
 
-    s_yp: float = 0.0
     s_pp: float = 0.0
+    s_pg: float = 0.0
+    s_gg: float = 0.0
+    s_py: float = 0.0
+    s_gy: float = 0.0
     mass: float = 0.0
-    thrust_cmd: float = None
+    thrust0: float = 0.0
     thrust_est: float = 0.0
     thrust_end: float = 0.0
+    coef: float = 1.0
+    coef_end: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -508,42 +549,56 @@ def weight_step(cfg: WeightConfig, state: WeightState, q: np.ndarray,
                 dt: float) -> WeightState:
     """One least-squares update of the own-weight estimate (module doc, step 8).
 
-    ``acc_drone_world`` is ``ddp_i`` at ``t_k`` [m/s^2], the response to the thrust of
-    the previous step, whose delivered value ``state.thrust_est`` [N] along the IMU's body
-    ``-z`` gives the force. Returns the state with the new ``mass``; the caller records the
-    step's command with :func:`weight_command`.
+    ``acc_drone_world`` is ``ddp_i`` at ``t_k`` [m/s^2], the response to the thrust
+    delivered over the previous period, ``state.thrust_est + state.coef T_0`` [N] along
+    the IMU's body ``-z`` (before the first command: ``T_0`` itself, the take-over hover).
+    Perpendicular to the link, ``m p - T_0 coef g = thrust_est g``; the two unknowns are
+    fitted together (2x2 normal equations); once ``T_0`` no longer enters (its
+    coefficient decays with the motor lag) and is forgotten, ``m = S_py / S_pp``.
+    Returns the state with the new estimates; the caller records the step's command
+    with :func:`weight_command`.
     """
-    if state.thrust_cmd is None:
-        return state
-    force = -state.thrust_est * R_world_drone[:, 2]
+    r2 = R_world_drone[:, 2]
+    g = q * float(q @ r2) - r2                                 # P_q (-R e3)
     reg = acc_drone_world - np.array([0.0, 0.0, cfg.gravity])
-    y = force - float(q @ force) * q
     p = reg - float(q @ reg) * q
+    c = state.coef
+    known = state.thrust_est
+    pp, pg, gg = float(p @ p), float(p @ g), float(g @ g)
     lam = math.exp(-dt / cfg.tau)
-    s_yp = lam * state.s_yp + float(y @ p)
-    s_pp = lam * state.s_pp + float(p @ p)
-    mass = s_yp / s_pp if s_pp > 1e-12 else state.mass
-    return WeightState(s_yp=s_yp, s_pp=s_pp, mass=max(mass, 0.0),
-                       thrust_cmd=state.thrust_cmd, thrust_est=state.thrust_est,
-                       thrust_end=state.thrust_end)
+    s_pp = lam * state.s_pp + pp
+    s_pg = lam * state.s_pg + c * pg
+    s_gg = lam * state.s_gg + c * c * gg
+    s_py = lam * state.s_py + known * pg
+    s_gy = lam * state.s_gy + c * known * gg
+    mass, thrust0 = state.mass, state.thrust0
+    det = s_pp * s_gg - s_pg * s_pg
+    if s_gg > 1e-300 and det > 1e-9 * s_pp * s_gg:
+        mass = (s_py * s_gg - s_pg * s_gy) / det
+        thrust0 = (s_pg * s_py - s_pp * s_gy) / det
+    elif s_pp > 1e-12 and s_gg <= 1e-9 * s_pp:              # T_0 no longer enters
+        mass = s_py / s_pp
+    return WeightState(s_pp=s_pp, s_pg=s_pg, s_gg=s_gg, s_py=s_py, s_gy=s_gy,
+                       mass=max(mass, 0.0), thrust0=thrust0, thrust_est=state.thrust_est,
+                       thrust_end=state.thrust_end, coef=state.coef, coef_end=state.coef_end)
 
 
 def weight_command(cfg: WeightConfig, state: WeightState, thrust: float,
                    dt: float) -> WeightState:
     """Record the step's thrust command and predict what the motors deliver over the
     period: first order with ``cfg.motor_time_constant`` from the end of the last period
-    (the collective is linear in the rotor thrusts). The first command is taken as
-    delivered at once: the start's hover thrust is not known onboard."""
+    (the collective is linear in the rotor thrusts), split into the part known from the
+    commands (the model started from 0) and the coefficient of the unknown take-over
+    thrust ``T_0`` (module doc, step 8)."""
     tm = cfg.motor_time_constant
-    if state.thrust_cmd is None or tm == 0.0:
-        return WeightState(s_yp=state.s_yp, s_pp=state.s_pp, mass=state.mass,
-                           thrust_cmd=thrust, thrust_est=thrust, thrust_end=thrust)
-    decay = math.exp(-dt / tm)
-    mean_w = tm / dt * (1.0 - decay)
+    decay = math.exp(-dt / tm) if tm > 0.0 else 0.0
+    mean_w = tm / dt * (1.0 - decay) if tm > 0.0 else 0.0
     f0 = state.thrust_end
-    return WeightState(s_yp=state.s_yp, s_pp=state.s_pp, mass=state.mass, thrust_cmd=thrust,
+    return WeightState(s_pp=state.s_pp, s_pg=state.s_pg, s_gg=state.s_gg, s_py=state.s_py,
+                       s_gy=state.s_gy, mass=state.mass, thrust0=state.thrust0,
                        thrust_est=thrust + mean_w * (f0 - thrust),
-                       thrust_end=thrust + decay * (f0 - thrust))
+                       thrust_end=thrust + decay * (f0 - thrust),
+                       coef=mean_w * state.coef_end, coef_end=decay * state.coef_end)
 
 
 def link_rate_reference(q: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray,
@@ -695,8 +750,10 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     else:
         ff3_state, ddq_ref = differentiate(cfg.ff3, ff3_state, dq_ref, dt)
     amfc3_state, n_i = amfc.step(cfg.amfc3, state.amfc3, dq, dq_ref, ddq_ref, dt)
-    u_world = (parallel_force(q, q_des, inputs.force_des, cfg.u_par_mode)
-               + perpendicular_force(q, n_i))
+    u_perp = perpendicular_force(q, n_i)
+    if cfg.weight is not None and cfg.weight.mass_norm > 0.0 and state.weight.mass > 0.0:
+        u_perp = (state.weight.mass / cfg.weight.mass_norm) * u_perp      # step 9
+    u_world = parallel_force(q, q_des, inputs.force_des, cfg.u_par_mode) + u_perp
     weight_state = state.weight
     if cfg.weight is not None:                 # step 8
         acc_o = (0.0, 0.0, 0.0)

@@ -48,7 +48,8 @@ def weight_config(flat: dict, gains: dict):
         return None
     tm = flat['actuators.motor_time_constant'] if flat['actuators.enabled'] else 0.0
     return core.WeightConfig(tau=gains['weight_ff_tau'], motor_time_constant=tm,
-                             gravity=flat['gravity'], inertia=gains['weight_ff_accel'])
+                             gravity=flat['gravity'], inertia=gains['weight_ff_accel'],
+                             mass_norm=gains['amfc3_mass_norm'])
 
 
 def law(cfg):

@@ -441,7 +441,8 @@ def test_agent_without_saturation_is_unchanged_by_its_limits():
 def test_weight_estimate_recovers_the_mass_from_the_perpendicular_newton_law():
     """Synthetic data that obey P u = m P (ddp_i - G) with m = 1.37 kg: the least squares
     recovers m; the unknown tension along the link does not enter."""
-    wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81, inertia=True)
+    wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81, inertia=True,
+                           mass_norm=0.0)
     state = ac.WeightState()
     rng = np.random.default_rng(4)
     m_true = 1.37
@@ -458,29 +459,90 @@ def test_weight_estimate_recovers_the_mass_from_the_perpendicular_newton_law():
 
 
 def test_weight_thrust_prediction_is_the_motor_lag_of_the_simulator():
-    """The agent's prediction of the delivered collective equals payload_sim.actuators'
-    first-order motors (mean over the period) for a thrust step."""
+    """The agent's prediction of the delivered collective, known part + coef T_0, equals
+    payload_sim.actuators' first-order motors (mean over the period) started at T_0, for
+    a thrust step, whatever T_0."""
     tm, dt = 0.03, 0.005
-    wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=tm, gravity=9.81, inertia=True)
-    state = ac.weight_command(wcfg, ac.WeightState(), 20.0, dt)   # first: taken as is
-    assert state.thrust_est == 20.0
-    state = ac.weight_command(wcfg, state, 24.0, dt)
+    wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=tm, gravity=9.81, inertia=True,
+                           mass_norm=0.0)
     decay = math.exp(-dt / tm)
     mean_w = tm / dt * (1.0 - decay)
-    assert state.thrust_est == pytest.approx(24.0 + mean_w * (20.0 - 24.0))
-    assert state.thrust_end == pytest.approx(24.0 + decay * (20.0 - 24.0))
+    for t0 in (0.0, 18.0, 31.0):
+        state = ac.weight_command(wcfg, ac.WeightState(), 20.0, dt)
+        assert state.thrust_est + state.coef * t0 == pytest.approx(20.0 + mean_w * (t0 - 20.0))
+        end = 20.0 + decay * (t0 - 20.0)
+        state = ac.weight_command(wcfg, state, 24.0, dt)
+        assert state.thrust_est + state.coef * t0 == pytest.approx(24.0 + mean_w * (end - 24.0))
+        assert state.thrust_end + state.coef_end * t0 == pytest.approx(
+            24.0 + decay * (end - 24.0))
+
+
+def test_weight_estimate_recovers_mass_and_unknown_take_over_thrust():
+    """Bumpless take-over (step 8): the motors start at the hover collective T_0 the agent
+    is not told; the 2x2 least squares recovers m and T_0 from step 0's hover sample and
+    the first commands (noise-free: exactly), where taking the first command as
+    delivered at once (the former estimate) is 25 % low."""
+    tm, dt, m_true, t0 = 0.03, 0.005, 0.81, 17.0
+    wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=tm, gravity=9.81, inertia=True,
+                           mass_norm=0.0)
+    q = Q_DES_1
+    rot = euler_zyx_to_rot(np.array([0.0, -0.25, 0.0]))
+    decay = math.exp(-dt / tm)
+    mean_w = tm / dt * (1.0 - decay)
+    state, motor, delivered = ac.WeightState(), t0, t0
+    for k, cmd in enumerate((9.2, 13.0, 15.5, 16.4)):
+        tension = 7.0 + k                       # anything: the link force is along q
+        acc = (-delivered * rot[:, 2] + tension * q) / m_true + G_NED
+        state = ac.weight_step(wcfg, state, q, rot, acc, dt)
+        if k >= 1:
+            assert state.mass == pytest.approx(m_true, rel=1e-9)
+            assert state.thrust0 == pytest.approx(t0, rel=1e-9)
+        state = ac.weight_command(wcfg, state, cmd, dt)
+        delivered = cmd + mean_w * (motor - cmd)
+        motor = cmd + decay * (motor - cmd)
+    g = q * float(q @ rot[:, 2]) - rot[:, 2]
+    acc1 = (-(9.2 + mean_w * (t0 - 9.2)) * rot[:, 2] + 7.0 * q) / m_true + G_NED
+    p1 = acc1 - G_NED - float(q @ (acc1 - G_NED)) * q
+    old = 9.2 * float(g @ p1) / float(p1 @ p1)      # first command taken as delivered
+    assert old < 0.75 * m_true
 
 
 def test_weight_feed_forward_adds_the_estimated_weight_to_the_force():
     cfg_off = _cfg(u_par_mode='desired')
     cfg_on = _cfg(u_par_mode='desired', weight=ac.WeightConfig(tau=0.5, motor_time_constant=0.0,
-                                                               gravity=9.81, inertia=True))
+                                                               gravity=9.81, inertia=True,
+                                                               mass_norm=0.0))
     st = ac.initial_state(cfg_on)
-    st = dataclasses.replace(st, weight=ac.WeightState(s_yp=1.2, s_pp=1.0, mass=1.2,
-                                                       thrust_cmd=None))
+    st = dataclasses.replace(st, weight=ac.WeightState(mass=1.2))
     inp = _inputs()
     _, out_off = ac.step(cfg_off, ac.initial_state(cfg_off), inp, 0.005)
     _, out_on = ac.step(cfg_on, st, inp, 0.005)        # no payload acceleration: kept
     np.testing.assert_allclose(out_on.u_world - out_off.u_world, [0.0, 0.0, -1.2 * 9.81],
                                atol=1e-12)
     assert out_on.mass_est == 1.2
+
+
+def test_amfc3_output_scaled_by_the_onboard_mass_estimate():
+    """Section 12 (step 9): ``u_perp = -(m_hat / m_n) P_q N``; m_n = 0 or no estimate yet
+    (m_hat = 0): unscaled (B = I)."""
+    q_des = (E3 + 0.2 * np.array([1.0, 0.0, 0.0])) / math.sqrt(1.04)
+    inp = _inputs(q_des_world=q_des, dq_des_world=np.array([0.3, 0.0, 0.0]))
+
+    def u_world(norm, mass):
+        w = ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81, inertia=True,
+                            mass_norm=norm)
+        cfg = _cfg(u_par_mode='desired', weight=w)
+        st = dataclasses.replace(ac.initial_state(cfg), weight=ac.WeightState(mass=mass))
+        return ac.step(cfg, st, inp, 0.005)[1]
+
+    out0 = u_world(0.0, 1.5)
+    d1 = u_world(1.0, 1.5).u_world - out0.u_world     # (1.5 - 1) u_perp
+    d05 = u_world(0.5, 1.5).u_world - out0.u_world    # (3 - 1) u_perp
+    q = out0.q_hat
+    assert np.linalg.norm(d1) > 1e-3
+    np.testing.assert_allclose(d05, 4.0 * d1, rtol=1e-9, atol=1e-12)
+    assert abs(float(d1 @ q)) < 1e-9                    # perpendicular to the link
+    np.testing.assert_array_equal(u_world(1.0, 0.0).u_world, u_world(0.0, 0.0).u_world)
+    with pytest.raises(ValueError, match='mass_norm'):
+        ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81, inertia=True,
+                        mass_norm=-1.0)

@@ -144,7 +144,7 @@
         k_p: 1.0
         # attitude P gain k_a [1/s]; range [0, inf]; read by controller
         k_a: 1.0
-        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 3, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8); range [0, inf]; read by controller
+        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 1.5, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8; 3 before the own-weight feed-forward raised the yaw actuator gain, section 12); range [0, inf]; read by controller
         k_a_yaw: 0.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
@@ -213,16 +213,18 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 12); read by agent
+        # own-weight feed-forward: each agent estimates its weight (and the take-over thrust) onboard from its perpendicular Newton law (least squares) and adds it to its force; tracking: on (docs/decisions.md section 12); read by agent
         weight_ff: false
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
+        # with weight_ff: scale the AMFC-3 output by m_hat / this mass, so the link loop (input gain 1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, the paper's drone (docs/decisions.md section 12) [kg]; 0 = off (B = I); range [0, inf]; read by agent
+        amfc3_mass_norm: 0.0
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
-          # link KF initial std of dq [1/s]; range [1e-12, inf]; read by agent
+          # link KF initial std of dq [1/s]; tracking: 0.005, the take-over is at rest (0.05 let the first second's noisy link rates kick the payload yaw to 0.02 rad, docs/decisions.md section 12); range [1e-12, inf]; read by agent
           sigma_rate_init: 0.05
         amfc1:
           # gains.paper.amfc1 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
@@ -283,14 +285,14 @@
         k_p: 1.0
         # attitude P gain k_a [1/s]; range [0, inf]; read by controller
         k_a: 1.0
-        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 3, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8); range [0, inf]; read by controller
-        k_a_yaw: 3.0
+        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 1.5, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8; 3 before the own-weight feed-forward raised the yaw actuator gain, section 12); range [0, inf]; read by controller
+        k_a_yaw: 1.5
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 1.0
         # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents carry their own inertia (weight_ff; docs/decisions.md section 12); range [0, inf]; read by controller
-        acc_ff_gain: 1.0
+        acc_ff_gain: 0.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
         levant:
@@ -352,20 +354,22 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 12); read by agent
-        weight_ff: false
+        # own-weight feed-forward: each agent estimates its weight (and the take-over thrust) onboard from its perpendicular Newton law (least squares) and adds it to its force; tracking: on (docs/decisions.md section 12); read by agent
+        weight_ff: true
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
+        # with weight_ff: scale the AMFC-3 output by m_hat / this mass, so the link loop (input gain 1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, the paper's drone (docs/decisions.md section 12) [kg]; 0 = off (B = I); range [0, inf]; read by agent
+        amfc3_mass_norm: 1.0
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
-          # link KF initial std of dq [1/s]; range [1e-12, inf]; read by agent
-          sigma_rate_init: 0.05
+          # link KF initial std of dq [1/s]; tracking: 0.005, the take-over is at rest (0.05 let the first second's noisy link rates kick the payload yaw to 0.02 rad, docs/decisions.md section 12); range [1e-12, inf]; read by agent
+          sigma_rate_init: 0.005
         amfc1:
           # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
-          q: [1.0, 1.0, 1.0]
+          q: [0.25, 0.25, 1.0]
           # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) R; range [1e-12, inf]; read by controller
           r: [1.0, 1.0, 1.0]
           # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) gamma1; range [1e-12, inf]; read by controller
@@ -390,7 +394,7 @@
           # gains.tracking.amfc2 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
           beta2: 0.001
           # AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), 0 = none [-]; range [0, inf]; read by controller
-          a_hat_max: [0.0, 0.0, 1.5]
+          a_hat_max: [0.0, 0.0, 0.5]
         amfc3:
           # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by agent
           q: [1.0, 1.0, 1.0]

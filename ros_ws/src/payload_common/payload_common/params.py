@@ -125,16 +125,17 @@ def _gains(name: str, tracking: bool) -> list:
     specs = [
         ParamSpec(f'{g}.k_p', 1.0, 'position P gain k_p [1/s]', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.k_a', 1.0, 'attitude P gain k_a [1/s]', 0.0, None, roles=(CTRL,)),
-        ParamSpec(f'{g}.k_a_yaw', 3.0 if tracking else 0.0, 'attitude P gain of the yaw '
-                  'axis [1/s], 0 = k_a; tracking: 3, yaw stiffness from the angle loop, not '
-                  'from the A_hat drift of AMFC-2 (docs/decisions.md section 8)', 0.0, None,
+        ParamSpec(f'{g}.k_a_yaw', 1.5 if tracking else 0.0, 'attitude P gain of the yaw '
+                  'axis [1/s], 0 = k_a; tracking: 1.5, yaw stiffness from the angle loop, not '
+                  'from the A_hat drift of AMFC-2 (docs/decisions.md section 8; 3 before the '
+                  'own-weight feed-forward raised the yaw actuator gain, section 12)', 0.0, None,
                   roles=(CTRL,)),
         ParamSpec(f'{g}.k_q', 10.0, 'link direction P gain k_q [1/s]', 0.0, None,
                   roles=(AGENT,)),
         ParamSpec(f'{g}.vel_ff_gain', 1.0 if tracking else 0.0,
                   'c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) '
                   '[-]', 0.0, None, roles=(CTRL,)),
-        ParamSpec(f'{g}.acc_ff_gain', 1.0 if tracking else 0.0, 'c_a: reference '
+        ParamSpec(f'{g}.acc_ff_gain', 0.0, 'c_a: reference '
                   'acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents '
                   'carry their own inertia (weight_ff; docs/decisions.md section 12)', 0.0,
                   None, roles=(CTRL,)),
@@ -195,30 +196,43 @@ def _gains(name: str, tracking: bool) -> list:
                       1e-12, None, roles=(AGENT,)),
         ]
     specs += [
-        ParamSpec(f'{g}.weight_ff', False, 'own-weight feed-forward: each agent '
-                  'estimates its weight onboard from its perpendicular Newton law (least '
-                  'squares) and adds it to its force; off by default: it destabilises heavy '
-                  'and slow drones (docs/decisions.md section 12)', roles=(AGENT,)),
+        ParamSpec(f'{g}.weight_ff', tracking, 'own-weight feed-forward: each agent '
+                  'estimates its weight (and the take-over thrust) onboard from its '
+                  'perpendicular Newton law (least squares) and adds it to its force; '
+                  'tracking: on (docs/decisions.md section 12)', roles=(AGENT,)),
         ParamSpec(f'{g}.weight_ff_tau', 0.5, 'forgetting time constant of the own-weight '
                   'estimate [s]', 1e-3, None, roles=(AGENT,)),
         ParamSpec(f'{g}.weight_ff_accel', True, 'the own-weight feed-forward also carries '
                   'the drone\'s own inertia as it moves with the payload, u += m_hat ddp_o '
                   '(docs/decisions.md section 12)', roles=(AGENT,)),
+        ParamSpec(f'{g}.amfc3_mass_norm', 1.0 if tracking else 0.0, 'with weight_ff: scale '
+                  'the AMFC-3 output by m_hat / this mass, so the link loop (input gain '
+                  '1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, '
+                  'the paper\'s drone (docs/decisions.md section 12) [kg]; 0 = off (B = I)', 0.0,
+                  None, roles=(AGENT,)),
         ParamSpec(f'{g}.kf.sigma_acc_model', 0.0, 'link KF extra process noise std '
                   '[m/s^2]', 0.0, None, roles=(AGENT,)),
-        ParamSpec(f'{g}.kf.sigma_rate_init', 0.05, 'link KF initial std of dq [1/s]', 1e-12,
-                  None, roles=(AGENT,)),
+        ParamSpec(f'{g}.kf.sigma_rate_init', 0.005 if tracking else 0.05, 'link KF initial '
+                  'std of dq [1/s]; tracking: 0.005, the take-over is at rest (0.05 let the '
+                  'first second\'s noisy link rates kick the payload yaw to 0.02 rad, '
+                  'docs/decisions.md section 12)', 1e-12, None, roles=(AGENT,)),
     ]
-    specs += _amfc(f'{g}.amfc1', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1.0, (CTRL,))
+    # tracking, section 12: lateral Q of AMFC-1 0.25 (was 1). With the drones carrying their
+    # own weight and inertia the payload answers X^d fully (was m_o / (m_o + sum m_i)) and
+    # q_i^d turns further per unit of force, so the velocity loop's x/y gain (Lemma-1:
+    # ~3.5 at Q = 1, ~2.2 at Q = 0.25) is brought back to what it had on the old plant; at
+    # Q = 1 the payload-translation / link-swing mode of slow (inertia x2) drones grew.
+    q1 = [0.25, 0.25, 1.0] if tracking else [1.0] * 3
+    specs += _amfc(f'{g}.amfc1', 3, q1, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1.0, (CTRL,))
     specs += _amfc(f'{g}.amfc2', 3, [1] * 3, [1] * 3, [1e3] * 3, [1e3] * 3, 1.0, 1e-3, (CTRL,))
     # tracking: projection A_hat_yaw <= 1.5 in AMFC-2 (with k_a_yaw = 3). The yaw actuator
     # (drones moving sideways) has a gain ~0.06-0.1 at 1 rad/s and reaches -180 deg at
     # ~14 rad/s; with beta2 = 1e-3 the yaw A_hat drifts up on every oscillation
     # (P sigma (sigma - x) > 0) and the rate gain ~ 1 + 1.5 A_hat passes that phase
     # crossover (1.5 kg / J x2 drones diverged at 11.3 s; docs/decisions.md section 8).
-    # section 12: with weight_ff (off by default) 0.5, since the commanded link forces drop
-    # to the payload's share; without it 1.5 (1.5 kg / J x2: yaw 0.095 rad with 0.5).
-    specs += [ParamSpec(f'{g}.amfc2.a_hat_max', [0.0, 0.0, 1.5] if tracking else [0.0] * 3,
+    # section 12: with weight_ff 0.5 (was 1.5), since the commanded link forces drop to the
+    # payload's share (without weight_ff use 1.5: 1.5 kg / J x2 yaw 0.095 rad with 0.5).
+    specs += [ParamSpec(f'{g}.amfc2.a_hat_max', [0.0, 0.0, 0.5] if tracking else [0.0] * 3,
                         'AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), '
                         '0 = none [-]', 0.0, None, roles=(CTRL,))]
     # tracking: beta2 = 100 (strong A_hat leakage) in AMFC-3 and AMFC-4 bounds the A_hat
