@@ -38,6 +38,7 @@ IDEAL = {'actuators.enabled': False}
 BEFORE_S12 = {'actuators.enabled': False, 'gains.tracking.weight_ff': False,
               'gains.tracking.acc_ff_gain': 1.0, 'gains.tracking.k_a_yaw': 3.0,
               'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
+              'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05,
               'gains.tracking.reference_blend_order': 2, 'gains.tracking.attitude_blend_s': 0.0}
 
 HEAVY_SLOW = {'drones.mass': [1.5] * 4, 'drones.inertia_scale': [2.0] * 4}
@@ -45,7 +46,11 @@ HEAVY_SLOW = {'drones.mass': [1.5] * 4, 'drones.inertia_scale': [2.0] * 4}
 # the tracking defaults at the merge of section 12 (own-weight feed-forward off, rotor model,
 # C4 start and shaped attitude on)
 NO_WEIGHT_FF = {'gains.tracking.weight_ff': False, 'gains.tracking.acc_ff_gain': 1.0,
-                'gains.tracking.k_a_yaw': 3.0, 'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5]}
+                'gains.tracking.k_a_yaw': 3.0, 'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
+                'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05}
+# weight_ff as it was at that merge (on by --set): none of the section-12 loop fixes
+MERGE_WEIGHT_FF = {'gains.tracking.amfc3_norm_kg': 0.0, 'gains.tracking.k_a_yaw': 3.0,
+                   'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05}
 
 
 def _flat(ctrl: str, duration: float, **over):
@@ -140,31 +145,41 @@ def test_start_up_sag_is_the_unknown_drone_weight():
     assert sag(**NO_WEIGHT_FF) > 0.15
 
 
-def test_weight_feed_forward_without_the_amfc3_mass_normalisation_loses_heavy_drones():
-    """Section 12, mechanism (a): with the own weight carried, the link loop of AMFC-3
+def test_weight_feed_forward_without_the_amfc3_normalisation_loses_heavy_drones():
+    """Section 12, mechanism (1): with the own weight carried, the link loop of AMFC-3
     (input gain 1/(m l), B = I in Lemma-1) is too slow on 1.5 kg drones and the payload's
     lateral mode (payload y against the x-pair links' sideways swing, ~5 rad/s) grows: the
-    flight diverges before 10 s without amfc3_mass_norm (it was 8.4 s) and flies with it
+    flight diverges before 10 s without amfc3_norm_kg (it was 8.4 s) and flies with it
     (test_tracking_heavy_drones_fly)."""
-    log = _fly('tracking', 10.0, **{'drones.mass': [1.5] * 4,
-                                    'gains.tracking.amfc3_mass_norm': 0.0})
+    log = _fly('tracking', 10.0, **{**MERGE_WEIGHT_FF, 'drones.mass': [1.5] * 4})
     assert log.failure != ''
     assert 5.0 < log.t[-1] < 10.0
 
 
 def test_weight_feed_forward_with_the_old_yaw_stiffness_loses_slow_drones():
-    """Section 12, mechanism (b): with the drones' weight off the PINV's link forces the
+    """Section 12, mechanism (2): with the drones' weight off the PINV's link forces the
     yaw demand turns q_i^d ~1.8x further, so section 8's k_a_yaw = 3 (set for the old,
     weaker yaw actuator) puts the payload-yaw / tangential-link mode (~10 rad/s) of
     inertia-x2 drones past its margin; k_a_yaw = 1.5 (the default) flies
     (test_tracking_heavy_high_inertia_drones_fly)."""
-    log = _fly('tracking', 10.0, **HEAVY_SLOW, **{'gains.tracking.k_a_yaw': 3.0})
+    log = _fly('tracking', 10.0, **HEAVY_SLOW, **{**MERGE_WEIGHT_FF,
+                                                  'gains.tracking.amfc3_norm_kg': 1.0})
     assert log.failure != ''
     assert log.t[-1] < 10.0
 
 
+def test_weight_feed_forward_with_the_old_lateral_velocity_gain_loses_slow_drones():
+    """Section 12, mechanism (3): with (1) and (2) but AMFC-1's lateral Q = 1, 0.7 kg drones
+    with inertia x2 stop in motion (11.3 s): the lateral mode through AMFC-1, whose x/y
+    gain the carried drone inertia raised; Q = 0.25 (the default) flies (docs/robustness.md)."""
+    log = _fly('tracking', 12.0, **{'drones.mass': [0.7] * 4, 'drones.inertia_scale': [2.0] * 4,
+                                    'gains.tracking.amfc1.q': [1.0] * 3})
+    assert log.failure != ''
+    assert 8.0 < log.t[-1] < 12.0
+
+
 def test_mixed_drones_with_a_light_payload_survive_the_take_over():
-    """Section 12, mechanism (c): mix 23 of tools/robustness.py (0.81 / 1.43 / 1.06 /
+    """Section 12, mechanism (4): mix 23 of tools/robustness.py (0.81 / 1.43 / 1.06 /
     1.42 kg, J x 1.81 / 0.54 / 1.31 / 0.56, 3.64 kg payload) stopped at 1.5 s while the
     weight estimates, which took the first command as delivered although the rotors
     still gave the hover thrust, started 25-40 % low; with the take-over thrust estimated

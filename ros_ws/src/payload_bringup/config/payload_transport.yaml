@@ -220,7 +220,7 @@
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
         # with weight_ff: scale the AMFC-3 output by m_hat / this mass, so the link loop (input gain 1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, the paper's drone (docs/decisions.md section 12) [kg]; 0 = off (B = I); range [0, inf]; read by agent
-        amfc3_mass_norm: 0.0
+        amfc3_norm_kg: 0.0
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
@@ -361,7 +361,7 @@
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
         # with weight_ff: scale the AMFC-3 output by m_hat / this mass, so the link loop (input gain 1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, the paper's drone (docs/decisions.md section 12) [kg]; 0 = off (B = I); range [0, inf]; read by agent
-        amfc3_mass_norm: 1.0
+        amfc3_norm_kg: 1.0
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0

@@ -32,8 +32,8 @@ from payload_common import geometry
 from payload_common import params as pparams
 
 from payload_bringup import bagcontract, bagio, bagread, kinematics, metrics
-from payload_bringup.bagcontract import (drone_cmd, drone_odom, link_setpoint, N_DRONES,
-                                         PARAMS, PAYLOAD_ODOM, REFERENCE, STATUS)
+from payload_bringup.bagcontract import (drone_applied, drone_cmd, drone_odom, link_setpoint,
+                                         N_DRONES, PARAMS, PAYLOAD_ODOM, REFERENCE, STATUS)
 from payload_bringup.bagread import BagError
 
 T_FROM_S = 10.0
@@ -232,6 +232,13 @@ def load_series(bag) -> tuple:
                             '(figures show the other drones)')
     else:
         warnings.append('no /drone_<i>/cmd: thrust and torque skipped')
+    applied = [drone_applied(i) for i in range(1, N_DRONES + 1)]
+    if all(a in dec for a in applied):        # what the actuators delivered (NaN: last step)
+        data['thrust_applied'] = np.full((t_common.size, N_DRONES), np.nan)
+        data['torque_applied'] = np.full((t_common.size, N_DRONES, 3), np.nan)
+        for i, a in enumerate(applied):
+            data['thrust_applied'][:, i], _ = get(a, 'thrust')
+            data['torque_applied'][:, i], _ = get(a, 'torque_body')
     for name, ok in rows.items():
         if 0 < ok.sum() < ok.size and name in ('q1_est_world', 'thrust', 'q1_des_world'):
             warnings.append(f'{name}: present on {int(ok.sum())} of {ok.size} steps '

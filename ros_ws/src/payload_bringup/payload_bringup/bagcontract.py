@@ -15,7 +15,10 @@ timestamps are sim time [ns]):
   REP-105), twist.angular = body rates; covariances zero;
 - ``/payload/reference`` geometry_msgs/PoseStamped (``world_ned``);
 - ``/drone_<i>/link_setpoint`` payload_msgs/LinkSetpoint (``world_ned``, drone_index i);
-- ``/drone_<i>/cmd`` payload_msgs/DroneCommand (``drone_<i>/base_link_frd``, drone_index i).
+- ``/drone_<i>/cmd`` payload_msgs/DroneCommand (``drone_<i>/base_link_frd``, drone_index i);
+- ``/sim/drone_<i>/applied`` payload_msgs/DroneCommand: what the actuators delivered over
+  step k (thrust, torque_body; the diagnostics fields zero), stamped t_k, for every step
+  the simulator integrated (not the last one).
 
 Once at the first step: ``/sim/params`` std_msgs/String (the YAML of
 :func:`payload_common.params.params_file_text`) and ``/tf_static`` tf2_msgs/TFMessage
@@ -39,6 +42,7 @@ TF_STATIC_TYPE = topics.topic(TF_STATIC).type
 STATUS_TYPE = topics.topic(STATUS).type
 drone_odom = topics.drone_odom
 drone_cmd = topics.drone_cmd
+drone_applied = topics.drone_applied
 link_setpoint = topics.link_setpoint
 
 
@@ -76,7 +80,14 @@ def step_topics() -> list:
             for i in range(1, N_DRONES + 1)]
     out += [StepTopic(drone_cmd(i), {'frame_id': frames.drone_frame(i)}, {'drone_index': i})
             for i in range(1, N_DRONES + 1)]
+    out += applied_topics()
     return out
+
+
+def applied_topics() -> list:
+    """The actuators' delivered thrust and torque (one message per integrated step)."""
+    return [StepTopic(drone_applied(i), {'frame_id': frames.drone_frame(i)},
+                      {'drone_index': i}) for i in range(1, N_DRONES + 1)]
 
 
 def analysed_topics() -> dict:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import pathlib
 
 import numpy as np
-from payload_common import frames, params
+from payload_common import frames, params, validate
 
 from payload_bringup import bagcontract, bagio, kinematics, mcap_append, scene_bag
 
@@ -54,6 +54,9 @@ def step_values(log, topic: bagcontract.StepTopic) -> dict:
             values.update(step=np.arange(log.steps, dtype=np.uint64),
                           q_des_world=log.q_des[:, j], dq_des_world=log.dq_des[:, j],
                           force_des=log.force_des[:, j])
+        elif name == bagcontract.drone_applied(i):
+            values.update(step=np.arange(log.steps, dtype=np.uint64),
+                          thrust=log.thrust_applied[:, j], torque_body=log.torque_applied[:, j])
         elif name == bagcontract.drone_cmd(i):
             values.update(step=np.arange(log.steps, dtype=np.uint64),
                           thrust=log.thrust[:, j], torque_body=log.torque_body[:, j],
@@ -121,11 +124,18 @@ def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = Tru
             writer.write(conns[name], t0, store.serialize_cdr(msg, msgtype))
         appender = mcap_append.ChunkAppender.for_writer(writer) if fast else None
         values = [step_values(log, t) for t in topics]
+        applied = {t.name for t in bagcontract.applied_topics()}
+        main = [k for k, t in enumerate(topics) if t.name not in applied]
+        late = [k for k, t in enumerate(topics) if t.name in applied]
+        n_applied = _integrated_steps(log)
         j = 0
         for a in range(0, n, BLOCK_STEPS):
             b = min(a + BLOCK_STEPS, n)
-            _write_block(writer, appender, [conns[t.name] for t in topics], topics, values,
-                         log.t_ns, a, b)
+            for sel, end in ((main, b), (late, min(b, n_applied))):
+                if sel and end > a:
+                    _write_block(writer, appender, [conns[topics[k].name] for k in sel],
+                                 [topics[k] for k in sel], [values[k] for k in sel],
+                                 log.t_ns, a, end)
             while j < len(viz) and viz[j][1] <= log.t_ns[b - 1]:
                 name, t_ns, data = viz[j]
                 writer.write(conns[name], t_ns, data)
@@ -133,10 +143,22 @@ def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = Tru
     finally:
         writer.close()
     counts = {bagcontract.PARAMS: 1, bagcontract.TF_STATIC: 1}
-    counts.update({t.name: n for t in topics})
+    counts.update({t.name: (n_applied if t.name in applied else n) for t in topics})
     for name, _t, _d in viz:
         counts[name] = counts.get(name, 0) + 1
     return counts
+
+
+def _integrated_steps(log) -> int:
+    """Rows with what the actuators delivered: every step but a last one that was
+    published and answered but not integrated (the flight ended there); 0 for a log that
+    has none (a synthetic flight)."""
+    arr = np.asarray(log.thrust_applied)[:int(log.steps)]
+    filled = ~np.isnan(arr).any(axis=1)          # rows never filled stay NaN
+    n = int(filled.sum())
+    validate.finite_array('thrust_applied', arr[:n])
+    validate.finite_array('torque_applied', np.asarray(log.torque_applied)[:n])
+    return n
 
 
 def _rows(value, a: int, b: int):

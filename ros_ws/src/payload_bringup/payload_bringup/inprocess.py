@@ -118,16 +118,12 @@ def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_out
 
 def _log_applied(log: FlightBuffer, k: int, sim_run: simulator.SimRun, thrust, torque) -> None:
     """Row ``k`` of what the actuators delivered for the commands of step ``k``."""
+    del thrust, torque                       # the simulator kept what was applied
     a = log.arrays
-    applied = sim_run.applied
-    if applied is None:                      # ideal actuators
-        a['thrust_applied'][k] = thrust
-        a['torque_applied'][k] = torque
-        a['saturated'][k] = 0.0
-    else:
-        a['thrust_applied'][k] = applied.thrust
-        a['torque_applied'][k] = applied.torque_body
-        a['saturated'][k] = applied.saturated
+    applied = sim_run.applied                # ideal actuators: the commands themselves
+    a['thrust_applied'][k] = applied.thrust
+    a['torque_applied'][k] = applied.torque_body
+    a['saturated'][k] = applied.saturated
 
 
 def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> FlightLog:

@@ -88,6 +88,9 @@ class FlightSeries:
         ``T_i`` [N].
     torque_body : (N, 4, 3) array, optional
         ``tau_i`` [N m], drone body FRD.
+    thrust_applied, torque_applied : (N, 4), (N, 4, 3) arrays, optional
+        What the actuators delivered (mean over each step; NaN where not recorded, e.g. the
+        last step).
     """
 
     t: np.ndarray
@@ -102,6 +105,8 @@ class FlightSeries:
     dq1_est_world: Optional[np.ndarray] = None
     thrust: Optional[np.ndarray] = None
     torque_body: Optional[np.ndarray] = None
+    thrust_applied: Optional[np.ndarray] = None
+    torque_applied: Optional[np.ndarray] = None
 
     def __post_init__(self):
         t = np.asarray(self.t, dtype=float)
@@ -117,7 +122,7 @@ class FlightSeries:
         specs = {'pos_world': (3,), 'pos_ref_world': (3,), 'pos_drone_world': (4, 3),
                  'q1_world': (3,), 'q1_est_world': (3,), 'q1_des_world': (3,),
                  'dq1_world': (3,), 'dq1_est_world': (3,), 'thrust': (4,),
-                 'torque_body': (4, 3)}
+                 'torque_body': (4, 3), 'thrust_applied': (4,), 'torque_applied': (4, 3)}
         for name, tail in specs.items():
             val = getattr(self, name)
             if val is not None:
@@ -220,7 +225,8 @@ def actuator_metrics(t: np.ndarray, thrust_cmd: np.ndarray, torque_cmd: np.ndarr
 
     Parameters: ``t`` (N,) [s] (uniform steps); ``thrust_*`` (N, 4) [N]; ``torque_*``
     (N, 4, 3) [N m] drone FRD; ``saturated`` (N, 4, 4) per drone and :data:`AXES` (NaN rows,
-    steps without an applied value, count as not saturated).
+    steps without an applied value, count as not saturated), or None when not recorded
+    (a bag): ``saturated_s`` is then NaN.
 
     Returns ``{'saturated_s': (4, 4) [s] time saturated per drone and axis, 'cmd_max': (4, 4),
     'applied_max': (4, 4)}``: max |commanded| and max |applied| per drone and axis (thrust
@@ -228,12 +234,16 @@ def actuator_metrics(t: np.ndarray, thrust_cmd: np.ndarray, torque_cmd: np.ndarr
     """
     t = np.asarray(t, dtype=float)
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-    sat = np.nan_to_num(np.asarray(saturated, dtype=float), nan=0.0) > 0.5
+    if saturated is None:
+        sat_s = np.full((np.shape(thrust_cmd)[1], len(AXES)), np.nan)
+    else:
+        sat = np.nan_to_num(np.asarray(saturated, dtype=float), nan=0.0) > 0.5
+        sat_s = sat.sum(axis=0) * dt
     cmd = np.concatenate([np.asarray(thrust_cmd, dtype=float)[:, :, None],
                           np.asarray(torque_cmd, dtype=float)], axis=2)
     app = np.concatenate([np.asarray(thrust_applied, dtype=float)[:, :, None],
                           np.asarray(torque_applied, dtype=float)], axis=2)
-    return {'saturated_s': sat.sum(axis=0) * dt, 'cmd_max': np.nanmax(np.abs(cmd), axis=0),
+    return {'saturated_s': sat_s, 'cmd_max': np.nanmax(np.abs(cmd), axis=0),
             'applied_max': np.nanmax(np.abs(app), axis=0)}
 
 
@@ -244,7 +254,9 @@ def actuator_table(fig: dict) -> str:
     for i in range(fig['saturated_s'].shape[0]):
         for j, axis in enumerate(AXES):
             unit = 'N' if j == 0 else 'N m'
-            lines.append(f'| {i + 1} | {axis} | {fig["saturated_s"][i, j]:.3f} | '
+            sat = fig['saturated_s'][i, j]
+            sat = '-' if np.isnan(sat) else f'{sat:.3f}'
+            lines.append(f'| {i + 1} | {axis} | {sat} | '
                          f'{fig["cmd_max"][i, j]:.4g} {unit} | '
                          f'{fig["applied_max"][i, j]:.4g} {unit} |')
     return '\n'.join(lines)

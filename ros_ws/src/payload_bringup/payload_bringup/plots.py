@@ -7,7 +7,8 @@ mapping with its field names) as the metrics and writes:
 - ``fig05_payload_euler.png``: payload roll, pitch, yaw (Z-Y-X) [rad] (Fig. 5);
 - ``fig06_q1.png``: components of q_1, desired / actual / estimated (Fig. 6);
 - ``fig07_dq1.png``: components of dq_1, actual / estimated [1/s] (Fig. 7);
-- ``fig08_torques.png``: drone torques tau_i per body axis [N m] (Fig. 8);
+- ``fig08_torques.png``: drone torques tau_i per body axis [N m] (Fig. 8): commanded (solid)
+  and, where the bag has them, applied by the actuators (dashed);
 - ``fig09_rel_pos_12.png``, ``fig10_rel_pos_34.png``: drone 1 w.r.t. 2 and 3 w.r.t. 4 in
   ``payload_frd`` [m] (Figs. 9-10);
 - ``thrust.png``: drone thrusts [N] (not in the paper; useful for saturation checks).
@@ -112,7 +113,10 @@ def write_figures(series: Union[FlightSeries, Mapping], out_dir, r_x: float = No
         for k, ax in enumerate(axes):
             for i in range(4):
                 ax.plot(series.t, series.torque_body[:, i, k], f'C{i}-', linewidth=1.0,
-                        label=f'drone {i + 1}')
+                        label=f'drone {i + 1} commanded')
+                if series.torque_applied is not None:
+                    ax.plot(series.t, series.torque_applied[:, i, k], f'C{i}--',
+                            linewidth=0.8, label=f'drone {i + 1} applied')
             ax.set_ylabel(f'tau_{_AXES[k]} [N m]')
         paths.append(_finish(fig, axes, out / 'fig08_torques.png'))
 

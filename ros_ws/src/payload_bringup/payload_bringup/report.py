@@ -67,7 +67,16 @@ def write_markdown(path: pathlib.Path, series, info: dict, m, t_from: float,
     if shown:   # payload_bringup.animation: the flight in 3D
         lines += ['## The flight in 3D', '']
         lines += [f'![{p.stem}]({p.name})' for p in shown] + ['']
-    lines += ['## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '', '## Figures', '']
+    lines += ['## Metrics', '', metrics.format_markdown(m).rstrip('\n'), '']
+    if series.thrust is not None and series.thrust_applied is not None:
+        lines += ['## Actuators: commanded and applied', '',
+                  'Max |commanded| (`/drone_<i>/cmd`) and max |applied| (what the rotors '
+                  'delivered, `/sim/drone_<i>/applied`) per drone and axis; the time '
+                  'saturated is not in the bag (`./fly --mode inprocess` prints it).', '',
+                  metrics.actuator_table(metrics.actuator_metrics(
+                      series.t, series.thrust, series.torque_body, series.thrust_applied,
+                      series.torque_applied, None)), '']
+    lines += ['## Figures', '']
     lines += [f'- [{p.name}]({p.name})' for p in figures] or ['- none']
     lines += ['', '## Warnings', '']
     lines += [f'- {w}' for w in info['warnings']] or ['- none']

@@ -205,7 +205,7 @@ def _gains(name: str, tracking: bool) -> list:
         ParamSpec(f'{g}.weight_ff_accel', True, 'the own-weight feed-forward also carries '
                   'the drone\'s own inertia as it moves with the payload, u += m_hat ddp_o '
                   '(docs/decisions.md section 12)', roles=(AGENT,)),
-        ParamSpec(f'{g}.amfc3_mass_norm', 1.0 if tracking else 0.0, 'with weight_ff: scale '
+        ParamSpec(f'{g}.amfc3_norm_kg', 1.0 if tracking else 0.0, 'with weight_ff: scale '
                   'the AMFC-3 output by m_hat / this mass, so the link loop (input gain '
                   '1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, '
                   'the paper\'s drone (docs/decisions.md section 12) [kg]; 0 = off (B = I)', 0.0,

@@ -152,6 +152,12 @@ def drone_odom(index: int) -> str:
     return f'/sim{drone_namespace(index)}/odom'
 
 
+def drone_applied(index: int) -> str:
+    """What drone ``index``'s actuators delivered over a step (ground truth, beside its
+    command ``/drone_<i>/cmd``; with ideal actuators the command itself)."""
+    return f'/sim{drone_namespace(index)}/applied'
+
+
 def relative_measurement(index: int) -> str:
     return drone_topic(index, RELATIVE_MEASUREMENT)
 
@@ -200,6 +206,10 @@ def _registry() -> dict:
         topics += [
             Topic(drone_odom(i), 'nav_msgs/msg/Odometry', ls, (SIM,), rec, wire.ODOMETRY,
                   lockstep=True),
+            # the rotors' mean thrust and torque over step k (published with step k + 1's
+            # ground truth, stamped t_k; the diagnostics fields of the type are zero)
+            Topic(drone_applied(i), 'payload_msgs/msg/DroneCommand', ls, (SIM,), rec,
+                  wire.DRONE_COMMAND, lockstep=True),
             Topic(relative_measurement(i), 'payload_msgs/msg/RelativeMeasurement', ls, (SIM,),
                   (me, RECORDER), wire.RELATIVE_MEASUREMENT, lockstep=True,
                   relative=RELATIVE_MEASUREMENT),

@@ -28,6 +28,20 @@ def tracking_config(**overrides):
     return dataclasses.replace(cfg, **overrides)
 
 
+# The plant of these tests is the payload with an unmodelled extra mass (the drones' mass
+# that nobody carries): the 'tracking' controller as it was before the agents carried
+# their own weight and inertia (docs/decisions.md section 12): c_a = 1, AMFC-1 Q = 1,
+# k_a_yaw = 3, AMFC-2 yaw bound 1.5.
+PRE_S12 = {'gains.tracking.acc_ff_gain': 1.0, 'gains.tracking.amfc1.q': [1.0] * 3,
+           'gains.tracking.k_a_yaw': 3.0, 'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5]}
+
+
+def tracking_unweighted_config(**overrides):
+    """'tracking' for a plant whose extra (drone) mass nobody carries (:data:`PRE_S12`)."""
+    cfg, _ = ctrl_config.build({**schema.defaults(), 'controller': 'tracking', **PRE_S12})
+    return dataclasses.replace(cfg, **overrides)
+
+
 def _meas(pos, vel=(0.0, 0.0, 0.0), r=np.eye(3), omega=(0.0, 0.0, 0.0)):
     return pc.PayloadMeasurement(pos_world=np.array(pos, dtype=float),
                                  vel_world=np.array(vel, dtype=float),
@@ -140,7 +154,7 @@ def test_paper_gains_that_fly_are_table1_with_errata7_swap():
     assert cfg.vel_ff_gain == 0.0 and cfg.acc_ff_gain == 0.0
     assert cfg.reference.hold_time == 0.0
     trk, _ = ctrl_config.build(schema.load_files([YAML], {'controller': 'tracking'}))
-    assert trk.vel_ff_gain == 1.0 and trk.acc_ff_gain == 1.0
+    assert trk.vel_ff_gain == 1.0 and trk.acc_ff_gain == 0.0   # the agents carry the rest
     assert trk.reference.hold_time > 0.0 and trk.reference.blend_time > 0.0
 
 
@@ -181,7 +195,9 @@ def test_attitude_loop_restores_level_payload():
 
 def test_erratum12_paper_design_lags_tracking_config_tracks():
     paper = _pos_errors(_fly(paper_config(), 30.0, extra_mass=4.0), 15.0)
-    tracking = _pos_errors(_fly(tracking_config(), 30.0, extra_mass=4.0), 15.0)
+    tracking = _pos_errors(_fly(tracking_unweighted_config(), 30.0, extra_mass=4.0), 15.0)
+    carried = _pos_errors(_fly(tracking_config(), 30.0), 15.0)   # section 12: no extra mass
+    assert carried.max() < 0.03
     # k_p = 1 with no feed-forward is a first-order lag: about 1.4 m behind (measured).
     assert paper.max() > 1.0
     assert tracking.max() < 0.03
@@ -192,9 +208,9 @@ def test_erratum14_acceleration_feedforward_closes_most_of_the_error():
 
     Measured: about 6.9 cm with velocity FF only, 1.6 cm with acceleration FF added.
     """
-    vel_only = _pos_errors(_fly(tracking_config(acc_ff_gain=0.0), 30.0, extra_mass=4.0),
-                           15.0)
-    both = _pos_errors(_fly(tracking_config(), 30.0, extra_mass=4.0), 15.0)
+    vel_only = _pos_errors(_fly(tracking_unweighted_config(acc_ff_gain=0.0), 30.0,
+                                extra_mass=4.0), 15.0)
+    both = _pos_errors(_fly(tracking_unweighted_config(), 30.0, extra_mass=4.0), 15.0)
     assert vel_only.max() > 0.04
     assert both.max() < 0.5 * vel_only.max()
 
@@ -216,9 +232,9 @@ def test_erratum7_literal_table1_beta2_diverges_with_force_lag():
 
 
 def test_levant_dxd_source_flies_like_analytic():
-    levant = _pos_errors(_fly(tracking_config(dxd_source='levant'), 20.0, extra_mass=4.0),
-                         12.0)
-    analytic = _pos_errors(_fly(tracking_config(), 20.0, extra_mass=4.0), 12.0)
+    levant = _pos_errors(_fly(tracking_unweighted_config(dxd_source='levant'), 20.0,
+                              extra_mass=4.0), 12.0)
+    analytic = _pos_errors(_fly(tracking_unweighted_config(), 20.0, extra_mass=4.0), 12.0)
     assert levant.max() < 0.03
     assert abs(levant.max() - analytic.max()) < 0.01
 
@@ -261,8 +277,8 @@ def test_amfc2_yaw_projection_parameter_reaches_the_core():
     pap, _ = ctrl_config.build(params.load_files([yaml], {'controller': 'paper'}))
     assert pap.amfc2.a_hat_max is None and pap.amfc1.a_hat_max is None
     assert trk.amfc1.a_hat_max is None
-    np.testing.assert_array_equal(trk.amfc2.a_hat_max, [math.inf, math.inf, 1.5])
-    assert (trk.k_a, trk.k_a_yaw, pap.k_a_yaw) == (1.0, 3.0, None)
+    np.testing.assert_array_equal(trk.amfc2.a_hat_max, [math.inf, math.inf, 0.5])
+    assert (trk.k_a, trk.k_a_yaw, pap.k_a_yaw) == (1.0, 1.5, None)
 
 
 def test_k_a_yaw_scales_only_the_yaw_set_point_and_its_derivative():

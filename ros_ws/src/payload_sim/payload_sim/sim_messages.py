@@ -51,9 +51,11 @@ def lockstep_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
     return wire.CLOCK.encode(stamp), state, rels, imus
 
 
-def truth_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
-    """The ground truth of step ``run.k`` as CDR bytes: payload and drone odometries (no
-    noise drawn: the order relative to :func:`lockstep_messages` does not matter)."""
+def truth_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> list:
+    """The ground truth of step ``run.k`` as CDR bytes, in the order payload odometry,
+    drone odometries, then what the actuators delivered over the previous step (stamped
+    ``t_{k-1}``; None at step 0). No noise drawn: the order relative to
+    :func:`lockstep_messages` does not matter."""
     kin = simulator.truth(cfg, run)
     stamp = wire.stamp_fields(run.t_ns(cfg))
     st = run.state
@@ -62,7 +64,14 @@ def truth_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> tuple:
                          st.omega_drone[i], st.R_world_drone[i]) for i in range(N_DRONES)]
     odom = _odom(stamp, frames.PAYLOAD_FRD, st.pos_world, so3.rot_to_quat(st.R_world_payload),
                  st.vel_world, st.omega_payload, st.R_world_payload)
-    return odom, drone_odoms
+    applied = [None] * N_DRONES
+    if run.applied is not None and run.k > 0:
+        prev = wire.stamp_fields((run.k - 1) * cfg.dt_ns)
+        applied = [wire.DRONE_COMMAND.encode({
+            **prev, 'frame_id': frames.drone_frame(i + 1), 'step': run.k - 1,
+            'drone_index': i + 1, 'thrust': run.applied.thrust[i],
+            'torque_body': run.applied.torque_body[i]}) for i in range(N_DRONES)]
+    return [odom, *drone_odoms, *applied]
 
 
 def decode_command(data: bytes, index: int) -> tuple:

@@ -48,8 +48,9 @@ class PayloadSimNode(Node):
         self._pub_state = publisher(self, topics.PAYLOAD_STATE)
         self._pub_rel = [publisher(self, topics.relative_measurement(i)) for i in DRONES]
         self._pub_imu = [publisher(self, topics.imu(i)) for i in DRONES]
-        self._pub_odom = publisher(self, topics.PAYLOAD_ODOM)
-        self._pub_drone_odom = [publisher(self, topics.drone_odom(i)) for i in DRONES]
+        self._pub_truth = ([publisher(self, topics.PAYLOAD_ODOM)]   # truth_messages' order
+                           + [publisher(self, topics.drone_odom(i)) for i in DRONES]
+                           + [publisher(self, topics.drone_applied(i)) for i in DRONES])
         self._pub_status = publisher(self, topics.SIM_STATUS)
         self._pub_params = publisher(self, topics.SIM_PARAMS)
         self._pub_tf = publisher(self, topics.TF_STATIC)
@@ -116,10 +117,9 @@ class PayloadSimNode(Node):
             self._pub_clock.publish(clock)
         if self._truth_msgs is None:
             self._truth_msgs = truth_messages(self._cfg, self._server.run)
-        odom, drone_odoms = self._truth_msgs
-        self._pub_odom.publish(odom)
-        for pub_o, o in zip(self._pub_drone_odom, drone_odoms):
-            pub_o.publish(o)
+        for pub, data in zip(self._pub_truth, self._truth_msgs):
+            if data is not None:
+                pub.publish(data)
 
     def _status(self, act: ls.Status) -> None:
         finished = isinstance(act, ls.Finish)

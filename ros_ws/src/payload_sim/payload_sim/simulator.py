@@ -14,7 +14,8 @@ Per step (zero-order hold of the commands over ``[t_k, t_k+1]``):
    (:mod:`payload_sim.actuators`: mixer with rotor limits, motor lag; skipped when
    ``actuators.enabled`` is false), integrates the *applied* thrust and torque to ``x_k+1``
    (RK4, ``substeps``) and returns ``a_k+1``; what was applied is kept in
-   :attr:`SimRun.applied` (the bag records it next to the commands).
+   :attr:`SimRun.applied` (the bag records it next to the commands; with ideal actuators
+   the commands themselves, never saturated).
 
 The noise generator (``np.random.Generator``, seeded by ``seed``) is the one piece of
 mutable state; it is carried in :class:`SimRun` and drawn a fixed number of times per step.
@@ -182,13 +183,18 @@ def advance(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
     ``actuators.enabled`` the dynamics get what the rotors deliver (module doc, 3).
     Raises ValueError for non-finite commands (never integrated) or a non-finite state.
     """
-    rotor_thrust, applied = run.rotor_thrust, None
+    rotor_thrust = run.rotor_thrust
     if cfg.actuators.enabled:
         thrust = validate.finite_array('thrust', thrust)
         torque_body = validate.finite_array('torque_body', torque_body)
         rotor_thrust, applied = actuators.step(cfg.actuators, rotor_thrust, thrust,
                                                torque_body, cfg.dt)
         thrust, torque_body = applied.thrust, applied.torque_body
+    else:
+        applied = actuators.Applied(thrust=np.array(thrust, dtype=float),
+                                    torque_body=np.array(torque_body, dtype=float),
+                                    saturated=np.zeros((actuators.N_DRONES, len(rotors.AXES)),
+                                                       dtype=bool))
     state, acc = dynamics.step(cfg.system, run.state, thrust, torque_body, cfg.dt,
                                cfg.substeps)
     return SimRun(k=run.k + 1, state=state, acc=acc, rng=run.rng, rotor_thrust=rotor_thrust,

@@ -95,7 +95,9 @@ def test_switched_off_is_the_ideal_simulator_bit_for_bit():
     torque = rng.normal(size=(4, 3))
     nxt = simulator.advance(cfg, run, thrust, torque)
     state, acc = dynamics.step(cfg.system, run.state, thrust, torque, cfg.dt, cfg.substeps)
-    assert nxt.applied is None
+    np.testing.assert_array_equal(nxt.applied.thrust, thrust)
+    np.testing.assert_array_equal(nxt.applied.torque_body, torque)
+    assert not nxt.applied.saturated.any()
     np.testing.assert_array_equal(nxt.state.pos_world, state.pos_world)
     np.testing.assert_array_equal(nxt.state.omega_drone, state.omega_drone)
 
