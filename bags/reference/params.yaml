@@ -1,7 +1,7 @@
 /**:
   ros__parameters:
     rate_hz: 200.0
-    duration_s: 2.5
+    duration_s: 2.2
     seed: 0
     controller: tracking
     gravity: 9.81
@@ -82,6 +82,10 @@
       payload_velocity_std: 0.0
       payload_angular_velocity_std: 0.0
       payload_angular_acceleration_std: 0.0
+      payload_attitude_std: 0.0
+      payload_acceleration_std: 0.0
+      drone_attitude_std: 0.0
+      drone_angular_velocity_std: 0.0
     sim:
       substeps: 1
       command_timeout_s: 2.0
@@ -95,6 +99,11 @@
       max_input_age_s: 0.2
     radio:
       deadline_s: 0.02
+    viz:
+      period_steps: 10
+      trail_s: 10.0
+      rotor_radius: 0.15
+      line_width: 0.03
     gains:
       paper:
         k_p: 1.0
@@ -136,6 +145,8 @@
           tau: 0.02
         weight_ff: false
         weight_ff_tau: 0.5
+        weight_ff_accel: true
+        amfc3_norm_kg: 0.0
         kf:
           sigma_acc_model: 0.0
           sigma_rate_init: 0.05
@@ -234,7 +245,7 @@
       tracking:
         k_p: 1.0
         k_a: 1.0
-        k_a_yaw: 3.0
+        k_a_yaw: 1.5
         k_q: 10.0
         vel_ff_gain: 1.0
         acc_ff_gain: 0.0
@@ -271,13 +282,15 @@
           tau: 0.02
         weight_ff: true
         weight_ff_tau: 0.5
+        weight_ff_accel: true
+        amfc3_norm_kg: 1.0
         kf:
           sigma_acc_model: 0.0
-          sigma_rate_init: 0.05
+          sigma_rate_init: 0.005
         amfc1:
           q:
-          - 1.0
-          - 1.0
+          - 0.25
+          - 0.25
           - 1.0
           r:
           - 1.0
@@ -366,3 +379,35 @@
           - 1000.0
           beta1: 1.0
           beta2: 100.0
+      baseline:
+        reference_hold_s: 2.0
+        reference_blend_s: 6.0
+        reference_blend_order: 2
+        attitude_blend_s: 0.0
+        kp_pos: 2.0
+        kd_pos: 2.0
+        kp_att:
+        - 2.0
+        - 2.0
+        - 6.0
+        kd_att:
+        - 2.0
+        - 2.0
+        - 2.0
+        link_rate_tau: 0.05
+        k_q: 9.0
+        k_w: 4.2
+        k_r: 144.0
+        k_omega: 16.8
+        assumed_drone_mass:
+        - 1.0
+        - 1.0
+        - 1.0
+        - 1.0
+        assumed_drone_inertia_diag:
+        - 0.08
+        - 0.08
+        - 0.14
+        kf:
+          sigma_acc_model: 0.0
+          sigma_rate_init: 0.05

@@ -1,45 +1,56 @@
-command: ./fly --duration 2.5 --controller tracking --seed 0 --bag bags/reference
+command: ./fly --duration 2.2 --controller tracking --seed 0 --bag bags/reference
   --no-figures --quiet
-commit: e9d4a65eb97d6a067a97ccd6557b09eb9e78826a
-modified_files: []
-recorded_utc: '2026-12-15 05:53:39'
-mcap_bytes: 4104326
-messages: 11607
-duration_s: 2.5
+commit: bb3ad96df6bc4565c497dcf7534d9eb36dca9738
+modified_files:
+- bags/reference/metadata.yaml
+- bags/reference/params.yaml
+- bags/reference/provenance.yaml
+- bags/reference/reference.mcap
+recorded_utc: '2026-12-15 11:44:13'
+mcap_bytes: 4699005
+messages: 12119
+duration_s: 2.2
 topics:
-  /clock: 51
+  /clock: 45
   /tf_static: 1
-  /sim/status: 27
-  /sim/payload/odom: 501
-  /payload/state: 501
-  /payload/reference: 501
+  /tf: 45
+  /viz/scene: 90
+  /sim/status: 24
+  /sim/payload/odom: 441
+  /payload/state: 441
+  /payload/reference: 441
   /payload_controller/rejected: 0
   /payload_sim/rejected: 0
-  /sim/drone_1/odom: 501
-  /drone_1/relative_measurement: 501
-  /drone_1/imu: 501
-  /drone_1/link_setpoint: 501
-  /drone_1/cmd: 501
+  /sim/drone_1/odom: 441
+  /sim/drone_1/applied: 440
+  /drone_1/relative_measurement: 441
+  /drone_1/imu: 441
+  /drone_1/link_setpoint: 441
+  /drone_1/cmd: 441
   /drone_1/drone_agent/rejected: 0
-  /sim/drone_2/odom: 501
-  /drone_2/relative_measurement: 501
-  /drone_2/imu: 501
-  /drone_2/link_setpoint: 501
-  /drone_2/cmd: 501
+  /sim/drone_2/odom: 441
+  /sim/drone_2/applied: 440
+  /drone_2/relative_measurement: 441
+  /drone_2/imu: 441
+  /drone_2/link_setpoint: 441
+  /drone_2/cmd: 441
   /drone_2/drone_agent/rejected: 0
-  /sim/drone_3/odom: 501
-  /drone_3/relative_measurement: 501
-  /drone_3/imu: 501
-  /drone_3/link_setpoint: 501
-  /drone_3/cmd: 501
+  /sim/drone_3/odom: 441
+  /sim/drone_3/applied: 440
+  /drone_3/relative_measurement: 441
+  /drone_3/imu: 441
+  /drone_3/link_setpoint: 441
+  /drone_3/cmd: 441
   /drone_3/drone_agent/rejected: 0
-  /sim/drone_4/odom: 501
-  /drone_4/relative_measurement: 501
-  /drone_4/imu: 501
-  /drone_4/link_setpoint: 501
-  /drone_4/cmd: 501
+  /sim/drone_4/odom: 441
+  /sim/drone_4/applied: 440
+  /drone_4/relative_measurement: 441
+  /drone_4/imu: 441
+  /drone_4/link_setpoint: 441
+  /drone_4/cmd: 441
   /drone_4/drone_agent/rejected: 0
+  /graph/ready: 5
   /parameter_events: 0
   /recorder/ready: 1
-  /rosout: 3
+  /rosout: 4
   /sim/params: 1
