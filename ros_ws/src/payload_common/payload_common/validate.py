@@ -9,7 +9,8 @@ ValueError naming the argument, with one wording everywhere:
 - :func:`integer` -- an int ``>= lo`` (bools refused);
 - :func:`one_of` -- a string among the allowed choices;
 - :func:`finite_array` -- a float64 array of a given shape with every element finite
-  (optionally ``> 0`` or read-only); :func:`all_finite` -- the fast element check;
+  (optionally ``> 0`` or read-only); :func:`finite_arrays` -- several of those in one
+  call (the per-step inputs of a core); :func:`all_finite` -- the fast element check;
   :func:`finite_mask` -- where an array is finite (missing samples of a series);
 - :func:`unit_quaternion` -- a finite 4-vector of norm 1 (to 1e-6);
 - :func:`spd` -- a symmetric positive-definite matrix (or a stack of them).
@@ -21,6 +22,8 @@ import math
 
 import numpy as np
 
+_F64 = np.dtype(np.float64)
+
 
 def _float(name: str, value, what: str) -> float:
     if isinstance(value, bool):
@@ -31,9 +34,12 @@ def _float(name: str, value, what: str) -> float:
         raise ValueError(f'{name} must be {what}, got {value!r}') from None
 
 
+# The control loop calls these with Python floats some 30 times per step: ``type(v) is
+# float`` skips the conversion (and its bool check) then, with the same checks after it.
+
 def positive(name: str, value) -> float:
     """``value`` as a float; ValueError naming ``name`` unless it is finite and > 0."""
-    val = _float(name, value, 'a positive finite float')
+    val = value if type(value) is float else _float(name, value, 'a positive finite float')
     if not math.isfinite(val) or val <= 0.0:
         raise ValueError(f'{name} must be a positive finite float, got {value!r}')
     return val
@@ -41,7 +47,7 @@ def positive(name: str, value) -> float:
 
 def nonnegative(name: str, value) -> float:
     """``value`` as a float; ValueError naming ``name`` unless it is finite and >= 0."""
-    val = _float(name, value, 'a finite float >= 0')
+    val = value if type(value) is float else _float(name, value, 'a finite float >= 0')
     if not math.isfinite(val) or val < 0.0:
         raise ValueError(f'{name} must be a finite float >= 0, got {value!r}')
     return val
@@ -49,7 +55,7 @@ def nonnegative(name: str, value) -> float:
 
 def finite(name: str, value) -> float:
     """``value`` as a finite float; ValueError naming ``name`` otherwise."""
-    val = _float(name, value, 'a finite float')
+    val = value if type(value) is float else _float(name, value, 'a finite float')
     if not math.isfinite(val):
         raise ValueError(f'{name} must be a finite float, got {value!r}')
     return val
@@ -57,7 +63,7 @@ def finite(name: str, value) -> float:
 
 def check_dt(dt) -> float:
     """A control period [s]: finite and > 0."""
-    val = _float('dt', dt, 'positive and finite')
+    val = dt if type(dt) is float else _float('dt', dt, 'positive and finite')
     if not math.isfinite(val) or val <= 0.0:
         raise ValueError(f'dt must be positive and finite, got {dt!r}')
     return val
@@ -108,7 +114,8 @@ def finite_array(name: str, value, shape: tuple = None, positive: bool = False,
     A float64 ndarray is used as is (no copy) unless ``readonly`` asks for a read-only copy.
     ``positive`` also requires every element > 0.
     """
-    if type(value) is np.ndarray and value.dtype == np.float64 and not readonly:
+    if type(value) is np.ndarray and (value.dtype is _F64 or value.dtype == _F64) \
+            and not readonly:
         arr = value
     else:
         try:
@@ -119,13 +126,37 @@ def finite_array(name: str, value, shape: tuple = None, positive: bool = False,
                              + f', got {value!r}') from None
     if shape is not None and arr.shape != tuple(shape):
         raise ValueError(f'{name} must have shape {tuple(shape)}, got {arr.shape}')
-    if not all_finite(arr):
+    # all_finite(arr), written out: this runs some 50 times per control step
+    if not (math.isfinite(sum(arr.ravel().tolist())) or bool(np.isfinite(arr).all())):
         raise ValueError(f'{name} must be finite, got {arr}')
     if positive and not bool((arr > 0.0).all()):
         raise ValueError(f'{name} must be positive, got {arr}')
     if readonly:
         arr.setflags(write=False)
     return arr
+
+
+def finite_arrays(items) -> tuple:
+    """:func:`finite_array` of each ``(name, value, shape)`` of ``items`` (shape a tuple), in
+    one call: the checked arrays, in order.
+
+    The same result, and on a bad input the same first ValueError, as calling
+    ``finite_array(name, value, shape)`` on each in turn. The per-step inputs of a core
+    (:class:`drone_agent.agent_control.AgentInputs`, ten arrays per drone) are float64
+    arrays of the right shape: they are checked with one sum over all their elements (a
+    finite sum proves each element finite, see :func:`all_finite`) and returned as they are;
+    anything else (another type or shape, or a sum that is not finite, which may be an
+    overflow of finite values) goes through :func:`finite_array` one by one.
+    """
+    total = 0.0
+    for _name, value, shape in items:
+        if type(value) is not np.ndarray or value.dtype is not _F64 or value.shape != shape:
+            break
+        total += sum(value.tolist() if value.ndim == 1 else value.ravel().tolist())
+    else:
+        if math.isfinite(total):
+            return tuple([item[1] for item in items])
+    return tuple([finite_array(name, value, shape) for name, value, shape in items])
 
 
 def unit_quaternion(name: str, value, tol: float = 1e-6) -> np.ndarray:
