@@ -113,6 +113,19 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
    link loop has the gain of the ``m_n`` drone Table I was set for (the paper's 1 kg).
    Before the first estimate (``m_hat = 0``) the output is unscaled.
 
+10. Own rotational inertia (``cfg.weight.turn``, ``tracking``; docs/decisions.md section 12,
+    "Yaw"). Step 8 carries the drone's mass as it translates with the payload; as the
+    payload turns, the drone, ``r_i = R_o rho_i - l q_i`` from the payload centre (eq. 25),
+    also has to accelerate by ``a_i = dw x r_i + w x (w x r_i)`` (``w = R_o w_o``,
+    ``dw = R_o dw_o``: eq. 27 for a link that keeps its direction in ``payload_frd``,
+    :func:`payload_common.geometry.rigid_turn_acceleration`). Without it that force comes
+    out of the link tension, so the payload's rotation sees the drones' inertia about it,
+    ``sum m_i |r_i x e|^2`` (~9 kg m^2 about the yaw axis in the paper's formation,
+    against ``J_o`` = 0.83 kg m^2 the PINV sizes the torque for: the rotational form of
+    errata 14). The agent adds ``m_hat a_i``, from what it has onboard: the transmitted
+    ``w_o``, ``dw_o``, ``R_o``, the payload geometry it is configured with (``rho_i``,
+    ``l``) and its own link estimate ``q``; never its true mass or position.
+
 The thrust ``T`` [N] is applied by the vehicle along its *actual* body ``-z`` axis; the
 torque ``tau`` [N m] is in ``drone_<i>/base_link_frd``.
 
@@ -144,7 +157,7 @@ import math
 
 from drone_agent import link_kf
 import numpy as np
-from payload_common import amfc
+from payload_common import amfc, geometry
 from payload_common import levant as levant_diff
 from payload_common import validate
 from payload_common.rotors import allocate, RotorGeometry
@@ -214,6 +227,9 @@ class WeightConfig:
     mass_norm : float
         ``m_n`` [kg] of the AMFC-3 input-gain normalisation (module doc, step 9),
         ``u_perp = -(m_hat / m_n) P_q N_i``; 0: off (``B = I`` as in the paper).
+    turn : bool
+        Also carry the drone's own inertia as it turns with the payload (module doc,
+        step 10), ``u += m_hat (dw x r_i + w x (w x r_i))``, ``r_i = R_o rho_i - l q_i``.
     """
 
     tau: float
@@ -221,6 +237,7 @@ class WeightConfig:
     gravity: float
     inertia: bool
     mass_norm: float
+    turn: bool
 
     def __post_init__(self):
         object.__setattr__(self, 'mass_norm', validate.nonnegative('mass_norm', self.mass_norm))
@@ -229,6 +246,7 @@ class WeightConfig:
                            validate.nonnegative('motor_time_constant', self.motor_time_constant))
         object.__setattr__(self, 'gravity', validate.positive('gravity', self.gravity))
         object.__setattr__(self, 'inertia', bool(self.inertia))
+        object.__setattr__(self, 'turn', bool(self.turn))
 
 
 @dataclass(frozen=True)
@@ -767,6 +785,11 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
             if cfg.weight.inertia:
                 acc_o = inputs.acc_payload_world.tolist()
         m_hat = weight_state.mass
+        if cfg.weight.turn:                    # step 10
+            a_turn = geometry.rigid_turn_acceleration(
+                inputs.R_world_payload, inputs.omega_payload_frd, inputs.domega_payload_frd,
+                cfg.kf.rho_payload, cfg.kf.link_length, q).tolist()
+            acc_o = [a + b for a, b in zip(acc_o, a_turn)]
         u_world = u_world + np.array([m_hat * acc_o[0], m_hat * acc_o[1],
                                       m_hat * (acc_o[2] - cfg.weight.gravity)])
 

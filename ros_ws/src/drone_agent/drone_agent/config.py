@@ -49,7 +49,8 @@ def weight_config(flat: dict, gains: dict):
     tm = flat['actuators.motor_time_constant'] if flat['actuators.enabled'] else 0.0
     return core.WeightConfig(tau=gains['weight_ff_tau'], motor_time_constant=tm,
                              gravity=flat['gravity'], inertia=gains['weight_ff_accel'],
-                             mass_norm=gains['amfc3_norm_kg'])
+                             mass_norm=gains['amfc3_norm_kg'],
+                             turn=gains['weight_ff_turn'])
 
 
 def law(cfg):

@@ -442,7 +442,7 @@ def test_weight_estimate_recovers_the_mass_from_the_perpendicular_newton_law():
     """Synthetic data that obey P u = m P (ddp_i - G) with m = 1.37 kg: the least squares
     recovers m; the unknown tension along the link does not enter."""
     wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81, inertia=True,
-                           mass_norm=0.0)
+                           mass_norm=0.0, turn=False)
     state = ac.WeightState()
     rng = np.random.default_rng(4)
     m_true = 1.37
@@ -464,7 +464,7 @@ def test_weight_thrust_prediction_is_the_motor_lag_of_the_simulator():
     a thrust step, whatever T_0."""
     tm, dt = 0.03, 0.005
     wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=tm, gravity=9.81, inertia=True,
-                           mass_norm=0.0)
+                           mass_norm=0.0, turn=False)
     decay = math.exp(-dt / tm)
     mean_w = tm / dt * (1.0 - decay)
     for t0 in (0.0, 18.0, 31.0):
@@ -484,7 +484,7 @@ def test_weight_estimate_recovers_mass_and_unknown_take_over_thrust():
     delivered at once (the former estimate) is 25 % low."""
     tm, dt, m_true, t0 = 0.03, 0.005, 0.81, 17.0
     wcfg = ac.WeightConfig(tau=0.5, motor_time_constant=tm, gravity=9.81, inertia=True,
-                           mass_norm=0.0)
+                           mass_norm=0.0, turn=False)
     q = Q_DES_1
     rot = euler_zyx_to_rot(np.array([0.0, -0.25, 0.0]))
     decay = math.exp(-dt / tm)
@@ -511,7 +511,7 @@ def test_weight_feed_forward_adds_the_estimated_weight_to_the_force():
     cfg_off = _cfg(u_par_mode='desired')
     cfg_on = _cfg(u_par_mode='desired', weight=ac.WeightConfig(tau=0.5, motor_time_constant=0.0,
                                                                gravity=9.81, inertia=True,
-                                                               mass_norm=0.0))
+                                                               mass_norm=0.0, turn=False))
     st = ac.initial_state(cfg_on)
     st = dataclasses.replace(st, weight=ac.WeightState(mass=1.2))
     inp = _inputs()
@@ -530,7 +530,7 @@ def test_amfc3_output_scaled_by_the_onboard_mass_estimate():
 
     def u_world(norm, mass):
         w = ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81, inertia=True,
-                            mass_norm=norm)
+                            mass_norm=norm, turn=False)
         cfg = _cfg(u_par_mode='desired', weight=w)
         st = dataclasses.replace(ac.initial_state(cfg), weight=ac.WeightState(mass=mass))
         return ac.step(cfg, st, inp, 0.005)[1]
@@ -545,4 +545,67 @@ def test_amfc3_output_scaled_by_the_onboard_mass_estimate():
     np.testing.assert_array_equal(u_world(1.0, 0.0).u_world, u_world(0.0, 0.0).u_world)
     with pytest.raises(ValueError, match='mass_norm'):
         ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81, inertia=True,
-                        mass_norm=-1.0)
+                        mass_norm=-1.0, turn=False)
+
+
+# --- own rotational inertia (step 10) ------------------------------------------------------
+
+def _turn_case():
+    """A tilted, turning payload (roll, pitch and yaw rates and accelerations), drone 1 on a
+    tilted link, and the agent's force with the turn term on and off (same m_hat)."""
+    r_o = euler_zyx_to_rot(np.array([0.05, -0.04, 0.3]))
+    w_b, dw_b = np.array([0.1, -0.2, 0.5]), np.array([-0.3, 0.4, 1.2])
+    q_world = Q_DES_1 / np.linalg.norm(Q_DES_1)
+    inp = _inputs(rel_pos_world=r_o @ RHO - L * q_world, R_world_payload=r_o,
+                  omega_payload_frd=w_b, domega_payload_frd=dw_b, q_des_world=q_world,
+                  acc_payload_world=np.zeros(3))
+
+    def out(turn):
+        w = ac.WeightConfig(tau=0.5, motor_time_constant=0.0, gravity=9.81, inertia=True,
+                            mass_norm=0.0, turn=turn)
+        cfg = _cfg(u_par_mode='desired', weight=w)
+        # the estimate as if converged (a large forgetting sum: one sample barely moves it)
+        st = dataclasses.replace(ac.initial_state(cfg), weight=ac.WeightState(
+            mass=1.3, s_pp=1e12, s_py=1.3e12, coef=0.0, coef_end=0.0))
+        return ac.step(cfg, st, inp, 0.005)[1]
+
+    return r_o, w_b, dw_b, out(False), out(True)
+
+
+def test_turn_feed_forward_is_m_hat_times_the_rigid_turn_acceleration_term_by_term():
+    """Step 10: ``u_on - u_off = m_hat (dw x r + w x (w x r))``, ``w = R_o w_o``,
+    ``dw = R_o dw_o``, ``r = R_o rho - l q`` with the agent's own link estimate ``q``."""
+    r_o, w_b, dw_b, off, on = _turn_case()
+    m_hat = on.mass_est
+    assert m_hat == pytest.approx(1.3, rel=1e-6)
+    q = on.q_hat
+    np.testing.assert_array_equal(q, off.q_hat)
+    w, dw = r_o @ w_b, r_o @ dw_b
+    r = r_o @ RHO - L * q
+    tangential = np.cross(dw, r)
+    centripetal = np.cross(w, np.cross(w, r))
+    np.testing.assert_allclose(on.u_world - off.u_world, m_hat * (tangential + centripetal),
+                               rtol=1e-9, atol=1e-12)
+
+
+def test_turn_feed_forward_is_the_force_that_turns_the_drone_with_the_payload():
+    """Independent of the formula: the added force is m_hat times the second time
+    derivative of the drone's position ``R(t) R_o^T (p_i - p_o)`` as the payload turns
+    (central difference). Fails with the sign flipped, without ``- l q`` in ``r_i`` (the
+    drone taken at its joint), or with the body rates not rotated into world_ned."""
+    r_o, w_b, dw_b, off, on = _turn_case()
+    rel = r_o @ RHO - L * on.q_hat                     # p_i - p_o, eq. (25)
+
+    def pos(t):
+        return r_o @ exp_so3(w_b * t + 0.5 * dw_b * t * t) @ r_o.T @ rel
+
+    h = 1e-4
+    acc = (pos(h) - 2.0 * pos(0.0) + pos(-h)) / (h * h)
+    delta = on.u_world - off.u_world
+    np.testing.assert_allclose(delta, on.mass_est * acc, atol=2e-5)
+    # the wrong variants are far from it
+    joint_only = r_o @ exp_so3(w_b * h + 0.5 * dw_b * h * h) @ RHO
+    acc_joint = (joint_only - 2.0 * r_o @ RHO
+                 + r_o @ exp_so3(-w_b * h + 0.5 * dw_b * h * h) @ RHO) / (h * h)
+    assert np.linalg.norm(on.mass_est * acc_joint - delta) > 0.5
+    assert np.linalg.norm(-delta - on.mass_est * acc) > 1.0

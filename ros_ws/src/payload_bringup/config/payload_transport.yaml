@@ -219,6 +219,8 @@
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
+        # the own-weight feed-forward also carries the drone's own inertia as it turns with the payload, u += m_hat (dw x r_i + w x (w x r_i)), r_i = R_o rho_i - l q_i, from the transmitted payload rates (docs/decisions.md section 12, "Yaw"); read by agent
+        weight_ff_turn: false
         # with weight_ff: scale the AMFC-3 output by m_hat / this mass, so the link loop (input gain 1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, the paper's drone (docs/decisions.md section 12) [kg]; 0 = off (B = I); range [0, inf]; read by agent
         amfc3_norm_kg: 0.0
         kf:
@@ -360,6 +362,8 @@
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
+        # the own-weight feed-forward also carries the drone's own inertia as it turns with the payload, u += m_hat (dw x r_i + w x (w x r_i)), r_i = R_o rho_i - l q_i, from the transmitted payload rates (docs/decisions.md section 12, "Yaw"); read by agent
+        weight_ff_turn: true
         # with weight_ff: scale the AMFC-3 output by m_hat / this mass, so the link loop (input gain 1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, the paper's drone (docs/decisions.md section 12) [kg]; 0 = off (B = I); range [0, inf]; read by agent
         amfc3_norm_kg: 1.0
         kf:

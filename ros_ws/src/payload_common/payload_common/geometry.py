@@ -30,6 +30,9 @@ e.g. a time series ``(n, 3)`` with ``R`` of shape ``(n, 3, 3)``).
 - Eq. (27): ``ddp_i = ddp_o + R_o (dw_o x rho_i) + R_o (w_o x (w_o x rho_i)) - l ddq_i``
   with ``ddq_i = dw_i x q_i - |w_i|^2 q_i`` (:func:`drone_accelerations`,
   :func:`link_acceleration`).
+- The acceleration of drone ``i`` turning rigidly with the payload (its link fixed in
+  ``payload_frd``): ``a_i = dw x r_i + w x (w x r_i)``, ``r_i = R_o rho_i - l q_i``,
+  ``w = R_o w_o``, ``dw = R_o dw_o`` (:func:`rigid_turn_acceleration`).
 """
 import numpy as np
 
@@ -213,3 +216,29 @@ def drone_accelerations(acc_world, R_world_payload, omega_payload, domega_payloa
     rel = body @ r_o.T if r_o.ndim == 2 else _rotate(r_o, body)
     return (np.asarray(acc_world, dtype=float) + rel
             - float(link_length) * np.asarray(ddq_link_world, dtype=float))
+
+
+def rigid_turn_acceleration(R_world_payload, omega_payload, domega_payload, rho_payload,
+                            link_length, q_link_world) -> np.ndarray:
+    """Acceleration of drone ``i`` as it turns rigidly with the payload [m/s^2], world_ned.
+
+    ``a_i = dw x r_i + w x (w x r_i)`` with ``r_i = R_o rho_i - l q_i`` (the drone relative
+    to the payload centre, eq. 25), ``w = R_o w_o`` and ``dw = R_o dw_o`` the payload's body
+    rate [rad/s] and acceleration [rad/s^2] (``payload_frd``) in ``world_ned``
+    (``d/dt (R_o w_o) = R_o dw_o``): eq. (27) without ``ddp_o`` for a link that keeps its
+    direction in ``payload_frd`` (``ddq_i = dw x q_i + w x (w x q_i)``). One drone: ``R``
+    (3, 3), ``rho``, ``q`` (3,); result (3,). Plain floats (the agent's hot path).
+    """
+    rows = np.asarray(R_world_payload, dtype=float).tolist()
+    rho = np.asarray(rho_payload, dtype=float).tolist()
+    q = np.asarray(q_link_world, dtype=float).tolist()
+    w_b = np.asarray(omega_payload, dtype=float).tolist()
+    dw_b = np.asarray(domega_payload, dtype=float).tolist()
+    ll = float(link_length)
+    r = [row[0] * rho[0] + row[1] * rho[1] + row[2] * rho[2] - ll * qk
+         for row, qk in zip(rows, q)]
+    w = [row[0] * w_b[0] + row[1] * w_b[1] + row[2] * w_b[2] for row in rows]
+    dw = [row[0] * dw_b[0] + row[1] * dw_b[1] + row[2] * dw_b[2] for row in rows]
+    tangential = so3.cross_single(dw, r)
+    centripetal = so3.cross_single(w, so3.cross_single(w, r))
+    return np.array([t + c for t, c in zip(tangential, centripetal)])

@@ -205,6 +205,10 @@ def _gains(name: str, tracking: bool) -> list:
         ParamSpec(f'{g}.weight_ff_accel', True, 'the own-weight feed-forward also carries '
                   'the drone\'s own inertia as it moves with the payload, u += m_hat ddp_o '
                   '(docs/decisions.md section 12)', roles=(AGENT,)),
+        ParamSpec(f'{g}.weight_ff_turn', tracking, 'the own-weight feed-forward also '
+                  'carries the drone\'s own inertia as it turns with the payload, u += m_hat '
+                  '(dw x r_i + w x (w x r_i)), r_i = R_o rho_i - l q_i, from the transmitted '
+                  'payload rates (docs/decisions.md section 12, "Yaw")', roles=(AGENT,)),
         ParamSpec(f'{g}.amfc3_norm_kg', 1.0 if tracking else 0.0, 'with weight_ff: scale '
                   'the AMFC-3 output by m_hat / this mass, so the link loop (input gain '
                   '1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, '

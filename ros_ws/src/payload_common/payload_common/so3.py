@@ -67,6 +67,14 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum('ijk,...j,...k->...i', LEVI_CIVITA, a, b)
 
 
+def cross_single(a, b) -> tuple:
+    """``a x b`` of two 3-sequences of floats, as a tuple of floats (the plain-float path of
+    :func:`cross` for one vector pair; equal to ``np.cross``)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
+
+
 def vee(m: np.ndarray) -> np.ndarray:
     """Inverse of :func:`skew`: ``(..., 3, 3)`` skew matrix to ``(..., 3)`` vector."""
     m = np.asarray(m, dtype=float)

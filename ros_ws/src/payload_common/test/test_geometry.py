@@ -117,3 +117,40 @@ def test_inverses_and_time_series_agree_with_single_poses():
                                    atol=1e-14)
         np.testing.assert_allclose(geo.link_rates(vel, rot, omega, RHO[i], L_LEN, v_i),
                                    dq[:, i], atol=1e-14)
+
+
+def test_rigid_turn_acceleration_is_the_second_derivative_of_a_rigidly_turning_drone():
+    """``a = dw x r + w x (w x r)``, ``r = R_o rho - l q`` (world): the central second
+    difference of ``p(t) = R(t) (rho - l q_body)`` with ``R(t) = R_o exp(w_o t + dw_o t^2/2)``
+    (``dR/dt = R w_o^``, ``d2R/dt2 = R (dw_o^ + w_o^ w_o^)`` at t = 0), body rates in
+    ``payload_frd``; the link keeps its direction in the payload frame."""
+    rng = np.random.default_rng(12)
+    for _ in range(20):
+        r_o = so3.exp_so3(rng.uniform(-0.6, 0.6, size=3))
+        w_b, dw_b = rng.normal(size=3), rng.normal(size=3)
+        rho = rng.uniform(-1.0, 1.0, size=3)
+        q = rng.normal(size=3)
+        q /= np.linalg.norm(q)
+        ll = 2.0
+        c_body = rho - ll * (r_o.T @ q)
+
+        def pos(t):
+            return r_o @ so3.exp_so3(w_b * t + 0.5 * dw_b * t * t) @ c_body
+
+        h = 1e-4
+        acc_fd = (pos(h) - 2.0 * pos(0.0) + pos(-h)) / (h * h)
+        acc = geo.rigid_turn_acceleration(r_o, w_b, dw_b, rho, ll, q)
+        np.testing.assert_allclose(acc, acc_fd, atol=1e-5)
+        # the terms one by one, in world_ned
+        w, dw = r_o @ w_b, r_o @ dw_b
+        r = r_o @ rho - ll * q
+        np.testing.assert_allclose(acc, np.cross(dw, r) + np.cross(w, np.cross(w, r)),
+                                   atol=1e-12)
+
+
+def test_cross_single_equals_numpy():
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_allclose(so3.cross_single(a.tolist(), b.tolist()), so3.cross(a, b),
+                                   atol=1e-15)
