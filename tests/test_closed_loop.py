@@ -50,7 +50,8 @@ NO_WEIGHT_FF = {'gains.tracking.weight_ff': False, 'gains.tracking.acc_ff_gain':
                 'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05}
 # weight_ff as it was at that merge (on by --set): none of the section-12 loop fixes
 MERGE_WEIGHT_FF = {'gains.tracking.amfc3_norm_kg': 0.0, 'gains.tracking.k_a_yaw': 3.0,
-                   'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05}
+                   'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05,
+                   'gains.tracking.weight_ff_turn': False}
 
 
 def _flat(ctrl: str, duration: float, **over):
@@ -160,8 +161,9 @@ def test_weight_feed_forward_with_the_old_yaw_stiffness_loses_slow_drones():
     """Section 12, mechanism (2): with the drones' weight off the PINV's link forces the
     yaw demand turns q_i^d ~1.8x further, so section 8's k_a_yaw = 3 (set for the old,
     weaker yaw actuator) puts the payload-yaw / tangential-link mode (~10 rad/s) of
-    inertia-x2 drones past its margin; k_a_yaw = 1.5 (the default) flies
-    (test_tracking_heavy_high_inertia_drones_fly)."""
+    inertia-x2 drones past its margin; k_a_yaw = 1.5 flew (test_tracking_heavy_high_inertia_
+    drones_fly has today's defaults: k_a_yaw = 1 with the turn feed-forward). Flown as at
+    that merge (no weight_ff_turn)."""
     log = _fly('tracking', 10.0, **HEAVY_SLOW, **{**MERGE_WEIGHT_FF,
                                                   'gains.tracking.amfc3_norm_kg': 1.0})
     assert log.failure != ''
@@ -171,9 +173,12 @@ def test_weight_feed_forward_with_the_old_yaw_stiffness_loses_slow_drones():
 def test_weight_feed_forward_with_the_old_lateral_velocity_gain_loses_slow_drones():
     """Section 12, mechanism (3): with (1) and (2) but AMFC-1's lateral Q = 1, 0.7 kg drones
     with inertia x2 stop in motion (11.3 s): the lateral mode through AMFC-1, whose x/y
-    gain the carried drone inertia raised; Q = 0.25 (the default) flies (docs/robustness.md)."""
+    gain the carried drone inertia raised; Q = 0.25 (the default) flies (docs/robustness.md).
+    Flown with the yaw as it was then (k_a_yaw = 1.5, no weight_ff_turn)."""
     log = _fly('tracking', 12.0, **{'drones.mass': [0.7] * 4, 'drones.inertia_scale': [2.0] * 4,
-                                    'gains.tracking.amfc1.q': [1.0] * 3})
+                                    'gains.tracking.amfc1.q': [1.0] * 3,
+                                    'gains.tracking.k_a_yaw': 1.5,
+                                    'gains.tracking.weight_ff_turn': False})
     assert log.failure != ''
     assert 8.0 < log.t[-1] < 12.0
 

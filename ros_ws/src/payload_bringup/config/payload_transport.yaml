@@ -144,7 +144,7 @@
         k_p: 1.0
         # attitude P gain k_a [1/s]; range [0, inf]; read by controller
         k_a: 1.0
-        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 1.5, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8; 3 before the own-weight feed-forward raised the yaw actuator gain, section 12); range [0, inf]; read by controller
+        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 1.0, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8: 3; 1.5 with the own-weight feed-forward, 1.0 with the agents carrying their turn with the payload, weight_ff_turn: a near-unit yaw plant, section 12 "Yaw"); range [0, inf]; read by controller
         k_a_yaw: 0.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
@@ -287,8 +287,8 @@
         k_p: 1.0
         # attitude P gain k_a [1/s]; range [0, inf]; read by controller
         k_a: 1.0
-        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 1.5, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8; 3 before the own-weight feed-forward raised the yaw actuator gain, section 12); range [0, inf]; read by controller
-        k_a_yaw: 1.5
+        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 1.0, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8: 3; 1.5 with the own-weight feed-forward, 1.0 with the agents carrying their turn with the payload, weight_ff_turn: a near-unit yaw plant, section 12 "Yaw"); range [0, inf]; read by controller
+        k_a_yaw: 1.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller

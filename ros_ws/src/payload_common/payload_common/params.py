@@ -125,10 +125,11 @@ def _gains(name: str, tracking: bool) -> list:
     specs = [
         ParamSpec(f'{g}.k_p', 1.0, 'position P gain k_p [1/s]', 0.0, None, roles=(CTRL,)),
         ParamSpec(f'{g}.k_a', 1.0, 'attitude P gain k_a [1/s]', 0.0, None, roles=(CTRL,)),
-        ParamSpec(f'{g}.k_a_yaw', 1.5 if tracking else 0.0, 'attitude P gain of the yaw '
-                  'axis [1/s], 0 = k_a; tracking: 1.5, yaw stiffness from the angle loop, not '
-                  'from the A_hat drift of AMFC-2 (docs/decisions.md section 8; 3 before the '
-                  'own-weight feed-forward raised the yaw actuator gain, section 12)', 0.0, None,
+        ParamSpec(f'{g}.k_a_yaw', 1.0 if tracking else 0.0, 'attitude P gain of the yaw '
+                  'axis [1/s], 0 = k_a; tracking: 1.0, yaw stiffness from the angle loop, not '
+                  'from the A_hat drift of AMFC-2 (docs/decisions.md section 8: 3; 1.5 with the '
+                  'own-weight feed-forward, 1.0 with the agents carrying their turn with the '
+                  'payload, weight_ff_turn: a near-unit yaw plant, section 12 "Yaw")', 0.0, None,
                   roles=(CTRL,)),
         ParamSpec(f'{g}.k_q', 10.0, 'link direction P gain k_q [1/s]', 0.0, None,
                   roles=(AGENT,)),

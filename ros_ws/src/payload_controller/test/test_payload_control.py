@@ -278,7 +278,7 @@ def test_amfc2_yaw_projection_parameter_reaches_the_core():
     assert pap.amfc2.a_hat_max is None and pap.amfc1.a_hat_max is None
     assert trk.amfc1.a_hat_max is None
     np.testing.assert_array_equal(trk.amfc2.a_hat_max, [math.inf, math.inf, 0.5])
-    assert (trk.k_a, trk.k_a_yaw, pap.k_a_yaw) == (1.0, 1.5, None)
+    assert (trk.k_a, trk.k_a_yaw, pap.k_a_yaw) == (1.0, 1.0, None)
 
 
 def test_k_a_yaw_scales_only_the_yaw_set_point_and_its_derivative():
