@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from payload_bringup import inprocess, metrics
-from payload_common import params
+from payload_common import params, so3
 
 YAML = (pathlib.Path(__file__).resolve().parents[1]
         / 'ros_ws/src/payload_bringup/config/payload_transport.yaml')
@@ -280,8 +280,9 @@ def test_tracking_amfc3_a_hat_stays_bounded():
 def test_tracking_publishes_the_link_rate_feed_forward():
     """link_rate_ff (tracking default): dq_i^d is the low-passed (tau = 50 ms) backward
     difference of q_i^d, tangent to it; removing it brings back the link lag: with the C4
-    start the x-pair links then oscillate and the flight diverges (at 9.7 s; with the C2
-    start of before section 12 it only had the larger error)."""
+    start the x-pair links then oscillate and the flight diverges (at 6.1 s with the turn
+    feed-forward of section 12 "Yaw", 9.7 s before it; with the C2 start of before section 12
+    it only had the larger error)."""
     log = _fly('tracking', 14.0)
     assert log.failure == ''
     dt = 0.005
@@ -295,7 +296,7 @@ def test_tracking_publishes_the_link_rate_feed_forward():
     np.testing.assert_allclose(dq_des, expect, atol=1e-9)
     assert np.max(np.abs(dq_des[log.t >= 10.0])) > 1e-3
     off = _fly('tracking', 14.0, **{'gains.tracking.link_rate_ff': False})
-    assert off.failure != '' and off.t[-1] > 8.0
+    assert off.failure != '' and 5.0 < off.t[-1] < 8.0
 
 
 @pytest.mark.slow
@@ -324,6 +325,36 @@ def test_tracking_configuration_60s_targets():
     assert not np.any(log.cmd_saturated[after])
     assert np.max(np.abs(log.torque_body[after])) <= 0.5
     assert np.max(np.abs(log.torque_body[log.t >= 10.0])) <= 0.2
+
+
+def _yaw_step(duration: float, **over):
+    log = _fly('tracking', duration, **{'reference.yaw': 0.3, **over})
+    assert log.failure == ''
+    yaw = so3.rot_to_euler_zyx(so3.quat_to_rot(log.quat))[:, 2]
+    return metrics.yaw_response(log.t, yaw, 0.3)
+
+
+def test_yaw_step_needs_the_drones_turn_carried():
+    """docs/decisions.md section 12, "Yaw": the yaw actuator's low-frequency gain was the
+    drones' inertia about the payload (sum m_i r_i^2 ~ 9 kg m^2 against J_o = 0.83); with
+    each agent carrying its own turn with the payload (weight_ff_turn, the default) the
+    0.3 rad yaw step overshoots <= 10 % and is within 0.03 rad from <= 5 s (measured 3.4 %,
+    3.3 s); without it (and the k_a_yaw = 1.5 of before) 14.7 % / 6.95 s (20 s flights).
+    The 60 s figure: test_tracking_yaw_step_60s_targets."""
+    overshoot, settle = _yaw_step(8.0)
+    assert overshoot <= 0.10 and settle is not None and settle <= 5.0
+    old, _ = _yaw_step(8.0, **{'gains.tracking.weight_ff_turn': False,
+                               'gains.tracking.k_a_yaw': 1.5})
+    assert old > 0.12
+
+
+@pytest.mark.slow
+def test_tracking_yaw_step_60s_targets():
+    """Issue 12: ``--set reference.yaw=0.3``, 60 s: overshoot <= 10 %, within 0.03 rad of the
+    set point after 5 s."""
+    overshoot, settle = _yaw_step(60.0)
+    assert overshoot <= 0.10
+    assert settle is not None and settle <= 5.0
 
 
 @pytest.mark.slow
