@@ -12,7 +12,8 @@ key:
 - PyPI libraries with a rosdep key in rosdep's base list: ``numpy -> python3-numpy``,
   ``scipy -> python3-scipy``, ``yaml -> python3-yaml``, ``matplotlib -> python3-matplotlib``,
   ``tqdm -> python3-tqdm``, ``pytest -> python3-pytest``;
-- pure-PyPI libraries without one (``rosbags``, ``mcap``, ``filterpy``): rosdep's pip-key
+- pure-PyPI libraries without one (``rosbags``, ``mcap``, ``filterpy``, ``dask``,
+  ``distributed``): rosdep's pip-key
   convention ``python3-<name>-pip`` (a ``pip:`` rule of that name in a rosdep source list
   installs them; here ``requirements.lock`` does).
 
@@ -41,7 +42,8 @@ PYPI_KEYS = {
     'PIL': 'python3-pil',
     # no rosdep key in the base list: pip-key convention
     'rosbags': 'python3-rosbags-pip', 'mcap': 'python3-mcap-pip',
-    'filterpy': 'python3-filterpy-pip',
+    'filterpy': 'python3-filterpy-pip', 'dask': 'python3-dask-pip',
+    'distributed': 'python3-distributed-pip',
 }
 ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'ament_index_python',
              'rosidl_runtime_py'}
@@ -61,7 +63,9 @@ RUNTIME_ONLY = {
     'payload_sim': _registry_message_packages(registry.SIM),
     'payload_controller': _registry_message_packages(registry.CONTROLLER),
     'drone_agent': _registry_message_packages(*registry.AGENTS),
-    'payload_bringup': _registry_message_packages(registry.RECORDER),
+    # payload_bringup.sweep imports dask.distributed, a module of the distributed package
+    'payload_bringup': _registry_message_packages(registry.RECORDER)
+    | {'python3-distributed-pip'},
 }
 
 

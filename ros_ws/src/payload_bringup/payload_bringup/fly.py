@@ -11,6 +11,9 @@ Subcommands (argparse; ``fly SUBCOMMAND --help``):
 
 - ``fly analyze BAG``: metrics, figures and a markdown report of a recorded bag
   (:mod:`payload_bringup.report`; also the ``analyze`` console script, :func:`analyze_main`).
+- ``fly sweep FILE``: many in-process flights from a YAML sweep file (grids, zipped lists,
+  cases), on a local process pool or a Dask cluster (``--scheduler``); a CSV and Markdown
+  table and figures (:mod:`payload_bringup.sweep`).
 - ``fly cleanup``: remove what killed ``--hosts netns`` runs left (payload_bringup.netns).
 
 ``--hosts netns`` (graph mode, root): every host on a network stack of its own, DDS over
@@ -19,7 +22,8 @@ UDP, radio faults with nftables (``--radio-loss``, ``--radio-outage``; payload_b
 Exit codes: 0 success; 1 the flight failed (a node died, commands timed out, diverged);
 2 bad usage or parameters; 130 interrupted (Ctrl-C; the bag is closed and readable).
 ``fly analyze``: 0 report written, 1 no usable ground truth (or unreadable bag), 2 usage
-error (bad option, no such path).
+error (bad option, no such path). ``fly sweep``: 0 every case flew its whole duration, 1 some
+stopped early (listed in the table), 2 bad sweep file or usage.
 """
 from __future__ import annotations
 
@@ -68,7 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog='fly',
         description='Fly four quadrotors carrying one payload (graph over DDS, or in one '
                     'process), record a rosbag2 MCAP bag and report metrics and figures. '
-                    '`fly analyze BAG` reports on a recorded bag.',
+                    '`fly analyze BAG` reports on a recorded bag; `fly sweep FILE` flies many '
+                    'in-process cases from a YAML file (locally or on a Dask cluster).',
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument('--mode', choices=('graph', 'inprocess'), default='graph',
                         help='graph: one process per node over DDS; inprocess: one process')
@@ -100,11 +105,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--radio-outage', action='append', default=[], metavar='[I:]T:D',
                         help='drone I\'s radio link (every link without I) out from sim time '
                              'T for D seconds (repeatable; --hosts netns)')
-    sub = parser.add_subparsers(dest='command', metavar='{analyze,cleanup}',
+    sub = parser.add_subparsers(dest='command', metavar='{analyze,sweep,cleanup}',
                                 title='subcommands (without one, fly flies)')
     add_analyze_arguments(sub.add_parser(
         'analyze', help='metrics, figures and a report of a recorded bag',
         description=ANALYZE_DESCRIPTION))
+    from payload_bringup import sweep
+    sweep.add_arguments(sub.add_parser(
+        'sweep', help='many in-process flights from a YAML sweep file, a table and figures',
+        description=sweep.DESCRIPTION, formatter_class=argparse.ArgumentDefaultsHelpFormatter))
     sub.add_parser('cleanup', help='remove what killed --hosts netns runs left (root)',
                    description='Remove the network namespaces, nftables tables and lock files '
                    'left by `fly --hosts netns` runs that are no longer alive.')
@@ -141,6 +150,19 @@ def analyze_main(argv=None) -> int:
     except SystemExit as exc:   # argparse: --help (0) or a usage error (2)
         return int(exc.code or 0)
     return run_analyze(args)
+
+
+def run_sweep(args) -> int:
+    """``fly sweep``: the cases of ``args.file`` over the default parameter file."""
+    from payload_bringup import sweep
+    try:
+        extra = _parse_set(args.set)
+    except ValueError as exc:
+        print(f'fly sweep: error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    stamp = datetime.datetime.now().strftime('%Y%m%d_%H%M%S')
+    return sweep.main(args, [default_params_file()], extra,
+                      lambda name: project_root() / 'out' / f'sweep_{name}_{stamp}')
 
 
 def make_hosts(args):
@@ -182,6 +204,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.command == 'analyze':
         return run_analyze(args)
+    if args.command == 'sweep':
+        return run_sweep(args)
     if args.command == 'cleanup':
         from payload_bringup import netns
         return netns.main([])

@@ -29,6 +29,7 @@ Metrics (fields of :class:`FlightMetrics`, units in :data:`UNITS`):
   point as a fraction of it, and the first time from which ``|psi - psi_d|`` stays within
   ``YAW_BAND`` (0.03 rad) to the end (None if it never does).
 
+:func:`series_from_log` builds the series of an in-process flight's log.
 :func:`actuator_metrics` gives the rotor model's figures from the commanded and applied
 thrust and torque of an in-process flight (``FlightLog``): time saturated per drone and axis,
 max commanded vs max applied per drone and axis.
@@ -165,6 +166,17 @@ class FlightMetrics:
     def as_dict(self) -> dict:
         """Plain dict (tuples stay tuples) for JSON/YAML output."""
         return asdict(self)
+
+
+def series_from_log(log) -> FlightSeries:
+    """The :class:`FlightSeries` of an in-process flight (a
+    :class:`payload_bringup.flightlog.FlightLog`): payload and drone truth, reference, link 1
+    true / estimated (``q_hat``) / desired, thrust and torque commands."""
+    return FlightSeries(
+        t=log.t, pos_world=log.pos, att_payload=log.quat, pos_ref_world=log.ref_pos,
+        pos_drone_world=log.drone_pos, q1_world=log.q[:, 0], q1_est_world=log.q_hat[:, 0],
+        q1_des_world=log.q_des[:, 0], dq1_world=log.dq[:, 0], dq1_est_world=log.dq_hat[:, 0],
+        thrust=log.thrust, torque_body=log.torque_body)
 
 
 def relative_positions_payload(series: FlightSeries) -> tuple:
