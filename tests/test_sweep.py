@@ -1,8 +1,8 @@
 """``./fly sweep`` (payload_bringup.sweep): the file format and its errors, the local pool and
 a two-worker Dask cluster against flying each case directly, the CSV / Markdown outputs.
 
-Flights are 0.2 s (41 steps at 200 Hz, t = 0 included); the settled window is fly analyze's rule (half of
-such a short flight) unless a test sets ``t_from``.
+Flights are 0.2 s (41 steps at 200 Hz, t = 0 included); the settled window is fly analyze's
+rule (half of such a short flight) unless a test sets ``t_from``.
 """
 import csv
 import io

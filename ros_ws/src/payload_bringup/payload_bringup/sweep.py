@@ -95,7 +95,6 @@ def metric_columns() -> tuple:
     return tuple(cols) + ('formation_err_max', 'euler_max')
 
 
-
 def metric_unit(column: str) -> str:
     """Unit of a :func:`metric_columns` entry (payload_bringup.metrics.UNITS)."""
     from payload_bringup.metrics import UNITS
@@ -350,8 +349,8 @@ def parse(doc, param_files=(), extra: dict | None = None, name: str = 'sweep',
             values.update(pparams.read_param_file(path))
     except ValueError as exc:
         raise SweepError(f'params: {exc}') from None
-    base = {n: check_value(n, v, f'base.{n}') for n, v in _mapping(doc.get('base'),
-                                                                     'base').items()}
+    base = {n: check_value(n, v, f'base.{n}')
+            for n, v in _mapping(doc.get('base'), 'base').items()}
     base.update({n: check_value(n, v, f'--set {n}') for n, v in (extra or {}).items()})
     t_from = doc.get('t_from')
     if t_from is not None and (isinstance(t_from, bool) or not isinstance(t_from, (int, float))
