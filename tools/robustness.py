@@ -27,6 +27,10 @@ Runs with 2 worker processes (``--workers``), prints a markdown table and writes
 Criterion for the ``tracking`` configuration: flies the whole duration with formation
 error <= 3 cm for t >= 10 s (issue 12; was 10 cm). A case that stops early is listed with
 the reason (``FlightLog.failure``) and the time it happened.
+
+The matrix (a) and (b) is also the sweep file
+``ros_ws/src/payload_bringup/sweeps/robustness_matrix.yaml`` (``./fly sweep``: the same
+parameter sets, tests/test_sweep.py; the table has the metrics of ``fly analyze``).
 """
 from __future__ import annotations
 
@@ -101,11 +105,7 @@ def run_case(job: tuple) -> dict:
                sat_s=float(np.sum(np.any(log.cmd_saturated[after1] > 0.0, axis=(1, 2))))
                / flat['rate_hz'],
                tau_after1=float(np.max(np.abs(log.torque_body[after1]))))
-    s = metrics.FlightSeries(
-        t=log.t, pos_world=log.pos, att_payload=log.quat, pos_ref_world=log.ref_pos,
-        pos_drone_world=log.drone_pos, q1_world=log.q[:, 0], q1_est_world=log.q_hat[:, 0],
-        q1_des_world=log.q_des[:, 0], dq1_world=log.dq[:, 0], dq1_est_world=log.dq_hat[:, 0],
-        thrust=log.thrust, torque_body=log.torque_body)
+    s = metrics.series_from_log(log)
     m = metrics.compute_metrics(s, r_x=flat['formation.r_x'], r_y=flat['formation.r_y'],
                                 t_from=T_FROM)
     sel = log.t >= T_FROM
