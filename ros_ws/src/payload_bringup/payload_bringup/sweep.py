@@ -52,11 +52,8 @@ flight that stopped before ``t_from``; ``metrics_error`` says why).
 """
 from __future__ import annotations
 
-import csv
 import dataclasses
-import difflib
 import functools
-import io
 import itertools
 import pathlib
 import time
@@ -147,6 +144,7 @@ class Sweep:
 # --- parsing ------------------------------------------------------------------------------
 
 def _close(word: str, options) -> str:
+    import difflib      # here: fly imports this module to build its parser
     options = list(options)
     near = difflib.get_close_matches(word, options, n=5, cutoff=0.6)
     last = word.rsplit('.', 1)[-1]
@@ -504,6 +502,8 @@ def _csv_cell(value) -> str:
 
 def csv_text(sweep: Sweep, rows: list) -> str:
     """The results as CSV (every column; floats in full precision, lists space-separated)."""
+    import csv
+    import io
     recs = table_rows(sweep, rows)
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator='\n')
