@@ -76,15 +76,36 @@ def test_case_values_win_over_base_and_command_line():
     assert s.cases[0].label == 'base' and s.cases[1].label == 'seed=9'
 
 
-def test_the_robustness_matrix_file_is_the_tools_matrix():
+def load_tool(name: str):
     import importlib.util
-    spec = importlib.util.spec_from_file_location('robustness', ROOT / 'tools' / 'robustness.py')
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    import sys
+    sys.path.insert(0, str(ROOT / 'tools'))     # compare.py imports robustness.py
+    try:
+        spec = importlib.util.spec_from_file_location(name, ROOT / 'tools' / f'{name}.py')
+        tool = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(tool)
+    finally:
+        sys.path.remove(str(ROOT / 'tools'))
+    return tool
+
+
+def test_the_robustness_matrix_file_is_the_tools_matrix():
+    tool = load_tool('robustness')
     s = sweep.load(MATRIX, [DEFAULT])
     want = [params.load_files([tool.YAML], {'controller': ctrl, 'duration_s': 60.0, 'seed': 0,
                                             **over})
             for ctrl in ('paper', 'tracking') for _label, over in tool.cases()]
+    assert [c.flat for c in s.cases] == want
+    assert s.t_from == tool.T_FROM
+
+
+def test_the_comparison_file_is_the_tools_comparison():
+    tool = load_tool('compare')
+    s = sweep.load(MATRIX.parent / 'comparison.yaml', [DEFAULT])
+    cases = tool.robustness.cases()
+    want = [params.load_files([tool.robustness.YAML], {'controller': c, 'duration_s': 60.0,
+                                                       'seed': 0, **cases[i][1]})
+            for i in range(len(cases)) for c in tool.CONFIGS]      # the tool's job order
     assert [c.flat for c in s.cases] == want
     assert s.t_from == tool.T_FROM
 
