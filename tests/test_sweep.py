@@ -271,3 +271,13 @@ def test_metrics_not_computable_are_reported(tmp_path):
     assert row['metrics'] == {} and 'no samples at t >= 1.0 s' in row['metrics_error']
     text = sweep.markdown(s, [row])
     assert 'no samples at t >= 1.0 s' in text
+
+
+def test_a_case_that_crashes_is_a_row_not_the_end_of_the_sweep():
+    s = parse({'base': {'duration_s': 0.05}, 'cases': [{}]})
+    job = s.jobs()[0]
+    job['flat'] = dict(job['flat'], rate_hz='fast')   # what parse() would never let through
+    row = sweep.fly_case(job)
+    assert row['failure'].startswith('crashed: ValueError:') and 'rate_hz' in row['failure']
+    assert row['t_end_s'] is None and row['metrics'] == {}
+    assert sweep.table_rows(s, [row])[0]['flew'] == 'no'

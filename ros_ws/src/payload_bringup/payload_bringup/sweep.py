@@ -436,7 +436,10 @@ def fly_case(job: dict) -> dict:
 # --- runners ------------------------------------------------------------------------------
 
 def run_local(jobs: list, workers: int):
-    """Rows of ``jobs`` from a pool of ``workers`` spawned processes, as they finish."""
+    """Rows of ``jobs`` from a pool of ``workers`` spawned processes, as they finish.
+
+    The workers are spawned: a script that calls this must do so under
+    ``if __name__ == '__main__':`` (each worker imports the script's main module)."""
     import multiprocessing as mp
     with mp.get_context('spawn').Pool(max(1, min(workers, len(jobs)))) as pool:
         yield from pool.imap_unordered(fly_case, jobs)
@@ -625,7 +628,7 @@ def add_arguments(parser):
 
 def main(args, param_files, extra: dict, default_out) -> int:
     """``fly sweep``: 0 every case flew its whole duration, 1 some stopped early (the table
-    lists them), 2 bad file or usage."""
+    lists them), 2 bad file or usage (or an unreachable Dask scheduler), 130 interrupted."""
     import sys
     if args.duration is not None:
         extra = {**extra, 'duration_s': args.duration}
@@ -654,7 +657,21 @@ def main(args, param_files, extra: dict, default_out) -> int:
         print(f'fly sweep: {len(sweep.cases)} flights of {sweep.name} on {where}',
               file=sys.stderr)
     t0 = time.perf_counter()
-    rows = run(sweep, args.workers, args.scheduler, progress=not args.quiet)
+    try:
+        rows = run(sweep, args.workers, args.scheduler, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print('fly sweep: interrupted (no table written)', file=sys.stderr)
+        return 130
+    except ImportError as exc:
+        print(f'fly sweep: error: --scheduler needs dask.distributed ({exc}); it is in '
+              'requirements.lock', file=sys.stderr)
+        return 2
+    except (OSError, TimeoutError) as exc:
+        if args.scheduler is None:
+            raise
+        print(f'fly sweep: error: Dask scheduler {args.scheduler}: {type(exc).__name__}: '
+              f'{exc}', file=sys.stderr)
+        return 2
     wall = time.perf_counter() - t0
     paths = write_outputs(sweep, rows, out, with_figures=not args.no_figures)
     print(markdown(sweep, rows))
