@@ -33,6 +33,7 @@ import json
 import multiprocessing as mp
 import os
 import pathlib
+import subprocess
 import sys
 import time
 
@@ -41,7 +42,8 @@ sys.path.insert(0, str(ROOT / 'tools'))
 import robustness  # noqa: E402  (adds the package sources to sys.path)
 
 CONFIGS = ('paper', 'tracking', 'baseline')
-COMMIT = os.popen(f'git -C {ROOT} rev-parse --short HEAD').read().strip()
+COMMIT = subprocess.run(['git', '-C', str(ROOT), 'rev-parse', '--short', 'HEAD'],
+                        capture_output=True, text=True).stdout.strip()
 T_FROM = robustness.T_FROM
 # (key, column title, unit, scale to the unit, figure uses a log axis)
 METRICS = (
