@@ -155,6 +155,14 @@ def test_unreadable_file(tmp_path):
         sweep.load(bad, [DEFAULT])
     with pytest.raises(sweep.SweepError, match='cannot read sweep file'):
         sweep.load(tmp_path / 'missing.yaml', [DEFAULT])
+    twice = tmp_path / 'twice.yaml'
+    twice.write_text('base: {seed: 1}\ngrid:\n  payload.mass: [4.0]\n  payload.mass: [6.0]\n')
+    with pytest.raises(sweep.SweepError, match="line 4: key 'payload.mass' is given twice"):
+        sweep.load(twice, [DEFAULT])
+    # anchors and aliases still work (sweeps/comparison.yaml uses them)
+    ok = tmp_path / 'alias.yaml'
+    ok.write_text('blocks:\n  - cases: &c [{seed: 1}, {seed: 2}]\n  - cases: *c\n')
+    assert [c.flat['seed'] for c in sweep.load(ok, [DEFAULT]).cases] == [1, 2, 1, 2]
 
 
 def test_fly_sweep_command_line(tmp_path, capsys):

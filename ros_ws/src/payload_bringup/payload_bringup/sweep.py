@@ -380,13 +380,35 @@ def parse(doc, param_files=(), extra: dict | None = None, name: str = 'sweep',
                  tuple(table), _figures(doc.get('figures'), swept_t))
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """yaml's safe loader, except that a key given twice in one mapping is an error (plain
+    YAML keeps the last value silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _value in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                twice = key in seen
+            except TypeError:
+                continue    # unhashable: yaml's own error follows
+            if twice:
+                raise SweepError(f'line {key_node.start_mark.line + 1}: key {key!r} is given '
+                                 'twice in one mapping')
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
 def load(path, param_files=(), extra: dict | None = None) -> Sweep:
-    """:func:`parse` of the YAML file ``path`` (SweepError if unreadable)."""
+    """:func:`parse` of the YAML file ``path`` (SweepError if unreadable; a key given twice
+    in one mapping is an error)."""
     path = pathlib.Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)
     except (OSError, yaml.YAMLError) as exc:
         raise SweepError(f'cannot read sweep file {path}: {exc}') from None
+    except SweepError as exc:
+        raise SweepError(f'{path}: {exc}') from None
     return parse(doc, param_files, extra, name=path.stem, base_dir=path.parent)
 
 
