@@ -40,7 +40,8 @@ one of these parts (within a block too); a case's own value wins over ``base`` a
 number in every element (``drones.mass: 0.7`` is ``[0.7, 0.7, 0.7, 0.7]``).
 
 Errors are :class:`SweepError` and name the place in the file: an unknown parameter lists
-the close matches, a bad value gives the schema's own message (type, length, range).
+the close matches, a bad value gives the schema's own message (type, length, range), a
+key given twice in one mapping names its line.
 
 Table columns (:func:`table_rows`): ``case`` (index in the file's order), ``label``, the
 value of every swept parameter, ``flew`` (yes: the whole duration), ``t_end_s`` (last step
