@@ -29,6 +29,13 @@ _lock_hash=$(echo "$_recipe" | cat - "$_root/requirements.lock" | sha256sum | cu
 if [ ! -x "$_venv/bin/python" ] || [ "$(cat "$_stamps/lock" 2>/dev/null)" != "$_lock_hash" ]; then
   _avail_kb=$(df -Pk "$_root" | awk 'NR==2 {print $4}')
   [ "${_avail_kb:-0}" -gt 1500000 ] || _die "less than 1.5 GB free on $(df -P "$_root" | awk 'NR==2 {print $6}'): free some disk space and run again."
+  # A creation cut short (Ctrl-C, a killed job) leaves bin/python without pip or uv: start it
+  # again instead of failing on the missing pip.
+  if [ -x "$_venv/bin/python" ] && [ ! -x "$_venv/bin/uv" ] \
+      && ! "$_venv/bin/python" -m pip --version >/dev/null 2>&1; then
+    _say "the virtual environment .venv is incomplete (an interrupted set-up): creating it again"
+    rm -rf "$_venv"
+  fi
   if [ ! -x "$_venv/bin/python" ]; then
     _say "creating the virtual environment .venv ($($_python --version))"
     "$_python" -m venv "$_venv" || _die "python -m venv failed (on Debian: apt-get install python3.11-venv)."
