@@ -212,6 +212,9 @@ def main(argv=None) -> int:
     try:
         flat, files, overrides = resolve_params(args)
         hosts = make_hosts(args)
+        if args.mode != 'inprocess':
+            from payload_bringup import graph
+            graph.pick_domain_id()   # a bad ROS_DOMAIN_ID is a usage error, before set-up
     except (ValueError, RuntimeError) as exc:
         print(f'fly: error: {exc}', file=sys.stderr)
         return EXIT_USAGE

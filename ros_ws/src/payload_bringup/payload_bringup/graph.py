@@ -40,9 +40,17 @@ def write_params_file(flat: dict, path: pathlib.Path) -> pathlib.Path:
 
 
 def pick_domain_id() -> int:
+    """``ROS_DOMAIN_ID`` if set (an integer in [0, 101], else ValueError), else one from the
+    process id."""
     env = os.environ.get('ROS_DOMAIN_ID')
     if env:
-        return int(env)
+        try:
+            domain = int(env)
+        except ValueError:
+            domain = None
+        if domain is None or not 0 <= domain <= 101:
+            raise ValueError(f'ROS_DOMAIN_ID must be an integer in [0, 101], got {env!r}')
+        return domain
     return os.getpid() % 90 + 10
 
 
