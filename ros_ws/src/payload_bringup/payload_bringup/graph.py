@@ -18,6 +18,7 @@ import time
 
 import yaml
 
+from payload_bringup import processes
 from payload_bringup.processes import ProcessGroup, ros_args, ros_env
 from payload_bringup.progress import SimProgress
 from payload_common import params
@@ -44,13 +45,7 @@ def pick_domain_id() -> int:
     process id."""
     env = os.environ.get('ROS_DOMAIN_ID')
     if env:
-        try:
-            domain = int(env)
-        except ValueError:
-            domain = None
-        if domain is None or not 0 <= domain <= 101:
-            raise ValueError(f'ROS_DOMAIN_ID must be an integer in [0, 101], got {env!r}')
-        return domain
+        return processes.domain_id(env)
     return os.getpid() % 90 + 10
 
 

@@ -101,13 +101,24 @@ def resolve_executable(package: str, executable: str, env: dict | None = None) -
     raise FileNotFoundError(f'package {package!r} not found in AMENT_PREFIX_PATH={prefixes}')
 
 
-def ros_env(domain_id: int, log_dir: str | os.PathLike, base: dict | None = None) -> dict:
+def domain_id(value) -> int:
+    """``value`` (an int or the text of ``ROS_DOMAIN_ID``) as a domain in [0, 101] (the
+    range ROS 2 allows on Linux); ValueError otherwise."""
+    try:
+        domain = int(value)
+    except (TypeError, ValueError):
+        domain = None
+    if domain is None or not 0 <= domain <= 101:
+        raise ValueError(f'ROS_DOMAIN_ID must be an integer in [0, 101], got {value!r}')
+    return domain
+
+
+def ros_env(domain: int, log_dir: str | os.PathLike, base: dict | None = None) -> dict:
     """Environment for a node process: loopback DDS, its own domain and log directory."""
-    if not 0 <= int(domain_id) <= 101:
-        raise ValueError(f'ROS_DOMAIN_ID must be in [0, 101], got {domain_id}')
+    domain = domain_id(domain)
     env = dict(os.environ if base is None else base)
     env.update(LOOPBACK_ENV)
-    env['ROS_DOMAIN_ID'] = str(int(domain_id))
+    env['ROS_DOMAIN_ID'] = str(domain)
     env['ROS_LOG_DIR'] = str(log_dir)
     env['PYTHONUNBUFFERED'] = '1'
     return env
