@@ -96,22 +96,31 @@ def test_gate_stays_closed_until_the_partners_have_announced(rclpy_context):
         sim.destroy_node()
 
 
-@pytest.mark.ros
-def test_ready_announcer_waits_for_its_own_matches(rclpy_context):
-    """A partner announces once, when its own subscription has a publisher and its own
-    publisher its subscriber, not before."""
+def _announcer_pair(rclpy_context, overrides=()):
+    """A ``payload_controller`` node (with parameter ``overrides``), an ``other`` node for
+    the far ends, an executor spinning both, and the list /graph/ready messages go to."""
     import rclpy
-    from payload_common.ros.topics import missing_matches, publisher, ReadyAnnouncer
     from payload_common.ros.topics import subscription
     from rclpy.executors import SingleThreadedExecutor
-    node = rclpy.create_node('payload_controller', context=rclpy_context)
+    node = rclpy.create_node('payload_controller', context=rclpy_context,
+                             parameter_overrides=list(overrides))
     other = rclpy.create_node('other', context=rclpy_context)
     ex = SingleThreadedExecutor(context=rclpy_context)
     ex.add_node(node)
     ex.add_node(other)
+    heard = []
+    subscription(other, topics.GRAPH_READY, heard.append)
+    return node, other, ex, heard
+
+
+@pytest.mark.ros
+def test_ready_announcer_waits_for_its_own_matches(rclpy_context):
+    """A partner announces once, when its own subscription has a publisher and its own
+    publisher its subscriber, not before."""
+    from payload_common.ros.topics import missing_matches, publisher, ReadyAnnouncer
+    from payload_common.ros.topics import subscription
+    node, other, ex, heard = _announcer_pair(rclpy_context)
     try:
-        heard = []
-        subscription(other, topics.GRAPH_READY, heard.append)
         absent = missing_matches(node, topics.CONTROLLER)   # no lockstep endpoint yet
         assert len(absent) == 1 + N and all('no such endpoint' in m for m in absent)
         sub = subscription(node, topics.PAYLOAD_STATE, lambda _m: None)
@@ -144,18 +153,10 @@ def test_ready_announcer_counts_the_recorders(rclpy_context, recorders):
     recorder only; with 1 it waits for each agent as well."""
     from payload_common.ros.topics import missing_matches, publisher, ReadyAnnouncer
     from payload_common.ros.topics import subscription
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-    import rclpy
-    node = rclpy.create_node('payload_controller', context=rclpy_context, parameter_overrides=[
+    node, other, ex, heard = _announcer_pair(rclpy_context, [
         Parameter('wait_extra_subscribers', Parameter.Type.INTEGER, recorders)])
-    other = rclpy.create_node('other', context=rclpy_context)
-    ex = SingleThreadedExecutor(context=rclpy_context)
-    ex.add_node(node)
-    ex.add_node(other)
     try:
-        heard = []
-        subscription(other, topics.GRAPH_READY, heard.append)
         subscription(node, topics.PAYLOAD_STATE, lambda _m: None)
         outs = [publisher(node, topics.link_setpoint(i)) for i in range(1, N + 1)]
         recorded_only = [publisher(node, name) for name in (topics.REFERENCE, topics.SCENE)]
