@@ -18,6 +18,7 @@ import time
 
 import yaml
 
+from payload_bringup import processes
 from payload_bringup.processes import ProcessGroup, ros_args, ros_env
 from payload_bringup.progress import SimProgress
 from payload_common import params
@@ -40,9 +41,11 @@ def write_params_file(flat: dict, path: pathlib.Path) -> pathlib.Path:
 
 
 def pick_domain_id() -> int:
+    """``ROS_DOMAIN_ID`` if set (an integer in [0, 101], else ValueError), else one from the
+    process id."""
     env = os.environ.get('ROS_DOMAIN_ID')
     if env:
-        return int(env)
+        return processes.domain_id(env)
     return os.getpid() % 90 + 10
 
 
