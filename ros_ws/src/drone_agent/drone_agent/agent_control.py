@@ -161,7 +161,7 @@ from payload_common import amfc, geometry
 from payload_common import levant as levant_diff
 from payload_common import validate
 from payload_common.rotors import allocate, RotorGeometry
-from payload_common.so3 import rot_to_euler_zyx
+from payload_common.so3 import rot_to_euler_zyx_values
 from payload_common.validate import check_dt, positive
 
 FF_MODES = ('none', 'analytic', 'levant', 'filtered')
@@ -369,9 +369,10 @@ class DiffState:
 
     Attributes
     ----------
-    z0 : (3,) array
-        Tracked signal (Levant) or low-passed signal (filtered).
-    z1 : (3,) array
+    z0 : (3,) array or list of 3 floats
+        Tracked signal (Levant) or low-passed signal (filtered); :func:`step` keeps lists
+        (the next step reads them as they are, no array in between).
+    z1 : (3,) array or list of 3 floats
         Derivative estimate (Levant only).
     initialized : bool
         False until the first sample.
@@ -546,23 +547,36 @@ def differentiate(cfg: FeedForwardConfig, state: DiffState, signal: np.ndarray,
     derivative : (3,) array
         Estimate of ``df/dt`` at ``t_k`` [unit/s].
     """
+    nxt, deriv = _differentiate(cfg, state, _floats(signal), dt)
+    return nxt, np.array(deriv)
+
+
+_ZEROS3 = (0.0, 0.0, 0.0)
+
+
+def _floats(v) -> list:
+    """A 3-vector as Python floats (a list or tuple of floats as it is)."""
+    return v if type(v) is list or type(v) is tuple else np.asarray(v, dtype=float).tolist()
+
+
+def _differentiate(cfg: FeedForwardConfig, state: DiffState, fs: list, dt: float) -> tuple:
+    """:func:`differentiate` on Python floats: ``(next_state, derivative)``, the derivative
+    a list or tuple of 3 floats and the state's ``z0``, ``z1`` lists (the same numbers)."""
     if cfg.mode == 'none':
-        return state, np.zeros(3)
+        return state, _ZEROS3
     if not state.initialized:
-        return DiffState(z0=signal, z1=np.zeros(3), initialized=True), np.zeros(3)
+        return DiffState(z0=list(fs), z1=[0.0, 0.0, 0.0], initialized=True), _ZEROS3
     # per-channel Python floats: several times cheaper than NumPy on 3-vectors
-    fs = signal.tolist()
-    z0s = state.z0.tolist()
+    z0s = _floats(state.z0)
     if cfg.mode == 'filtered':
         decay = math.exp(-dt / cfg.tau)
         gain = (1.0 - decay) / dt
         deriv = [(f - z) * gain for f, z in zip(fs, z0s)]
         z0n = [f + decay * (z - f) for f, z in zip(fs, z0s)]
-        return DiffState(z0=np.array(z0n), z1=state.z1, initialized=True), np.array(deriv)
+        return DiffState(z0=z0n, z1=state.z1, initialized=True), deriv
     if cfg.mode == 'levant':
-        deriv, z0n, z1n = levant_diff.update(cfg.levant, z0s, state.z1.tolist(), fs, dt)
-        return (DiffState(z0=np.array(z0n), z1=np.array(z1n), initialized=True),
-                np.array(deriv))
+        deriv, z0n, z1n = levant_diff.update(cfg.levant, z0s, _floats(state.z1), fs, dt)
+        return DiffState(z0=z0n, z1=z1n, initialized=True), deriv
     raise ValueError(f'differentiate: unsupported mode {cfg.mode!r}')
 
 
@@ -643,12 +657,17 @@ def link_rate_reference(q: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray,
     (3,) array
         ``dq_ref`` [1/s], orthogonal to ``q``.
     """
-    q0, q1, q2 = q.tolist()
-    v0, v1, v2 = dq_des.tolist()
-    e0, e1, e2 = q_des.tolist()
+    return np.array(_link_rate_reference(q.tolist(), q_des.tolist(), dq_des.tolist(), k_q))
+
+
+def _link_rate_reference(q: list, q_des: list, dq_des: list, k_q: float) -> list:
+    """:func:`link_rate_reference` on lists of Python floats (the same numbers)."""
+    q0, q1, q2 = q
+    v0, v1, v2 = dq_des
+    e0, e1, e2 = q_des
     w0, w1, w2 = v0 + k_q * (e0 - q0), v1 + k_q * (e1 - q1), v2 + k_q * (e2 - q2)
     qw = q0 * w0 + q1 * w1 + q2 * w2
-    return np.array([w0 - qw * q0, w1 - qw * q1, w2 - qw * q2])
+    return [w0 - qw * q0, w1 - qw * q1, w2 - qw * q2]
 
 
 def link_rate_reference_derivative(q: np.ndarray, dq: np.ndarray, q_des: np.ndarray,
@@ -672,17 +691,24 @@ def link_rate_reference_derivative(q: np.ndarray, dq: np.ndarray, q_des: np.ndar
     (3,) array
         [1/s^2].
     """
-    q0, q1, q2 = q.tolist()
-    d0, d1, d2 = dq.tolist()
-    v0, v1, v2 = dq_des.tolist()
-    e0, e1, e2 = q_des.tolist()
+    return np.array(_link_rate_reference_derivative(q.tolist(), dq.tolist(), q_des.tolist(),
+                                                    dq_des.tolist(), k_q))
+
+
+def _link_rate_reference_derivative(q: list, dq: list, q_des: list, dq_des: list,
+                                    k_q: float) -> list:
+    """:func:`link_rate_reference_derivative` on lists of Python floats (the same numbers)."""
+    q0, q1, q2 = q
+    d0, d1, d2 = dq
+    v0, v1, v2 = dq_des
+    e0, e1, e2 = q_des
     w0, w1, w2 = v0 + k_q * (e0 - q0), v1 + k_q * (e1 - q1), v2 + k_q * (e2 - q2)
     a0, a1, a2 = k_q * (v0 - d0), k_q * (v1 - d1), k_q * (v2 - d2)
     qw = q0 * w0 + q1 * w1 + q2 * w2
     dw = d0 * w0 + d1 * w1 + d2 * w2
     qa = q0 * a0 + q1 * a1 + q2 * a2
-    return np.array([a0 - qa * q0 - qw * d0 - dw * q0, a1 - qa * q1 - qw * d1 - dw * q1,
-                     a2 - qa * q2 - qw * d2 - dw * q2])
+    return [a0 - qa * q0 - qw * d0 - dw * q0, a1 - qa * q1 - qw * d1 - dw * q1,
+            a2 - qa * q2 - qw * d2 - dw * q2]
 
 
 def perpendicular_force(q: np.ndarray, n_amfc3: np.ndarray) -> np.ndarray:
@@ -728,17 +754,23 @@ def thrust_to_attitude(u_world: np.ndarray) -> tuple:
     Phi_d : (3,) array
         ``[arcsin(u(2)/T), atan2(-u(1), -u(3)), 0]`` [rad] (zeros if ``T`` < ``THRUST_EPS``).
     """
-    u0, u1, u2 = (float(v) for v in u_world)
+    thrust, phi_d = _thrust_to_attitude(*(float(v) for v in u_world))
+    return thrust, np.array(phi_d)
+
+
+def _thrust_to_attitude(u0: float, u1: float, u2: float) -> tuple:
+    """:func:`thrust_to_attitude` of the components of ``u_world``: ``(T, [phi, theta, psi])``
+    with a list of Python floats (the same numbers)."""
     thrust = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
     if thrust < THRUST_EPS:
-        return thrust, np.zeros(3)
+        return thrust, [0.0, 0.0, 0.0]
     phi = math.asin(max(-1.0, min(1.0, u1 / thrust)))
     theta = math.atan2(-u0, -u2)
-    return thrust, np.array([phi, theta, 0.0])
+    return thrust, [phi, theta, 0.0]
 
 
 def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) -> tuple:
-    """One control step of the drone agent (module doc, steps 1-6).
+    """One control step of the drone agent (module doc, steps 1-10).
 
     Parameters
     ----------
@@ -753,6 +785,11 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     -------
     next_state : AgentState
     outputs : AgentOutputs
+
+    3-vectors travel as lists of Python floats between the stages (each element the same
+    IEEE operation as the NumPy expression it stands for, so the numbers are the same);
+    the dot products that NumPy evaluates (which may fuse multiply-adds) stay NumPy, and
+    arrays are made once, for the outputs.
     """
     dt = check_dt(dt)
     kf_state, est = link_kf.step(cfg.kf, state.kf, inputs.rel_pos_world, inputs.rel_acc_world,
@@ -762,20 +799,33 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     dq = est.dq_tangent
     q_des = inputs.q_des_world
     q_des = q_des / math.sqrt(float(q_des @ q_des))
-    dq_des = inputs.dq_des_world
+    ql, dql, qdl = q.tolist(), dq.tolist(), q_des.tolist()
+    dqdl = inputs.dq_des_world.tolist()
 
     # link loop + AMFC-3 -> u_perp (errata 5)
-    dq_ref = link_rate_reference(q, q_des, dq_des, cfg.k_q)
+    dq_ref = _link_rate_reference(ql, qdl, dqdl, cfg.k_q)
     ff3_state = state.ff3
     if cfg.ff3.mode == 'analytic':
-        ddq_ref = link_rate_reference_derivative(q, dq, q_des, dq_des, cfg.k_q)
+        ddq_ref = _link_rate_reference_derivative(ql, dql, qdl, dqdl, cfg.k_q)
     else:
-        ff3_state, ddq_ref = differentiate(cfg.ff3, ff3_state, dq_ref, dt)
-    amfc3_state, n_i = amfc.step(cfg.amfc3, state.amfc3, dq, dq_ref, ddq_ref, dt)
-    u_perp = perpendicular_force(q, n_i)
+        ff3_state, ddq_ref = _differentiate(cfg.ff3, ff3_state, dq_ref, dt)
+    amfc3_state, n_i = amfc.step_values(cfg.amfc3, state.amfc3, dql, dq_ref, ddq_ref, dt)
+    c = float(q @ np.array(n_i))                          # perpendicular_force, per element
+    u_perp = [c * qj - nj for qj, nj in zip(ql, n_i)]
     if cfg.weight is not None and cfg.weight.mass_norm > 0.0 and state.weight.mass > 0.0:
-        u_perp = (state.weight.mass / cfg.weight.mass_norm) * u_perp      # step 9
-    u_world = parallel_force(q, q_des, inputs.force_des, cfg.u_par_mode) + u_perp
+        scale = state.weight.mass / cfg.weight.mass_norm   # step 9
+        u_perp = [scale * v for v in u_perp]
+    mode = cfg.u_par_mode                                  # parallel_force, per element
+    if mode == 'desired':
+        mf = -inputs.force_des
+        u_par = [mf * v for v in qdl]
+    elif mode == 'along_link':
+        mf = -inputs.force_des
+        u_par = [mf * v for v in ql]
+    else:
+        mf = -inputs.force_des * max(float(q @ q_des), 0.0)
+        u_par = [mf * v for v in ql]
+    u_world = [a + b for a, b in zip(u_par, u_perp)]
     weight_state = state.weight
     if cfg.weight is not None:                 # step 8
         acc_o = (0.0, 0.0, 0.0)
@@ -790,38 +840,39 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
                 inputs.R_world_payload, inputs.omega_payload_frd, inputs.domega_payload_frd,
                 cfg.kf.rho_payload, cfg.kf.link_length, q).tolist()
             acc_o = [a + b for a, b in zip(acc_o, a_turn)]
-        u_world = u_world + np.array([m_hat * acc_o[0], m_hat * acc_o[1],
-                                      m_hat * (acc_o[2] - cfg.weight.gravity)])
+        u_world = [u_world[0] + m_hat * acc_o[0], u_world[1] + m_hat * acc_o[1],
+                   u_world[2] + m_hat * (acc_o[2] - cfg.weight.gravity)]
 
     # eq. (5) -> AMFC-4 (errata 8): angles, then rates with the angle output as reference
-    thrust, phi_d = thrust_to_attitude(u_world)
-    phi = rot_to_euler_zyx(inputs.R_world_drone)
-    ff4a_state, dphi_d = differentiate(cfg.ff4_angle, state.ff4_angle, phi_d, dt)
-    amfc4a_state, omega_ref = amfc.step(cfg.amfc4_angle, state.amfc4_angle, phi, phi_d,
-                                        dphi_d, dt)
-    ff4r_state, domega_ref = differentiate(cfg.ff4_rate, state.ff4_rate, omega_ref, dt)
-    amfc4r_state, torque = amfc.step(cfg.amfc4_rate, state.amfc4_rate,
-                                     inputs.omega_drone_frd, omega_ref, domega_ref, dt)
+    thrust, phi_d = _thrust_to_attitude(*u_world)
+    phi = rot_to_euler_zyx_values(inputs.R_world_drone)
+    omega_l = inputs.omega_drone_frd.tolist()
+    ff4a_state, dphi_d = _differentiate(cfg.ff4_angle, state.ff4_angle, phi_d, dt)
+    amfc4a_state, omega_ref = amfc.step_values(cfg.amfc4_angle, state.amfc4_angle, phi, phi_d,
+                                               dphi_d, dt)
+    ff4r_state, domega_ref = _differentiate(cfg.ff4_rate, state.ff4_rate, omega_ref, dt)
+    amfc4r_state, torque = amfc.step_values(cfg.amfc4_rate, state.amfc4_rate, omega_l,
+                                            omega_ref, domega_ref, dt)
+    torque = np.array(torque)
     saturated = (False, False, False, False)
     if cfg.rotors is not None:                 # step 7: command within the rotor limits
         alloc = allocate(cfg.rotors, thrust, torque)
         saturated = alloc.saturated
         if any(saturated):
             cut = (torque - alloc.torque).tolist()
-            e_rate = (omega_ref - inputs.omega_drone_frd).tolist()
-            e_ang = (phi_d - phi).tolist()
+            e_rate = [a - b for a, b in zip(omega_ref, omega_l)]
+            e_ang = [a - b for a, b in zip(phi_d, phi)]
             hold_rate = [saturated[j + 1] and e_rate[j] * cut[j] > 0.0 for j in range(3)]
             hold_ang = [saturated[j + 1] and e_ang[j] * cut[j] > 0.0 for j in range(3)]
             if any(hold_rate):
-                amfc4r_state, _ = amfc.step(cfg.amfc4_rate, state.amfc4_rate,
-                                            inputs.omega_drone_frd, omega_ref, domega_ref,
-                                            dt, hold=hold_rate)
+                amfc4r_state, _ = amfc.step_values(cfg.amfc4_rate, state.amfc4_rate, omega_l,
+                                                   omega_ref, domega_ref, dt, hold=hold_rate)
             if any(hold_ang):
-                amfc4a_state, _ = amfc.step(cfg.amfc4_angle, state.amfc4_angle, phi, phi_d,
-                                            dphi_d, dt, hold=hold_ang)
+                amfc4a_state, _ = amfc.step_values(cfg.amfc4_angle, state.amfc4_angle, phi,
+                                                   phi_d, dphi_d, dt, hold=hold_ang)
             if saturated[0] or saturated[1] or saturated[2]:
-                amfc3_state, _ = amfc.step(cfg.amfc3, state.amfc3, dq, dq_ref, ddq_ref, dt,
-                                           hold=(True, True, True))
+                amfc3_state, _ = amfc.step_values(cfg.amfc3, state.amfc3, dql, dq_ref,
+                                                  ddq_ref, dt, hold=(True, True, True))
             thrust, torque = alloc.thrust, alloc.torque
 
     if cfg.weight is not None:
@@ -830,6 +881,6 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
                      amfc4_rate=amfc4r_state, ff3=ff3_state, ff4_angle=ff4a_state,
                      ff4_rate=ff4r_state, weight=weight_state)
     out = AgentOutputs(thrust=thrust, torque_body=torque, q_hat=q, dq_hat=dq,
-                       u_world=u_world, Phi_d=phi_d, saturated=saturated,
+                       u_world=np.array(u_world), Phi_d=np.array(phi_d), saturated=saturated,
                        mass_est=weight_state.mass)
     return nxt, out

@@ -191,6 +191,11 @@ class AmfcState:
         Estimate of the unknown nonlinearity ``g``.
     zeta : (n,) array
         Integral of the tracking error ``e = x_d - x``.
+
+    A state made by :func:`step` holds the four as lists of Python floats (``values``)
+    and builds each array on first access: the next step reads the lists, and no array is
+    made for a state nobody looks into (three AMFCs per agent, two in the controller, every
+    control step).
     """
 
     p: np.ndarray
@@ -207,6 +212,29 @@ class AmfcState:
             raise ValueError(f'p must be 1-D, got shape {shape}')
         if not self.a_hat.shape == self.g_hat.shape == self.zeta.shape == shape:
             raise ValueError(f'a_hat, g_hat and zeta must have shape {shape}')
+
+    @property
+    def values(self) -> tuple:
+        """``(p, a_hat, g_hat, zeta)`` as lists of Python floats (not to be modified)."""
+        d = self.__dict__
+        vals = d.get('_values')
+        if vals is None:
+            vals = (d['p'].tolist(), d['a_hat'].tolist(), d['g_hat'].tolist(),
+                    d['zeta'].tolist())
+        return vals
+
+    def __getattr__(self, name: str):
+        # only for a state of step() whose array ``name`` was not built yet (class doc)
+        vals = self.__dict__.get('_values')
+        index = _STATE_FIELDS.get(name)
+        if vals is None or index is None:
+            raise AttributeError(name)
+        arr = np.array(vals[index])
+        self.__dict__[name] = arr
+        return arr
+
+
+_STATE_FIELDS = {'p': 0, 'a_hat': 1, 'g_hat': 2, 'zeta': 3}
 
 
 def initial_state(cfg: AmfcConfig) -> AmfcState:
@@ -274,10 +302,19 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     u : (n,) array
         Control output from the state at the start of the step (units of ``dx/dt``).
     """
+    nxt, u = step_values(cfg, state, _floats(x), _floats(x_d), _floats(dx_d), dt, hold)
+    return nxt, np.array(u)
+
+
+def _floats(v) -> list:
+    return v if type(v) is list else np.asarray(v, dtype=float).tolist()
+
+
+def step_values(cfg: AmfcConfig, state: AmfcState, xs: list, xds: list, dxds: list,
+                dt: float, hold=None) -> tuple:
+    """:func:`step` on lists of Python floats ``x``, ``x_d``, ``dx_d`` (the cores' scalar
+    path): ``(next_state, u)`` with ``u`` a list of ``n`` floats (the same numbers)."""
     dt = check_dt(dt)
-    xs = np.asarray(x, dtype=float).tolist()
-    xds = np.asarray(x_d, dtype=float).tolist()
-    dxds = np.asarray(dx_d, dtype=float).tolist()
     n = cfg.n
     if not (len(xs) == len(xds) == len(dxds) == n):
         raise ValueError(f'x, x_d, dx_d must have shape ({n},)')
@@ -291,9 +328,9 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     # Per channel: the arithmetic of riccati_scalar_exact and of the module doc, inlined,
     # with the dt-only factors from the config's cache (same expressions, same results).
     consts = cfg._step_constants.get(dt) or cfg._constants(dt)
+    ps0, as0, gs0, zs0 = state.values
     for (r, two_q, m2q, two_rq, r4, e1, c1, e2, c2), p, a, g, z, xi, xdi, dxdi in zip(
-            consts, state.p.tolist(), state.a_hat.tolist(), state.g_hat.tolist(),
-            state.zeta.tolist(), xs, xds, dxds):
+            consts, ps0, as0, gs0, zs0, xs, xds, dxds):
         e = xdi - xi
         sig = e + z
         u.append(dxdi - a * xi - g - z + (1.0 + two_q / p + a) * sig - r4 * p * sig)
@@ -316,14 +353,12 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     if hold is not None:                     # anti-windup (module doc)
         if len(hold) != n:
             raise ValueError(f'hold must have {n} elements, got {len(hold)}')
-        old = (state.a_hat.tolist(), state.g_hat.tolist(), state.zeta.tolist())
         for j, h in enumerate(hold):
             if h:
-                a_new[j], g_new[j], z_new[j] = old[0][j], old[1][j], old[2][j]
+                a_new[j], g_new[j], z_new[j] = as0[j], gs0[j], zs0[j]
     nxt = object.__new__(AmfcState)          # trusted: shapes hold by construction
-    nxt.__dict__.update(p=np.array(p_new), a_hat=np.array(a_new), g_hat=np.array(g_new),
-                        zeta=np.array(z_new))
-    return nxt, np.array(u)
+    nxt.__dict__['_values'] = (p_new, a_new, g_new, z_new)   # arrays on access (class doc)
+    return nxt, u
 
 
 @dataclass(frozen=True, eq=False)

@@ -207,10 +207,15 @@ def rot_to_euler_zyx(r: np.ndarray) -> np.ndarray:
 
 def rot_to_euler_zyx_single(r: np.ndarray) -> np.ndarray:
     """Plain-float :func:`rot_to_euler_zyx` of one (3, 3) float array; returns (3,)."""
+    return np.array(rot_to_euler_zyx_values(r))
+
+
+def rot_to_euler_zyx_values(r: np.ndarray) -> list:
+    """:func:`rot_to_euler_zyx` of one (3, 3) float array as a list of 3 Python floats."""
     (r00, _, _), (r10, _, _), (r20, r21, r22) = r.tolist()
     # clip as np.clip does (min/max would turn a NaN into 1.0)
     theta = -math.asin(max(-1.0, min(1.0, r20))) if r20 == r20 else math.nan
-    return np.array([math.atan2(r21, r22), theta, math.atan2(r10, r00)])
+    return [math.atan2(r21, r22), theta, math.atan2(r10, r00)]
 
 
 def euler_rates_matrix(euler: np.ndarray) -> np.ndarray:
