@@ -228,16 +228,18 @@ def input_eq28(cfg: LinkKfConfig, rel_acc_world: np.ndarray, R_world_payload: np
     return (R_world_payload @ (centripetal - rho_x_dw) - rel_acc_world) / cfg.link_length
 
 
-def _estimate(q: list, dq: list) -> LinkEstimate:
-    q0, q1, q2 = q
-    d0, d1, d2 = dq
+def _estimate(q: np.ndarray, dq: np.ndarray, q_values: list, dq_values: list) -> LinkEstimate:
+    """The estimate of the state ``q``, ``dq`` (arrays, shared with the state: neither is
+    written after construction), whose values are ``q_values``, ``dq_values``."""
+    q0, q1, q2 = q_values
+    d0, d1, d2 = dq_values
     norm = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
     if norm > 0.0:
         q0, q1, q2 = q0 / norm, q1 / norm, q2 / norm
     else:
         q0, q1, q2 = 0.0, 0.0, 1.0
     qd = q0 * d0 + q1 * d1 + q2 * d2
-    return LinkEstimate(q=np.array(q), dq=np.array(dq), q_unit=np.array([q0, q1, q2]),
+    return LinkEstimate(q=q, dq=dq, q_unit=np.array([q0, q1, q2]),
                         dq_tangent=np.array([d0 - qd * q0, d1 - qd * q1, d2 - qd * q2]))
 
 
@@ -271,9 +273,10 @@ def step(cfg: LinkKfConfig, state: LinkKfState, rel_pos_world: np.ndarray,
     u = input_eq28(cfg, rel_acc_world, R_world_payload, omega_payload, domega_payload)
     r = cfg.meas_var
     if not state.initialized:
-        nxt = LinkKfState(q=y, dq=np.zeros(3), p_qq=r, p_qd=0.0,
+        zero = np.zeros(3)
+        nxt = LinkKfState(q=y, dq=zero, p_qq=r, p_qd=0.0,
                           p_dd=cfg.sigma_rate_init ** 2, u_prev=u, initialized=True)
-        return nxt, _estimate(y.tolist(), [0.0, 0.0, 0.0])
+        return nxt, _estimate(y, zero, y.tolist(), [0.0, 0.0, 0.0])
     dt = check_dt(dt)
     # predict: x = F x + B_d u_prev ; P = F P F^T + s_u B_d B_d^T
     b0 = 0.5 * dt * dt
@@ -303,7 +306,7 @@ def step(cfg: LinkKfConfig, state: LinkKfState, rel_pos_world: np.ndarray,
     q = np.array(q_new)
     dq = np.array(dq_new)
     nxt = LinkKfState(q=q, dq=dq, p_qq=n11, p_qd=n12, p_dd=n22, u_prev=u, initialized=True)
-    return nxt, _estimate(q_new, dq_new)
+    return nxt, _estimate(q, dq, q_new, dq_new)
 
 
 def matrices_eq30(cfg: LinkKfConfig, dt: float) -> tuple:

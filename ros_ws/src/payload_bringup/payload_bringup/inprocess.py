@@ -62,13 +62,20 @@ def controller_inputs(meas) -> payload_control.PayloadMeasurement:
                                               omega_body=p.omega_body)
 
 
-def agent_inputs(meas, link, i: int) -> agent_control.AgentInputs:
-    """What drone agent ``i`` (0-based) builds from its four input messages."""
+def agent_inputs(meas, link, i: int, R_world_payload=None) -> agent_control.AgentInputs:
+    """What drone agent ``i`` (0-based) builds from its four input messages.
+
+    ``R_world_payload``: the matrix of ``meas.payload.quat_world_payload`` if the caller
+    has it (every agent turns the same quaternion into the same matrix: the loop does it
+    once per step; no agent writes it), else it is converted here.
+    """
     p = meas.payload
+    if R_world_payload is None:
+        R_world_payload = so3.quat_to_rot(p.quat_world_payload)
     return agent_control.AgentInputs(
         rel_pos_world=meas.relative.pos_rel_world[i],
         rel_acc_world=meas.relative.acc_rel_world[i],
-        R_world_payload=so3.quat_to_rot(p.quat_world_payload),
+        R_world_payload=R_world_payload,
         omega_payload_frd=p.omega_body, domega_payload_frd=p.domega_body,
         R_world_drone=so3.quat_to_rot(meas.drones.quat_world_drone[i]),
         omega_drone_frd=meas.drones.omega_body[i],
@@ -182,10 +189,12 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
                 cores.ctrl_state, ctrl_out = ctrl_step(
                     cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
                 outs = []
+                r_o = so3.quat_to_rot(meas.payload.quat_world_payload)
+                r_o.setflags(write=False)    # shared by the four agents' inputs
                 for i in range(N_DRONES):
                     cores.agent_states[i], out = agent_steps[i](
                         cores.agent_cfgs[i], cores.agent_states[i],
-                        agent_inputs(meas, ctrl_out.links[i], i), cores.dt)
+                        agent_inputs(meas, ctrl_out.links[i], i, r_o), cores.dt)
                     outs.append(out)
             except ValueError as exc:
                 log.failure = f'step {k} (t = {t:.3f} s): {exc}'

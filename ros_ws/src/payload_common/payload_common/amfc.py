@@ -302,7 +302,8 @@ def step(cfg: AmfcConfig, state: AmfcState, x: np.ndarray, x_d: np.ndarray,
     u : (n,) array
         Control output from the state at the start of the step (units of ``dx/dt``).
     """
-    nxt, u = step_values(cfg, state, _floats(x), _floats(x_d), _floats(dx_d), dt, hold)
+    nxt, u = step_values(cfg, state, _floats(x), _floats(x_d), _floats(dx_d), check_dt(dt),
+                         hold)
     return nxt, np.array(u)
 
 
@@ -312,9 +313,12 @@ def _floats(v) -> list:
 
 def step_values(cfg: AmfcConfig, state: AmfcState, xs: list, xds: list, dxds: list,
                 dt: float, hold=None) -> tuple:
-    """:func:`step` on lists of Python floats ``x``, ``x_d``, ``dx_d`` (the cores' scalar
-    path): ``(next_state, u)`` with ``u`` a list of ``n`` floats (the same numbers)."""
-    dt = check_dt(dt)
+    """:func:`step` on sequences of Python floats ``x``, ``x_d``, ``dx_d`` (the cores' scalar
+    path): ``(next_state, u)`` with ``u`` a list of ``n`` floats (the same numbers).
+
+    ``dt`` is a period its caller has checked (``validate.check_dt``: the agent and
+    controller steps check theirs once, not once per AMFC).
+    """
     n = cfg.n
     if not (len(xs) == len(xds) == len(dxds) == n):
         raise ValueError(f'x, x_d, dx_d must have shape ({n},)')

@@ -272,41 +272,50 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
     dt = validate.check_dt(dt)
     ref = reference.sample(cfg.reference, t)
     r_o = so3.quat_to_rot(inputs.quat_world_payload)
-    euler = so3.rot_to_euler_zyx(r_o)
-    vel = inputs.vel_world
+    euler = so3.rot_to_euler_zyx_values(r_o)
     omega = inputs.omega_body
+    # 3-vectors as Python floats (each element the IEEE operation of the NumPy expression it
+    # replaces: the same numbers); the matrix product stays NumPy
+    vel = inputs.vel_world.tolist()
+    pos_d, vel_d, acc_d = ref.pos_world.tolist(), ref.vel_world.tolist(), ref.acc_world.tolist()
 
     # Prop.-4 P loops.
     k_p, k_a, c_v = cfg.k_p, cfg.k_a, cfg.vel_ff_gain
-    vel_des = k_p * (ref.pos_world - inputs.pos_world) + c_v * ref.vel_world
-    e_att = [_wrap(a - b) for a, b in zip(ref.euler_des.tolist(), euler.tolist())]
+    vel_des = [k_p * (a - b) + c_v * v
+               for a, b, v in zip(pos_d, inputs.pos_world.tolist(), vel_d)]
+    e_att = [_wrap(a - b) for a, b in zip(ref.euler_des.tolist(), euler)]
     k_z = k_a if cfg.k_a_yaw is None else cfg.k_a_yaw
-    omega_des = np.array([k_a * e_att[0], k_a * e_att[1], k_z * e_att[2]])
+    omega_des = [k_a * e_att[0], k_a * e_att[1], k_z * e_att[2]]
     shaped = ref.euler_rate_des is not None      # blended attitude: feed its rates forward
     if shaped:
-        omega_des = omega_des + ref.euler_rate_des
+        omega_des = [a + b for a, b in zip(omega_des, ref.euler_rate_des.tolist())]
 
     # dx_d/dt (errata 9).
     levant_state = state.levant
     if cfg.dxd_source == 'analytic':
-        dvel_des = k_p * (ref.vel_world - vel) + c_v * ref.acc_world
-        euler_rates = so3.euler_rates_matrix(euler) @ omega
-        domega_des = -k_a * euler_rates
+        dvel_des = [k_p * (a - b) + c_v * c for a, b, c in zip(vel_d, vel, acc_d)]
+        euler_rates = (so3.euler_rates_matrix(euler) @ omega).tolist()
+        domega_des = [-k_a * v for v in euler_rates]
         if cfg.k_a_yaw is not None:
             domega_des[2] = -k_z * euler_rates[2]
         if shaped:
-            domega_des = (domega_des + np.array([k_a, k_a, k_z]) * ref.euler_rate_des
-                          + ref.euler_acc_des)
+            domega_des = [d + k * r + a for d, k, r, a in zip(
+                domega_des, (k_a, k_a, k_z), ref.euler_rate_des.tolist(),
+                ref.euler_acc_des.tolist())]
     else:
-        x_d = np.concatenate([vel_des, omega_des])
+        x_d = np.array(vel_des + omega_des)
         if levant_state is None:
             levant_state = levant_diff.init(x_d)
         levant_state, dx_d = levant_diff.step(cfg.levant, levant_state, x_d, dt)
+        dx_d = dx_d.tolist()
         dvel_des, domega_des = dx_d[:3], dx_d[3:]
 
-    amfc1_state, u1 = amfc.step(cfg.amfc1, state.amfc1, vel, vel_des, dvel_des, dt)
-    amfc2_state, u2 = amfc.step(cfg.amfc2, state.amfc2, omega, omega_des, domega_des, dt)
-    accel_des = np.concatenate([u1 + cfg.acc_ff_gain * ref.acc_world, u2])
+    amfc1_state, u1 = amfc.step_values(cfg.amfc1, state.amfc1, vel, vel_des, dvel_des, dt)
+    amfc2_state, u2 = amfc.step_values(cfg.amfc2, state.amfc2, omega.tolist(), omega_des,
+                                       domega_des, dt)
+    c_a = cfg.acc_ff_gain
+    accel_des = np.array([u + c_a * a for u, a in zip(u1, acc_d)] + u2)
+    vel_des, omega_des, euler = np.array(vel_des), np.array(omega_des), np.array(euler)
 
     res = pinv.solve(cfg.pinv, r_o, omega, accel_des)
     q_des = res.q_des_world
@@ -314,8 +323,9 @@ def step(cfg: PayloadControlConfig, state: PayloadControlState, inputs: PayloadM
     dq = state.dq_des
     if cfg.link_rate_ff and state.q_des_prev is not None:
         dq = link_rate_update(cfg.link_rate_tau, state.q_des_prev, q_des, dq, dt)
+    force = res.force.tolist()
     links = tuple(LinkSetpoint(q_des_world=q_des[i], dq_des_world=dq[i],
-                               force_des=float(res.force[i])) for i in range(pinv.N_LINKS))
+                               force_des=force[i]) for i in range(pinv.N_LINKS))
     nxt = PayloadControlState(amfc1=amfc1_state, amfc2=amfc2_state, levant=levant_state,
                               q_des_prev=q_des if cfg.link_rate_ff else None, dq_des=dq)
     out = PayloadControlOutputs(links=links, accel_des=accel_des, vel_des_world=vel_des,
