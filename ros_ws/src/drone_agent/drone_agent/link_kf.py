@@ -54,6 +54,7 @@ From the first measurement: ``q = y_ob``, ``dq = 0``, ``P = diag((sigma_pos/l)^2
 sigma_rate_init^2) kron I_3`` (no predict on that call).
 """
 from dataclasses import dataclass, field
+import functools
 import math
 
 import numpy as np
@@ -109,12 +110,17 @@ class LinkKfConfig:
         skew_rho.setflags(write=False)
         object.__setattr__(self, 'skew_rho', skew_rho)
 
-    @property
+    @functools.cached_property
+    def rho_values(self) -> list:
+        """``rho_payload`` as a list of 3 Python floats (not to be modified)."""
+        return self.rho_payload.tolist()
+
+    @functools.cached_property
     def meas_var(self) -> float:
         """Per-axis variance of ``y_ob`` [-]: ``(sigma_pos / l)^2``."""
         return (self.sigma_pos / self.link_length) ** 2
 
-    @property
+    @functools.cached_property
     def input_var(self) -> float:
         """Per-axis variance of ``u_ob`` [1/s^4]: ``(sigma_acc^2 + sigma_acc_model^2) / l^2``."""
         return (self.sigma_acc ** 2 + self.sigma_acc_model ** 2) / self.link_length ** 2
@@ -133,8 +139,9 @@ class LinkKfState:
     p_qq, p_qd, p_dd : float
         Per-axis 2x2 covariance ``[[p_qq, p_qd], [p_qd, p_dd]]``; the 6x6 covariance is
         that matrix ``kron I_3`` (see :func:`covariance_6x6`).
-    u_prev : (3,) array
-        Input ``u_ob`` of the last call [1/s^2], held over the next interval.
+    u_prev : (3,) array or list of 3 floats
+        Input ``u_ob`` of the last call [1/s^2], held over the next interval (:func:`step`
+        keeps the list it computed).
     initialized : bool
         False until the first measurement.
     """
@@ -221,11 +228,25 @@ def input_eq28(cfg: LinkKfConfig, rel_acc_world: np.ndarray, R_world_payload: np
     (3,) array
         ``ddq_i`` [1/s^2].
     """
-    rho = cfg.rho_payload
+    return np.array(_input_eq28_values(
+        cfg, np.asarray(rel_acc_world, dtype=float), np.asarray(R_world_payload, dtype=float),
+        np.asarray(omega_payload, dtype=float), np.asarray(domega_payload, dtype=float)))
+
+
+def _input_eq28_values(cfg: LinkKfConfig, rel_acc_world: np.ndarray,
+                       R_world_payload: np.ndarray, omega_payload: np.ndarray,
+                       domega_payload: np.ndarray) -> list:
+    """:func:`input_eq28` of float64 arrays as a list of 3 Python floats: the dot and matrix
+    products by NumPy, the element-wise rest in floats (the same numbers)."""
     w = omega_payload
-    centripetal = (w @ rho) * w - (w @ w) * rho
-    rho_x_dw = cfg.skew_rho @ domega_payload
-    return (R_world_payload @ (centripetal - rho_x_dw) - rel_acc_world) / cfg.link_length
+    rho = cfg.rho_payload
+    a = float(w @ rho)
+    b = float(w @ w)
+    c = (cfg.skew_rho @ domega_payload).tolist()
+    v = np.array([a * wj - b * rj - cj for wj, rj, cj in zip(w.tolist(), cfg.rho_values, c)])
+    l_len = cfg.link_length
+    return [(x - y) / l_len for x, y in zip((R_world_payload @ v).tolist(),
+                                            rel_acc_world.tolist())]
 
 
 def _estimate(q: np.ndarray, dq: np.ndarray, q_values: list, dq_values: list) -> LinkEstimate:
@@ -269,14 +290,18 @@ def step(cfg: LinkKfConfig, state: LinkKfState, rel_pos_world: np.ndarray,
     next_state : LinkKfState
     estimate : LinkEstimate
     """
-    y = measurement_eq26(cfg, rel_pos_world, R_world_payload)
-    u = input_eq28(cfg, rel_acc_world, R_world_payload, omega_payload, domega_payload)
+    # eqs. (26) and (28) as Python floats (measurement_eq26, input_eq28: the same numbers)
+    y = geometry.link_direction_from_relative_values(rel_pos_world, R_world_payload,
+                                                     cfg.rho_payload, cfg.link_length)
+    u = _input_eq28_values(cfg, rel_acc_world, R_world_payload, omega_payload,
+                           domega_payload)
     r = cfg.meas_var
     if not state.initialized:
         zero = np.zeros(3)
-        nxt = LinkKfState(q=y, dq=zero, p_qq=r, p_qd=0.0,
+        q = np.array(y)
+        nxt = LinkKfState(q=q, dq=zero, p_qq=r, p_qd=0.0,
                           p_dd=cfg.sigma_rate_init ** 2, u_prev=u, initialized=True)
-        return nxt, _estimate(y, zero, y.tolist(), [0.0, 0.0, 0.0])
+        return nxt, _estimate(q, zero, y, [0.0, 0.0, 0.0])
     dt = check_dt(dt)
     # predict: x = F x + B_d u_prev ; P = F P F^T + s_u B_d B_d^T
     b0 = 0.5 * dt * dt
@@ -292,7 +317,9 @@ def step(cfg: LinkKfConfig, state: LinkKfState, rel_pos_world: np.ndarray,
     k1 = p12 / s
     q_new = [0.0, 0.0, 0.0]
     dq_new = [0.0, 0.0, 0.0]
-    cols = zip(state.q.tolist(), state.dq.tolist(), state.u_prev.tolist(), y.tolist())
+    u_prev = state.u_prev
+    cols = zip(state.q.tolist(), state.dq.tolist(),
+               u_prev if type(u_prev) is list else u_prev.tolist(), y)
     for j, (qj, dqj, uj, yj) in enumerate(cols):
         qj = qj + dt * dqj + b0 * uj
         dqj = dqj + dt * uj

@@ -151,7 +151,19 @@ def link_direction_from_relative(rel_pos_world, R_world_payload, rho_payload,
 
     ``rel_pos_world`` is ``p_i - p_o`` (3,) [m], ``R_world_payload`` (3, 3), ``rho`` (3,).
     """
-    return (R_world_payload @ rho_payload - rel_pos_world) / link_length
+    return np.array(link_direction_from_relative_values(
+        np.asarray(rel_pos_world, dtype=float), np.asarray(R_world_payload, dtype=float),
+        np.asarray(rho_payload, dtype=float), float(link_length)))
+
+
+def link_direction_from_relative_values(rel_pos_world: np.ndarray,
+                                        R_world_payload: np.ndarray,
+                                        rho_payload: np.ndarray, link_length: float) -> list:
+    """:func:`link_direction_from_relative` as a list of 3 Python floats (float64 arrays,
+    a float ``link_length``): ``R_o rho_i`` by NumPy, the rest per element (the same
+    numbers as the array expression)."""
+    return [(a - b) / link_length for a, b in zip((R_world_payload @ rho_payload).tolist(),
+                                                  rel_pos_world.tolist())]
 
 
 def joint_velocities_rel(R_world_payload, omega_payload, rho_payload) -> np.ndarray:
