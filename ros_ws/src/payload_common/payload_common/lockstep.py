@@ -39,13 +39,17 @@ class StepCollector:
         last = self.last_completed_ns
         if last is not None and ns <= last:
             return (DUPLICATE if ns == last else STALE), None
-        entry = self._pending.setdefault(ns, {})
+        pending = self._pending
+        entry = pending.get(ns)
+        if entry is None:    # (not setdefault: that builds a dict on every call)
+            entry = pending[ns] = {}
         entry[slot] = msg
         if len(entry) < len(self._slots):
             return NEW, None
-        del self._pending[ns]
-        for old in [k for k in self._pending if k < ns]:
-            del self._pending[old]
+        del pending[ns]
+        if pending:
+            for old in [k for k in pending if k < ns]:
+                del pending[old]
         self.last_completed_ns = ns
         return NEW, entry
 
