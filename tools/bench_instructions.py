@@ -164,7 +164,8 @@ def main() -> int:
         print('working tree overrides: ' + ', '.join(f'{k}={v}' for k, v in overrides.items()))
     for label, vals in per_step.items():
         if len(vals) > 1:
-            print(f'{label:<24} spread (max - min) / min {(max(vals) - min(vals)) / min(vals):.2e}')
+            spread = (max(vals) - min(vals)) / min(vals)
+            print(f'{label:<24} spread (max - min) / min {spread:.2e}')
     if len(per_step) == 2:
         a, b = (sorted(v)[len(v) // 2] for v in per_step.values())
         print(f'ratio working/baseline {b / a:.4f}' + (' (medians)' if args.repeat > 1 else ''))
