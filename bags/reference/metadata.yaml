@@ -7,11 +7,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 2200000000
-    message_count: 12119
+    message_count: 12118
     path: reference.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 12119
+  message_count: 12118
   relative_file_paths:
   - reference.mcap
   ros_distro: rosbags
@@ -347,7 +347,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 4
+  - message_count: 3
     topic_metadata:
       name: /rosout
       offered_qos_profiles: []

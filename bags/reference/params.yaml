@@ -146,6 +146,7 @@
         weight_ff: false
         weight_ff_tau: 0.5
         weight_ff_accel: true
+        weight_ff_turn: false
         amfc3_norm_kg: 0.0
         kf:
           sigma_acc_model: 0.0
@@ -245,7 +246,7 @@
       tracking:
         k_p: 1.0
         k_a: 1.0
-        k_a_yaw: 1.5
+        k_a_yaw: 1.0
         k_q: 10.0
         vel_ff_gain: 1.0
         acc_ff_gain: 0.0
@@ -283,6 +284,7 @@
         weight_ff: true
         weight_ff_tau: 0.5
         weight_ff_accel: true
+        weight_ff_turn: true
         amfc3_norm_kg: 1.0
         kf:
           sigma_acc_model: 0.0

@@ -1,14 +1,10 @@
 command: ./fly --duration 2.2 --controller tracking --seed 0 --bag bags/reference
   --no-figures --quiet
-commit: bb3ad96df6bc4565c497dcf7534d9eb36dca9738
-modified_files:
-- bags/reference/metadata.yaml
-- bags/reference/params.yaml
-- bags/reference/provenance.yaml
-- bags/reference/reference.mcap
-recorded_utc: '2026-12-15 11:44:13'
-mcap_bytes: 4699005
-messages: 12119
+commit: 298f2c11874c16579d8ccd5f405efdc20967a236
+modified_files: []
+recorded_utc: '2026-12-15 16:19:52'
+mcap_bytes: 4697504
+messages: 12118
 duration_s: 2.2
 topics:
   /clock: 45
@@ -52,5 +48,5 @@ topics:
   /graph/ready: 5
   /parameter_events: 0
   /recorder/ready: 1
-  /rosout: 4
+  /rosout: 3
   /sim/params: 1
