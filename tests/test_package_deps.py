@@ -11,7 +11,7 @@ key:
   ``ament_index_python``) and this workspace's packages: their own name;
 - PyPI libraries with a rosdep key in rosdep's base list: ``numpy -> python3-numpy``,
   ``scipy -> python3-scipy``, ``yaml -> python3-yaml``, ``matplotlib -> python3-matplotlib``,
-  ``tqdm -> python3-tqdm``, ``pytest -> python3-pytest``;
+  ``tqdm -> python3-tqdm``, ``pytest -> python3-pytest``, ``numba -> python3-numba``;
 - pure-PyPI libraries without one (``rosbags``, ``mcap``, ``filterpy``, ``dask``,
   ``distributed``): rosdep's pip-key
   convention ``python3-<name>-pip`` (a ``pip:`` rule of that name in a rosdep source list
@@ -39,12 +39,14 @@ TEST_HELPERS = {p.stem for p in (ROOT / 'tests').glob('*.py')}
 PYPI_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm', 'pytest': 'python3-pytest',
-    'PIL': 'python3-pil',
+    'PIL': 'python3-pil', 'numba': 'python3-numba',
     # no rosdep key in the base list: pip-key convention
     'rosbags': 'python3-rosbags-pip', 'mcap': 'python3-mcap-pip',
     'filterpy': 'python3-filterpy-pip', 'dask': 'python3-dask-pip',
     'distributed': 'python3-distributed-pip',
 }
+# Extension modules that a workspace package's set-up builds from its own sources (its key).
+BUILT_MODULES = {'payload_sim_kernels': 'payload_sim'}   # payload_sim/build_kernels.py
 ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'ament_index_python',
              'rosidl_runtime_py'}
 
@@ -103,6 +105,8 @@ def rosdep_key(name: str, workspace: set) -> str | None:
         return None
     if name in PYPI_KEYS:
         return PYPI_KEYS[name]
+    if name in BUILT_MODULES:
+        return BUILT_MODULES[name]
     if name in workspace or name in ROS_NAMES or name.endswith('_msgs'):
         return name
     raise KeyError(f'import {name!r}: no rosdep key known (add it to PYPI_KEYS)')

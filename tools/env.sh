@@ -17,4 +17,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export FASTRTPS_DEFAULT_PROFILES_FILE=$PAYLOAD_ROOT/tools/fastdds_localhost.xml
 export ROS_LOG_DIR=${ROS_LOG_DIR:-$PAYLOAD_ROOT/log/ros}
 export PYTHONUNBUFFERED=1
+# numba's cache of just-in-time kernels (payload_sim.kernels where the ahead-of-time module
+# does not match, e.g. a benchmark of a source tree), inside the install tree.
+export NUMBA_CACHE_DIR=${NUMBA_CACHE_DIR:-$PAYLOAD_INSTALL/numba_cache}
 export MPLBACKEND=Agg

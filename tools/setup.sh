@@ -74,4 +74,19 @@ if [ "$(cat "$_stamps/build" 2>/dev/null)" != "$_src_hash" ] || [ ! -d "$_root/r
     >/dev/null || _die "byte-compiling ros_ws/install failed"
   echo "$_src_hash" > "$_stamps/build"
 fi
-unset _root _python _venv _stamps _recipe _lock_hash _src_hash _avail_kb _uv_pin _cert
+# 4. The simulator's kernels compiled ahead of time (numba.pycc -> payload_sim_kernels.*.so in
+# the install tree), so that no flight compiles nor imports numba (payload_sim/kernel_abi.py);
+# only when the kernels' sources or the lock changed.
+_site=$_root/ros_ws/install/lib/python3.11/site-packages
+_kern_hash=$( (cat "$_stamps/lock"; cd "$_root/ros_ws/src/payload_sim/payload_sim" \
+  && cat kernels.py kernel_abi.py build_kernels.py) | sha256sum | cut -c1-16)
+if [ "$(cat "$_stamps/kernels" 2>/dev/null)" != "$_kern_hash" ] \
+    || ! compgen -G "$_site/payload_sim_kernels.*.so" >/dev/null; then
+  _say "compiling the simulator's kernels ahead of time (payload_sim.build_kernels, ~30 s)"
+  rm -f "$_site"/payload_sim_kernels.*.so
+  "$_venv/bin/python" -m payload_sim.build_kernels "$_site" >&2 \
+    || _die "compiling the simulator's kernels failed (numba, a C compiler: see above)"
+  echo "$_kern_hash" > "$_stamps/kernels"
+fi
+unset _root _python _venv _stamps _recipe _lock_hash _src_hash _avail_kb _uv_pin _cert _site \
+  _kern_hash

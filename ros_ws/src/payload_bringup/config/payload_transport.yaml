@@ -108,6 +108,8 @@
     sim:
       # integrator sub-steps per control period [-]; range [1, 1000]; read by sim
       substeps: 1
+      # the per-step maths of the simulator (eq. 1 and its RK4 step, the sensors, the rotor model): compiled (numba kernels of payload_sim/kernels.py, compiled ahead at set-up) or reference (the readable numpy forms of dynamics.py, sensors.py, actuators.py that the docs cite); the two agree to round-off (1e-12 on every state over a 60 s flight, tested); read-only; read by sim
+      backend: 'compiled'
       # wall time to wait for the four commands of a step before reporting a timeout [s]; range [0.01, inf]; read by sim
       command_timeout_s: 2.0
       # publish /clock every this many steps (and at the last step); 10 is 20 Hz of sim time at 200 Hz. Lockstep nodes use the stamps of their inputs, so only ROS time (logs, stamps of side topics, bag times) moves in these increments [steps]; range [1, 10000]; read by sim

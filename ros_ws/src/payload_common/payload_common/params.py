@@ -40,6 +40,7 @@ CONTROLLERS = ('paper', 'tracking', 'baseline')
 DRONE_MASS_NOMINAL = [1.0, 1.0, 1.0, 1.0]
 DRONE_INERTIA_NOMINAL = [0.08, 0.08, 0.14]
 TIMINGS = ('lockstep', 'realtime')
+BACKENDS = ('compiled', 'reference')
 
 
 @dataclass(frozen=True)
@@ -412,6 +413,12 @@ SCHEMA_LIST = [
     # Simulator
     ParamSpec('sim.substeps', 1, 'integrator sub-steps per control period [-]', 1, 1000,
               roles=(SIM,)),
+    ParamSpec('sim.backend', 'compiled', 'the per-step maths of the simulator (eq. 1 and its '
+              'RK4 step, the sensors, the rotor model): compiled (numba kernels of '
+              'payload_sim/kernels.py, compiled ahead at set-up) or reference (the readable '
+              'numpy forms of dynamics.py, sensors.py, actuators.py that the docs cite); the '
+              'two agree to round-off (1e-12 on every state over a 60 s flight, tested)',
+              read_only=True, roles=(SIM,), choices=BACKENDS),
     ParamSpec('sim.command_timeout_s', 2.0, 'wall time to wait for the four commands of a '
               'step before reporting a timeout [s]', 0.01, None, roles=(SIM,)),
     ParamSpec('sim.clock_period_steps', 10, 'publish /clock every this many steps (and at the '

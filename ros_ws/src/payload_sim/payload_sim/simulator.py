@@ -19,6 +19,13 @@ Per step (zero-order hold of the commands over ``[t_k, t_k+1]``):
 
 The noise generator (``np.random.Generator``, seeded by ``seed``) is the one piece of
 mutable state; it is carried in :class:`SimRun` and drawn a fixed number of times per step.
+
+Backends (``sim.backend``): ``reference`` runs the readable numpy forms
+(:func:`payload_sim.dynamics.step`, :func:`payload_sim.sensors.measure`,
+:func:`payload_sim.actuators.step`); ``compiled`` (the default) runs the same maths on the
+numba kernels of :mod:`payload_sim.kernels` through :mod:`payload_sim.compiled` (same
+signatures, same noise draws, equal to round-off: ``test/test_compiled.py``). The start
+(:func:`start`: hover, initial accelerations and rotor thrusts) is the reference in both.
 """
 from __future__ import annotations
 
@@ -56,6 +63,8 @@ class SimConfig:
         Formation distances of the initial state [m].
     actuators : actuators.ActuatorConfig
         The drones' rotors and motors.
+    backend : str
+        ``'compiled'`` or ``'reference'`` (module doc).
     """
 
     system: dynamics.SystemParams
@@ -68,6 +77,16 @@ class SimConfig:
     r_x: float
     r_y: float
     actuators: actuators.ActuatorConfig
+    backend: str
+
+    def __post_init__(self):
+        validate.one_of('sim.backend', self.backend, schema.BACKENDS)
+        if self.backend == 'compiled':
+            from payload_sim import compiled
+            impl = (compiled.measure, compiled.advance)
+        else:
+            impl = (sensors.measure, None)
+        object.__setattr__(self, '_impl', impl)
 
     @property
     def dt(self) -> float:
@@ -127,7 +146,8 @@ def build(flat: dict) -> SimConfig:
                      system=system, sensors=sens, dt_ns=dt_ns, substeps=flat['sim.substeps'],
                      duration_ns=int(round(flat['duration_s'] * 1e9)), seed=flat['seed'],
                      initial_pos_world=np.asarray(flat['initial.position'], dtype=float),
-                     r_x=flat['formation.r_x'], r_y=flat['formation.r_y'])
+                     r_x=flat['formation.r_x'], r_y=flat['formation.r_y'],
+                     backend=flat['sim.backend'])
 
 
 def actuator_config(flat: dict) -> actuators.ActuatorConfig:
@@ -159,7 +179,7 @@ def start(cfg: SimConfig) -> SimRun:
 
 def measure(cfg: SimConfig, run: SimRun) -> sensors.Measurements:
     """All sensor readings at step ``run.k`` (draws the step's noise)."""
-    return sensors.measure(cfg.sensors, cfg.system, run.state, run.acc, run.rng)
+    return cfg._impl[0](cfg.sensors, cfg.system, run.state, run.acc, run.rng)
 
 
 def truth(cfg: SimConfig, run: SimRun) -> dynamics.DroneKinematics:
@@ -183,6 +203,17 @@ def advance(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
     ``actuators.enabled`` the dynamics get what the rotors deliver (module doc, 3).
     Raises ValueError for non-finite commands (never integrated) or a non-finite state.
     """
+    fast = cfg._impl[1]
+    if fast is not None:
+        out = fast(cfg, run, thrust, torque_body)
+        if out is not None:
+            return out
+    return _advance_reference(cfg, run, thrust, torque_body)
+
+
+def _advance_reference(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
+    """:func:`advance` in the reference form (``sim.backend: reference``, and the compiled
+    backend's fallback)."""
     rotor_thrust = run.rotor_thrust
     if cfg.actuators.enabled:
         thrust = validate.finite_array('thrust', thrust)
