@@ -13,8 +13,9 @@ much as one at the top):
   others; the three node packages import neither each other nor payload_bringup.
 - Cores (every module of payload_common, payload_sim, payload_controller and drone_agent
   that is neither a node file nor ROS layer) import only the standard library, the
-  numerical libraries (numpy, scipy, filterpy's Kalman predict/update), yaml (the parameter
-  file format of payload_common.params) and other cores.
+  numerical libraries (numpy, scipy, filterpy's Kalman predict/update, numba for the
+  simulator's kernels), yaml (the parameter file format of payload_common.params), other
+  cores and the extension modules built from cores (:data:`BUILT_FROM_CORES`).
 - No import cycle among the project's modules (lazy imports included).
 - The code is flake8-clean (99 columns).
 """
@@ -33,7 +34,9 @@ BRINGUP = 'payload_bringup'
 PACKAGES = (COMMON, *NODE_PACKAGES, BRINGUP)
 ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py',
              'rosgraph_msgs', 'tf2_msgs'}
-CORE_THIRD_PARTY = {'numpy', 'scipy', 'filterpy', 'yaml'}
+CORE_THIRD_PARTY = {'numpy', 'scipy', 'filterpy', 'yaml', 'numba'}
+# Extension modules compiled at set-up from a core (payload_sim/build_kernels.py)
+BUILT_FROM_CORES = {'payload_sim_kernels': 'payload_sim.kernels'}
 ROS_LAYER_PACKAGE = 'payload_common.ros'
 # Bring-up modules that are ROS processes themselves: the launcher watches /sim/status.
 ROS_BRINGUP = {'payload_bringup.graph'}
@@ -158,7 +161,7 @@ def test_cores_import_only_numerics_and_other_cores():
             top = name.split('.')[0]
             if top in sys.stdlib_module_names or top in CORE_THIRD_PARTY or top == '__future__':
                 continue
-            target = resolve(name, MODULES)
+            target = resolve(BUILT_FROM_CORES.get(name, name), MODULES)
             if target is None or not MODULES[target].is_core:
                 wrong.add(name)
         if wrong:

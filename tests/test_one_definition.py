@@ -92,10 +92,17 @@ def _cross_or_skew(node) -> bool:
     return False
 
 
+# The simulator's numba kernels cannot call so3 or validate (compiled code calls compiled
+# code only): their scalar cross product is held equal to so3's, and their finiteness test
+# only sends a non-finite integration back to the reference step, which raises validate's
+# error (payload_sim/test/test_compiled.py).
+KERNELS = SRC / 'payload_sim' / 'payload_sim' / 'kernels.py'
+
+
 def test_cross_products_and_skew_matrices_only_in_so3():
     bad = []
     for path, tree in _modules():
-        if path == SO3:
+        if path in (SO3, KERNELS):
             continue
         bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _cross_or_skew(n)]
     assert not bad, f'cross product / skew matrix written outside so3: {bad}'
@@ -167,7 +174,7 @@ def test_finiteness_is_checked_only_in_validate():
     ``payload_common.validate`` (the received-message checks of ``conversions`` too)."""
     bad = []
     for path, tree in _modules():
-        if path == VALIDATE:
+        if path in (VALIDATE, KERNELS):
             continue
         bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _isfinite_call(n)]
     assert not bad, f'finiteness checked outside payload_common.validate: {bad}'

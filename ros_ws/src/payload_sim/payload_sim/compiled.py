@@ -149,13 +149,13 @@ _NO_ROTORS = (np.zeros((N_DRONES, 4, 4)), np.zeros((N_DRONES, 4, 4)), np.zeros(N
 def advance(cfg, run, thrust, torque_body):
     """:func:`payload_sim.simulator.advance` on :func:`payload_sim.kernels.advance`.
 
-    ``cfg`` a ``simulator.SimConfig``, ``run`` a ``simulator.SimRun``; returns the next
-    ``SimRun``, or None where the reference must decide (a non-finite integration, the SVD
+    ``cfg`` a ``simulator.SimConfig``, ``run`` a ``simulator.SimRun``; returns ``(state,
+    accelerations, rotor_thrust, applied)`` of the next step (the fields of the next
+    ``SimRun``), or None where the reference must decide (a non-finite integration, the SVD
     re-projection, a matrix that is not SPD): the caller then runs the reference advance,
     which raises its error or takes its fallback. Non-finite or misshaped commands raise
     the reference's ValueError here.
     """
-    from payload_sim import simulator
     thrust = np.ascontiguousarray(validate.finite_array('thrust', thrust, (N_DRONES,)))
     torque = np.ascontiguousarray(validate.finite_array('torque_body', torque_body,
                                                         (N_DRONES, 3)))
@@ -184,9 +184,8 @@ def advance(cfg, run, thrust, torque_body):
         applied = actuators.Applied(thrust=thrust.copy(), torque_body=torque.copy(),
                                     saturated=sat)
         rotor_out = run.rotor_thrust
-    return simulator.SimRun(k=run.k + 1, state=dynamics._state_from_packed(y),
-                            acc=accelerations_from_buffer(buf), rng=run.rng,
-                            rotor_thrust=rotor_out, applied=applied)
+    return (dynamics._state_from_packed(y), accelerations_from_buffer(buf), rotor_out,
+            applied)
 
 
 def _sigmas(config: sensors.SensorConfig) -> np.ndarray:
@@ -220,4 +219,3 @@ def measure(config: sensors.SensorConfig, params: dynamics.SystemParams,
     return sensors.Measurements(
         sensors.RelativeMeasurement(out[0:12].reshape(N_DRONES, 3),
                                     out[12:24].reshape(N_DRONES, 3)), payload, drones)
-

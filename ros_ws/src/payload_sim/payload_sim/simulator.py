@@ -207,7 +207,9 @@ def advance(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
     if fast is not None:
         out = fast(cfg, run, thrust, torque_body)
         if out is not None:
-            return out
+            state, acc, rotor_thrust, applied = out
+            return SimRun(k=run.k + 1, state=state, acc=acc, rng=run.rng,
+                          rotor_thrust=rotor_thrust, applied=applied)
     return _advance_reference(cfg, run, thrust, torque_body)
 
 

@@ -1,10 +1,8 @@
 """sim.backend: the compiled kernels equal the reference forms (payload_sim.compiled).
 
 Each compiled function against its reference on random inputs (states, commands that
-saturate the rotors, noisy sensors), the fallbacks, the ahead-of-time module, and whole
-in-process flights with ``sim.backend`` compiled vs reference: equal to 1e-12 on every
-state signal (60 s paper scenario with the rotor model: ``slow``; short flights with ideal
-actuators and with four different drones).
+saturate the rotors, noisy sensors), the fallbacks and the ahead-of-time module. Whole
+flights, compiled vs reference: tests/test_compiled_flights.py.
 """
 import math
 
@@ -15,10 +13,6 @@ from payload_common import rotors, so3
 from payload_sim import actuators, compiled, dynamics, kernel_abi, sensors, simulator
 
 TOL = 1e-12
-ROOT_YAML = 'ros_ws/src/payload_bringup/config/payload_transport.yaml'
-# Ground-truth state signals of a flight log (payload_bringup.flightlog)
-STATE_SIGNALS = ('pos', 'vel', 'quat', 'omega_body', 'drone_pos', 'drone_vel', 'drone_quat',
-                 'drone_omega_body', 'q', 'dq')
 
 
 def _config(**overrides) -> simulator.SimConfig:
@@ -69,6 +63,17 @@ def test_kernel_constants_are_the_references():
     assert kernels._LAMBDA_TOL == rotors._LAMBDA_TOL
 
 
+def test_kernel_cross_product_is_so3s():
+    """The kernels' scalar cross product (their one, compiled code cannot call so3)."""
+    from payload_sim import kernels
+    rng = np.random.default_rng(4)
+    for _ in range(100):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        got = kernels._cross.py_func(*a.tolist(), *b.tolist())
+        assert got == so3.cross_single(a.tolist(), b.tolist())
+        np.testing.assert_allclose(got, np.cross(a, b), rtol=0.0, atol=1e-15)
+
+
 @pytest.mark.parametrize('seed', range(6))
 @pytest.mark.parametrize('substeps', [1, 3])
 def test_step_equals_reference_on_random_states(seed, substeps):
@@ -88,6 +93,7 @@ def test_step_equals_reference_on_random_states(seed, substeps):
     assert not new_state.pos_world.flags.writeable
 
 
+@pytest.mark.filterwarnings('ignore::RuntimeWarning')   # the reference's NaNs
 def test_step_takes_the_reference_fallbacks():
     """A rotation that drifts past Newton-Schulz's range: the SVD projection of the
     reference (bit for bit, it is the reference step); non-finite: the reference's error."""
@@ -222,6 +228,7 @@ def test_advance_equals_reference_along_a_run(enabled):
     assert (n_sat > 5) == enabled
 
 
+@pytest.mark.filterwarnings('ignore::RuntimeWarning')   # the reference's NaNs
 def test_advance_falls_back_to_the_reference_error():
     cfg = _config(**{'actuators.enabled': False})
     run = simulator.start(cfg)
@@ -230,48 +237,3 @@ def test_advance_falls_back_to_the_reference_error():
         simulator.advance(cfg, run, np.full(4, 1e300), np.zeros((4, 3)))
     with pytest.raises(ValueError, match='torque_body'):
         simulator.advance(cfg, run, np.full(4, 10.0), np.full((4, 3), math.inf))
-
-
-def _flights(overrides: dict) -> tuple:
-    from payload_bringup import inprocess
-    logs = []
-    for backend in ('reference', 'compiled'):
-        flat = schema.load_files([ROOT_YAML], dict(overrides, **{'sim.backend': backend}))
-        logs.append(inprocess.run(flat))
-    return logs
-
-
-def _assert_flights_equal(ref, out, steps: int):
-    assert not ref.failure and not out.failure, (ref.failure, out.failure)
-    assert ref.steps == out.steps == steps
-    worst = {}
-    for name in STATE_SIGNALS:
-        a, b = getattr(out, name), getattr(ref, name)
-        worst[name] = float(np.abs(a - b).max())
-    assert max(worst.values()) <= TOL, worst
-    # the flight moved: the comparison is not of two resting states
-    assert float(np.abs(ref.pos - ref.pos[0]).max()) > 1e-3
-
-
-@pytest.mark.slow
-def test_flight_60s_paper_scenario_compiled_equals_reference():
-    """60 s, seed 0, the paper scenario with the rotor model (the defaults)."""
-    ref, out = _flights({'duration_s': 60.0})
-    _assert_flights_equal(ref, out, 12001)
-
-
-def test_flight_ideal_actuators_compiled_equals_reference():
-    ref, out = _flights({'duration_s': 3.0, 'actuators.enabled': False})
-    _assert_flights_equal(ref, out, 601)
-
-
-def test_flight_different_drones_compiled_equals_reference():
-    """Mix 0 of the mixed-drone sweep (tools/robustness.py, ``--sweep mixed``). The
-    drones' body rates are the most sensitive state: in the start-up transient the agents'
-    attitude loops amplify the round-off of the two summation orders (BLAS vs the kernels'
-    written order; each eq. (1) evaluation agrees to ~1e-15 relative); over mixes 0-3 the
-    largest difference was 2.2e-13, 5.7e-13, 6.8e-14 and 7.1e-12 rad/s (docs/results.md)."""
-    ref, out = _flights({'duration_s': 3.0, 'drones.mass': [1.162, 0.772, 1.247, 0.847],
-                         'drones.inertia_scale': [0.784, 0.824, 0.768, 1.225],
-                         'payload.mass': 6.89, 'payload.inertia_diag': [1.14374] * 3})
-    _assert_flights_equal(ref, out, 601)
