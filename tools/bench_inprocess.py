@@ -29,6 +29,15 @@ added since ``REV`` (e.g. ``actuators.enabled=false``, the rotor model that ``RE
 have) is switched off so that both columns fly the same flight and the ratio is the cost
 of the code's structure, not of the new feature. The overrides are printed with the table.
 
+``--variant NAME=VALUE`` (repeatable) adds a column: the working tree with these overrides
+on top of ``--set`` (e.g. ``--variant sim.backend=reference``: the simulator's reference
+numpy forms beside its compiled kernels, side by side in one invocation).
+
+The children see the set-up's ahead-of-time kernels (``payload_sim_kernels`` from
+``ros_ws/install``, :func:`kernels_path`) and nothing else of the install tree: the working
+tree's ``payload_sim.compiled`` takes them when they were built from its ``kernels.py``
+(as ``./fly`` does), else numba's cached JIT; older trees do not import them.
+
 Wall clock vs CPU time: the real-time factor is a wall-clock figure, but on a shared
 machine other processes inflate it. So the flight is reported both ways (``wall`` from
 ``perf_counter``, ``cpu`` from ``process_time``: the cost of the loop itself), and the
@@ -124,7 +133,13 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict)
             v = buckets[name]
             per_rep[name].append(sum(v) / len(v) * 1e6 if v else float('nan'))
         per_rep['other'].append((cpu - timed) / max(steps, 1) * 1e6)
+    try:
+        from payload_sim import compiled
+        kernels_from = compiled.KERNELS_FROM if flat.get('sim.backend') == 'compiled' else '-'
+    except ImportError:
+        kernels_from = '-'
     return {
+        'kernels': kernels_from,
         'steps': [f[0] for f in flights],
         'wall_per_step': [f[1] / max(f[0], 1) for f in flights],
         'cpu_per_step': [f[2] / max(f[0], 1) for f in flights],
@@ -136,7 +151,7 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict)
 
 def _merge(parts: list) -> dict:
     """Medians over the repetitions of several child runs."""
-    out = {'failure': parts[-1]['failure']}
+    out = {'failure': parts[-1]['failure'], 'kernels': parts[-1].get('kernels', '-')}
     for key in ('steps', 'wall_per_step', 'cpu_per_step'):
         out[key] = statistics.median(v for p in parts for v in p[key])
     dt = parts[0]['dt']
@@ -169,10 +184,25 @@ def _overlay(rev: str, dest: pathlib.Path) -> pathlib.Path:
     return src
 
 
+def kernels_path(tmp: pathlib.Path) -> str:
+    """A folder holding only the install tree's ``payload_sim_kernels`` extension (a
+    symbolic link), for the children's ``PYTHONPATH``; '' if the set-up built none."""
+    site = ROOT / 'ros_ws' / 'install' / 'lib' / 'python3.11' / 'site-packages'
+    built = sorted(site.glob('payload_sim_kernels.*.so'))
+    if not built:
+        return ''
+    folder = tmp / 'aot_kernels'
+    folder.mkdir(exist_ok=True)
+    link = folder / built[0].name
+    if not link.exists():
+        link.symlink_to(built[0])
+    return str(folder)
+
+
 def _run_child(src: pathlib.Path, args, overrides: dict) -> dict:
     cmd = [sys.executable, __file__, '--child', str(src), '--repeats', '1',
            '--duration', str(args.duration), '--child-overrides', json.dumps(overrides)]
-    env = dict(os.environ, PYTHONPATH='')
+    env = dict(os.environ, PYTHONPATH=args.kernels_path)
     out = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if out.returncode != 0:
         sys.exit(f'benchmark of {src} failed:\n{out.stderr}')
@@ -189,6 +219,7 @@ def _report(results: list) -> None:
     def row(label, values, fmt):
         print(f'{label:<30}' + ''.join(f'{format(v, fmt):>{width}}' for v in values))
 
+    row('simulator kernels', [r['kernels'] for r in results], 's')
     row('steps run', [r['steps'] for r in results], '.0f')
     row('steps/s (wall)', [r['steps_per_s'] for r in results], '.0f')
     row('real-time factor (wall) [x]', [r['rtf'] for r in results], '.2f')
@@ -219,6 +250,8 @@ def main() -> None:
                         help='also benchmark the whole ros_ws/src at REV')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='parameter override of the working tree only (YAML value)')
+    parser.add_argument('--variant', action='append', default=[], metavar='NAME=VALUE',
+                        help='an extra working-tree column with these overrides on top')
     parser.add_argument('--child', help=argparse.SUPPRESS)
     parser.add_argument('--child-overrides', default='{}', help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -227,27 +260,34 @@ def main() -> None:
                           json.loads(args.child_overrides)), sys.stdout)
         return
     import yaml
-    overrides = {}
-    for item in args.set:
-        name, sep, value = item.partition('=')
-        if not sep:
-            parser.error(f'--set {item!r}: expected NAME=VALUE')
-        overrides[name] = yaml.safe_load(value)
+
+    def parse(items: list) -> dict:
+        out = {}
+        for item in items:
+            name, sep, value = item.partition('=')
+            if not sep:
+                parser.error(f'--set {item!r}: expected NAME=VALUE')
+            out[name] = yaml.safe_load(value)
+        return out
+    overrides, variant = parse(args.set), parse(args.variant)
     with tempfile.TemporaryDirectory() as tmp:
-        trees = [('working tree', ROOT / 'ros_ws' / 'src')]
+        args.kernels_path = kernels_path(pathlib.Path(tmp))
+        work = ROOT / 'ros_ws' / 'src'
+        trees = [('working tree', work, overrides)]
+        if variant:
+            trees.append(('working tree +variant', work, {**overrides, **variant}))
         if args.baseline_tree:
             trees.insert(0, (f'tree {args.baseline_tree[:8]}',
-                             _export(args.baseline_tree, pathlib.Path(tmp))))
+                             _export(args.baseline_tree, pathlib.Path(tmp)), {}))
         if args.baseline:
             trees.insert(0, (f'files {args.baseline[:8]}',
-                             _overlay(args.baseline, pathlib.Path(tmp))))
-        parts = {label: [] for label, _ in trees}
+                             _overlay(args.baseline, pathlib.Path(tmp)), {}))
+        parts = {label: [] for label, _, _ in trees}
         for _ in range(args.repeats):
-            for label, src in trees:
-                parts[label].append(_run_child(
-                    src, args, overrides if label == 'working tree' else {}))
+            for label, src, ov in trees:
+                parts[label].append(_run_child(src, args, ov))
     results = []
-    for label, _ in trees:
+    for label, _, _ in trees:
         res = _merge(parts[label])
         res['label'] = label
         results.append(res)
@@ -256,6 +296,11 @@ def main() -> None:
           f'python {sys.version.split()[0]}')
     if overrides:
         print('working tree overrides: ' + ', '.join(f'{k}={v}' for k, v in overrides.items()))
+    if variant:
+        print('+variant: ' + ', '.join(f'{k}={v}' for k, v in variant.items()))
+    if args.kernels_path:
+        print('ahead-of-time kernels: ' + args.kernels_path.rsplit('/', 1)[-1]
+              + ' (from ros_ws/install)')
     _report(results)
 
 

@@ -13,9 +13,11 @@ both trees fly the same flight); ``--baseline-set`` likewise for the baseline tr
 
     python tools/bench_instructions.py --baseline de9690d --set actuators.enabled=false
 
-Needs ``valgrind`` on PATH (about 50x slower than native: some minutes per tree). The
-Python interpreter is the venv's base interpreter with the venv's site-packages on
-``PYTHONPATH`` (valgrind does not follow the venv's launcher), ``PYTHONHASHSEED=0``.
+The children see the set-up's ahead-of-time kernels (``bench_inprocess.kernels_path``): the
+working tree flies them as ``./fly`` does. Needs ``valgrind`` on PATH (about 50x slower
+than native: some minutes per tree). The Python interpreter is the venv's base interpreter
+with the venv's site-packages on ``PYTHONPATH`` (valgrind does not follow the venv's
+launcher), ``PYTHONHASHSEED=0``.
 """
 from __future__ import annotations
 
@@ -30,7 +32,7 @@ import sys
 import sysconfig
 import tempfile
 
-from bench_inprocess import _export  # the same git-archive export of ros_ws/src
+from bench_inprocess import _export, kernels_path  # the same export, the same AOT kernels
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent',
@@ -53,8 +55,8 @@ print(json.dumps({{'steps': int(log.steps), 'failure': log.failure or ''}}))
 def _count(src: pathlib.Path, steps: int, overrides: dict, tmp: pathlib.Path) -> tuple:
     """``(instructions, steps flown)`` of one flight of ``steps`` under callgrind."""
     out = tmp / f'callgrind.{abs(hash((str(src), steps)))}'
-    env = dict(os.environ, PYTHONHASHSEED='0',
-               PYTHONPATH=sysconfig.get_paths()['purelib'])
+    paths = [sysconfig.get_paths()['purelib'], kernels_path(tmp)]
+    env = dict(os.environ, PYTHONHASHSEED='0', PYTHONPATH=os.pathsep.join(p for p in paths if p))
     base = pathlib.Path(getattr(sys, '_base_executable', sys.executable)).resolve()
     proc = subprocess.run(
         ['valgrind', '--tool=callgrind', f'--callgrind-out-file={out}', str(base), '-c',
