@@ -5,8 +5,11 @@ import math
 import numpy as np
 from payload_common import params as schema
 from payload_common import rotors
-from payload_sim import actuators, dynamics, simulator
+from payload_sim import actuators, compiled, dynamics, simulator
 import pytest
+
+# the step function of each sim.backend (simulator.advance integrates with it)
+BACKEND_STEP = {'reference': dynamics.step, 'compiled': compiled.step}
 
 
 def _cfg(tau=0.03, f_max=12.5, enabled=True):
@@ -67,8 +70,10 @@ def test_hover_that_does_not_fit_the_rotors_is_a_clear_error():
         simulator.start(simulator.build(flat))
 
 
-def test_simulator_starts_with_hover_rotors_and_integrates_the_applied_wrench():
+@pytest.mark.parametrize('backend', sorted(BACKEND_STEP))
+def test_simulator_starts_with_hover_rotors_and_integrates_the_applied_wrench(backend):
     flat = _flat_on()
+    flat['sim.backend'] = backend
     cfg = simulator.build(flat)
     run = simulator.start(cfg)
     hover = dynamics.hover_inputs(cfg.system, run.state)
@@ -79,14 +84,18 @@ def test_simulator_starts_with_hover_rotors_and_integrates_the_applied_wrench():
     decay = math.exp(-cfg.dt / 0.03)
     mean_w = 0.03 / cfg.dt * (1.0 - decay)
     np.testing.assert_allclose(nxt.applied.torque_body[:, 0], 2.0 * (1.0 - mean_w), rtol=1e-9)
-    _, acc_ref = dynamics.step(cfg.system, run.state, nxt.applied.thrust,
-                               nxt.applied.torque_body, cfg.dt, cfg.substeps)
+    _, acc_ref = BACKEND_STEP[backend](cfg.system, run.state, nxt.applied.thrust,
+                                       nxt.applied.torque_body, cfg.dt, cfg.substeps)
     np.testing.assert_array_equal(nxt.acc.domega_drone, acc_ref.domega_drone)
 
 
-def test_switched_off_is_the_ideal_simulator_bit_for_bit():
+@pytest.mark.parametrize('backend', sorted(BACKEND_STEP))
+def test_switched_off_is_the_ideal_simulator_bit_for_bit(backend):
+    """Bit for bit the backend's own step (the two backends agree to round-off:
+    test_compiled.py)."""
     flat = schema.defaults(schema.SIM)
     flat['actuators.enabled'] = False
+    flat['sim.backend'] = backend
     cfg = simulator.build(flat)
     run = simulator.start(cfg)
     assert run.rotor_thrust is None
@@ -94,7 +103,8 @@ def test_switched_off_is_the_ideal_simulator_bit_for_bit():
     thrust = 22.0 + rng.normal(size=4)
     torque = rng.normal(size=(4, 3))
     nxt = simulator.advance(cfg, run, thrust, torque)
-    state, acc = dynamics.step(cfg.system, run.state, thrust, torque, cfg.dt, cfg.substeps)
+    state, acc = BACKEND_STEP[backend](cfg.system, run.state, thrust, torque, cfg.dt,
+                                       cfg.substeps)
     np.testing.assert_array_equal(nxt.applied.thrust, thrust)
     np.testing.assert_array_equal(nxt.applied.torque_body, torque)
     assert not nxt.applied.saturated.any()
