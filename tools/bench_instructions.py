@@ -13,7 +13,8 @@ both trees fly the same flight); ``--baseline-set`` likewise for the baseline tr
 
     python tools/bench_instructions.py --baseline de9690d --set actuators.enabled=false
 
-Needs ``valgrind`` on PATH (about 50x slower than native: some minutes per tree). The
+The children see the set-up's ahead-of-time kernels (``bench_inprocess.kernels_path``): the
+working tree flies them as ``./fly`` does. Needs ``valgrind`` on PATH (about 50x slower than native: some minutes per tree). The
 Python interpreter is the venv's base interpreter with the venv's site-packages on
 ``PYTHONPATH`` (valgrind does not follow the venv's launcher).
 
@@ -51,7 +52,7 @@ import sys
 import sysconfig
 import tempfile
 
-from bench_inprocess import _export  # the same git-archive export of ros_ws/src
+from bench_inprocess import _export, kernels_path  # the same export, the same AOT kernels
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent',
@@ -78,7 +79,8 @@ WORKDIR = pathlib.Path(f'/tmp/bench_instructions.{os.getuid()}')
 def _env(tmp: pathlib.Path) -> dict:
     """The fixed environment of every child (module doc)."""
     return {'PATH': '/usr/bin:/bin', 'HOME': str(tmp), 'LC_ALL': 'C', 'PYTHONHASHSEED': '0',
-            'PYTHONPATH': sysconfig.get_paths()['purelib'],
+            'PYTHONPATH': os.pathsep.join(p for p in (sysconfig.get_paths()['purelib'],
+                                                     kernels_path(tmp)) if p),
             'OPENBLAS_NUM_THREADS': '1',
             'OMP_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1'}
 
