@@ -14,9 +14,9 @@ both trees fly the same flight); ``--baseline-set`` likewise for the baseline tr
     python tools/bench_instructions.py --baseline de9690d --set actuators.enabled=false
 
 The children see the set-up's ahead-of-time kernels (``bench_inprocess.kernels_path``): the
-working tree flies them as ``./fly`` does. Needs ``valgrind`` on PATH (about 50x slower than native: some minutes per tree). The
-Python interpreter is the venv's base interpreter with the venv's site-packages on
-``PYTHONPATH`` (valgrind does not follow the venv's launcher).
+working tree flies them as ``./fly`` does. Needs ``valgrind`` on PATH (about 50x slower than
+native: some minutes per tree). The Python interpreter is the venv's base interpreter with
+the venv's site-packages on ``PYTHONPATH`` (valgrind does not follow the venv's launcher).
 
 Repeatable to about 1e-4 (the same tree read 5.691-5.736 M in four invocations before, a
 0.8 % spread). Everything a run depends on besides the tree is fixed:
@@ -78,9 +78,9 @@ WORKDIR = pathlib.Path(f'/tmp/bench_instructions.{os.getuid()}')
 
 def _env(tmp: pathlib.Path) -> dict:
     """The fixed environment of every child (module doc)."""
+    paths = (sysconfig.get_paths()['purelib'], kernels_path(tmp))
     return {'PATH': '/usr/bin:/bin', 'HOME': str(tmp), 'LC_ALL': 'C', 'PYTHONHASHSEED': '0',
-            'PYTHONPATH': os.pathsep.join(p for p in (sysconfig.get_paths()['purelib'],
-                                                     kernels_path(tmp)) if p),
+            'PYTHONPATH': os.pathsep.join(p for p in paths if p),
             'OPENBLAS_NUM_THREADS': '1',
             'OMP_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1'}
 
