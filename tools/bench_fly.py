@@ -102,7 +102,8 @@ def _alternate(fly, trees: dict, tmp: pathlib.Path, args) -> None:
     """``fly(tree, bag, duration, extra)`` of every tree in turn, ``args.repeats`` times
     (``extra``: the ``--set`` and ``--no-figures`` options, for the working tree); summary."""
     work = [a for item in args.set for a in ('--set', item)]
-    both = ['--no-figures'] if args.no_figures else []
+    both = (['--no-figures'] if args.no_figures else []) + (
+        ['--controller', args.controller] if args.controller else [])
     walls = {k: [] for k in trees}
     printed = {}
     for r in range(args.repeats):
@@ -116,8 +117,11 @@ def _alternate(fly, trees: dict, tmp: pathlib.Path, args) -> None:
 
 
 def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float, extra: list) -> tuple:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(('AMENT', 'PAYLOAD_VENV',
-                                                                   'COLCON', 'PYTHONPATH'))}
+    # Every PAYLOAD_* variable goes: tools/env.sh keeps a PAYLOAD_ROOT it inherits, so with
+    # the caller's PAYLOAD_ROOT the baseline's ./fly would fly the working tree's install.
+    env = {k: v for k, v in os.environ.items() if not k.startswith((
+        'AMENT', 'PAYLOAD', 'COLCON', 'PYTHONPATH', 'CMAKE_PREFIX_PATH', 'NUMBA_CACHE_DIR',
+        'VIRTUAL_ENV'))}
     return _timed([str(root / 'fly'), '--duration', str(duration), '--seed', '0', '--quiet',
                    '--no-figures', '--bag', str(bag), *[a for a in extra if a != '--no-figures']],
                   env, root)
@@ -182,6 +186,9 @@ def main(argv=None) -> int:
                     help='in-process: fly HEAD (git archive) instead of the working tree')
     ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                     help="a parameter override for the working tree's ./fly only")
+    ap.add_argument('--controller', metavar='NAME',
+                    help='./fly --controller NAME for both trees (e.g. paper: a configuration '
+                         'whose defaults did not change, so both trees fly the same flight)')
     ap.add_argument('--no-figures', action='store_true',
                     help='in-process: both trees without figures (graph mode: always)')
     args = ap.parse_args(argv)
