@@ -184,6 +184,19 @@ def _overlay(rev: str, dest: pathlib.Path) -> pathlib.Path:
     return src
 
 
+def parse_sets(parser, items: list) -> dict:
+    """``{NAME: value}`` of ``--set NAME=VALUE`` items (values read as YAML); a usage error
+    of ``parser`` for an item without ``=``."""
+    import yaml
+    out = {}
+    for item in items:
+        name, sep, value = item.partition('=')
+        if not sep:
+            parser.error(f'--set {item!r}: expected NAME=VALUE')
+        out[name] = yaml.safe_load(value)
+    return out
+
+
 def kernels_path(tmp: pathlib.Path) -> str:
     """A folder holding only the install tree's ``payload_sim_kernels`` extension (a
     symbolic link), for the children's ``PYTHONPATH``; '' if the set-up built none."""
@@ -259,17 +272,7 @@ def main() -> None:
         json.dump(measure(pathlib.Path(args.child), args.repeats, args.duration,
                           json.loads(args.child_overrides)), sys.stdout)
         return
-    import yaml
-
-    def parse(items: list) -> dict:
-        out = {}
-        for item in items:
-            name, sep, value = item.partition('=')
-            if not sep:
-                parser.error(f'--set {item!r}: expected NAME=VALUE')
-            out[name] = yaml.safe_load(value)
-        return out
-    overrides, variant = parse(args.set), parse(args.variant)
+    overrides, variant = parse_sets(parser, args.set), parse_sets(parser, args.variant)
     with tempfile.TemporaryDirectory() as tmp:
         args.kernels_path = kernels_path(pathlib.Path(tmp))
         work = ROOT / 'ros_ws' / 'src'

@@ -52,7 +52,7 @@ import sys
 import sysconfig
 import tempfile
 
-from bench_inprocess import _export, kernels_path  # the same export, the same AOT kernels
+from bench_inprocess import _export, kernels_path, parse_sets  # shared with it
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent',
@@ -131,17 +131,7 @@ def main() -> int:
         ap.error('--baseline-only needs --baseline REV')
     if shutil.which('valgrind') is None:
         sys.exit('valgrind is not on PATH (e.g. apt-get install valgrind)')
-    import yaml
-
-    def parse(items: list) -> dict:
-        out = {}
-        for item in items:
-            name, sep, value = item.partition('=')
-            if not sep:
-                ap.error(f'--set {item!r}: expected NAME=VALUE')
-            out[name] = yaml.safe_load(value)
-        return out
-    overrides, base_overrides = parse(args.set), parse(args.baseline_set)
+    overrides, base_overrides = parse_sets(ap, args.set), parse_sets(ap, args.baseline_set)
     shutil.rmtree(WORKDIR, ignore_errors=True)
     WORKDIR.mkdir(mode=0o700)
     try:
