@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from payload_bringup import inprocess, metrics
-from payload_common import params
+from payload_common import params, so3
 
 YAML = (pathlib.Path(__file__).resolve().parents[1]
         / 'ros_ws/src/payload_bringup/config/payload_transport.yaml')
@@ -36,9 +36,22 @@ IDEAL = {'actuators.enabled': False}
 
 # tracking as it was before docs/decisions.md section 12 (the causes of sections 7 and 8)
 BEFORE_S12 = {'actuators.enabled': False, 'gains.tracking.weight_ff': False,
-              'gains.tracking.acc_ff_gain': 1.0,
+              'gains.tracking.acc_ff_gain': 1.0, 'gains.tracking.k_a_yaw': 3.0,
               'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
+              'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05,
               'gains.tracking.reference_blend_order': 2, 'gains.tracking.attitude_blend_s': 0.0}
+
+HEAVY_SLOW = {'drones.mass': [1.5] * 4, 'drones.inertia_scale': [2.0] * 4}
+
+# the tracking defaults at the merge of section 12 (own-weight feed-forward off, rotor model,
+# C4 start and shaped attitude on)
+NO_WEIGHT_FF = {'gains.tracking.weight_ff': False, 'gains.tracking.acc_ff_gain': 1.0,
+                'gains.tracking.k_a_yaw': 3.0, 'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 1.5],
+                'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05}
+# weight_ff as it was at that merge (on by --set): none of the section-12 loop fixes
+MERGE_WEIGHT_FF = {'gains.tracking.amfc3_norm_kg': 0.0, 'gains.tracking.k_a_yaw': 3.0,
+                   'gains.tracking.amfc1.q': [1.0] * 3, 'gains.tracking.kf.sigma_rate_init': 0.05,
+                   'gains.tracking.weight_ff_turn': False}
 
 
 def _flat(ctrl: str, duration: float, **over):
@@ -112,38 +125,80 @@ def _cores_after(seconds: float, **over):
     return cores
 
 
-WEIGHT_FF = {'gains.tracking.weight_ff': True, 'gains.tracking.acc_ff_gain': 0.0,
-             'gains.tracking.amfc2.a_hat_max': [0.0, 0.0, 0.5]}
-
-
 def test_each_agent_estimates_its_own_unknown_mass_onboard():
     """Section 12: drones of four different masses (not told to anyone but the simulator);
     after one second each agent's least-squares weight estimate is within 2 % of its mass."""
     masses = [0.7, 1.5, 1.0, 1.3]
-    cores = _cores_after(1.0, **WEIGHT_FF, **{'drones.mass': masses})
+    cores = _cores_after(1.0, **{'drones.mass': masses})
     est = [s.weight.mass for s in cores.agent_states]
     np.testing.assert_allclose(est, masses, rtol=0.02)
 
 
 def test_start_up_sag_is_the_unknown_drone_weight():
     """Section 12: the start-up sag (26 cm, errata 13) is the drones' weight, which nobody
-    carries until AMFC-1 has integrated it; with the onboard weight estimate (weight_ff, off
-    by default) it stays below 5 cm, without it (the default) above 15 cm."""
+    carries until AMFC-1 has integrated it; with the onboard weight estimate (weight_ff, the
+    default) it stays below 5 cm, without it above 15 cm."""
     def sag(**over):
         log = _fly('tracking', 4.0, **over)
         assert log.failure == ''
         return float(np.max(np.linalg.norm(log.pos - log.ref_pos, axis=1)))
-    assert sag(**WEIGHT_FF) <= 0.05
-    assert sag() > 0.15
+    assert sag() <= 0.05
+    assert sag(**NO_WEIGHT_FF) > 0.15
 
 
-def test_weight_feed_forward_destabilises_heavy_drones():
-    """Section 12: why weight_ff is off by default. 1.5 kg drones diverge with it (at
-    8.4 s, an x-pair link oscillation growing from 5 s) and fly without it
+def test_weight_feed_forward_without_the_amfc3_normalisation_loses_heavy_drones():
+    """Section 12, mechanism (1): with the own weight carried, the link loop of AMFC-3
+    (input gain 1/(m l), B = I in Lemma-1) is too slow on 1.5 kg drones and the payload's
+    lateral mode (payload y against the x-pair links' sideways swing, ~5 rad/s) grows: the
+    flight diverges before 10 s without amfc3_norm_kg (it was 8.4 s) and flies with it
     (test_tracking_heavy_drones_fly)."""
-    log = _fly('tracking', 10.0, **WEIGHT_FF, **{'drones.mass': [1.5] * 4})
+    log = _fly('tracking', 10.0, **{**MERGE_WEIGHT_FF, 'drones.mass': [1.5] * 4})
     assert log.failure != ''
-    assert 6.0 < log.t[-1] < 10.0
+    assert 5.0 < log.t[-1] < 10.0
+
+
+def test_weight_feed_forward_with_the_old_yaw_stiffness_loses_slow_drones():
+    """Section 12, mechanism (2): with the drones' weight off the PINV's link forces the
+    yaw demand turns q_i^d ~1.8x further, so section 8's k_a_yaw = 3 (set for the old,
+    weaker yaw actuator) puts the payload-yaw / tangential-link mode (~10 rad/s) of
+    inertia-x2 drones past its margin; k_a_yaw = 1.5 flew (test_tracking_heavy_high_inertia_
+    drones_fly has today's defaults: k_a_yaw = 1 with the turn feed-forward). Flown as at
+    that merge (no weight_ff_turn)."""
+    log = _fly('tracking', 10.0, **HEAVY_SLOW, **{**MERGE_WEIGHT_FF,
+                                                  'gains.tracking.amfc3_norm_kg': 1.0})
+    assert log.failure != ''
+    assert log.t[-1] < 10.0
+
+
+def test_weight_feed_forward_with_the_old_lateral_velocity_gain_loses_slow_drones():
+    """Section 12, mechanism (3): with (1) and (2) but AMFC-1's lateral Q = 1, 0.7 kg drones
+    with inertia x2 stop in motion (11.3 s): the lateral mode through AMFC-1, whose x/y
+    gain the carried drone inertia raised; Q = 0.25 (the default) flies (docs/robustness.md).
+    Flown with the yaw as it was then (k_a_yaw = 1.5, no weight_ff_turn)."""
+    log = _fly('tracking', 12.0, **{'drones.mass': [0.7] * 4, 'drones.inertia_scale': [2.0] * 4,
+                                    'gains.tracking.amfc1.q': [1.0] * 3,
+                                    'gains.tracking.k_a_yaw': 1.5,
+                                    'gains.tracking.weight_ff_turn': False})
+    assert log.failure != ''
+    assert 8.0 < log.t[-1] < 12.0
+
+
+def test_mixed_drones_with_a_light_payload_survive_the_take_over():
+    """Section 12, mechanism (4): mix 23 of tools/robustness.py (0.81 / 1.43 / 1.06 /
+    1.42 kg, J x 1.81 / 0.54 / 1.31 / 0.56, 3.64 kg payload) stopped at 1.5 s while the
+    weight estimates, which took the first command as delivered although the rotors
+    still gave the hover thrust, started 25-40 % low; with the take-over thrust estimated
+    (bumpless) each estimate is within 2 % after 0.1 s and the start-up stays small."""
+    mix = {'drones.mass': [0.808, 1.431, 1.057, 1.417],
+           'drones.inertia_scale': [1.806, 0.536, 1.315, 0.557],
+           'payload.mass': 3.64, 'payload.inertia_diag': [0.60424] * 3}
+    log = _fly('tracking', 3.0, **mix)
+    assert log.failure == ''
+    link_err = np.linalg.norm(log.q - log.q_des, axis=2)
+    assert np.max(link_err) <= 0.05
+    cores = _cores_after(0.1, **mix)
+    np.testing.assert_allclose([s.weight.mass for s in cores.agent_states],
+                               mix['drones.mass'], rtol=0.02)
 
 
 def test_u_par_along_actual_link_diverges():
@@ -173,7 +228,6 @@ def test_tracking_heavy_drones_fly():
     assert m.pos_err_max <= 0.05
 
 
-HEAVY_SLOW = {'drones.mass': [1.5] * 4, 'drones.inertia_scale': [2.0] * 4}
 OLD_YAW = {'gains.tracking.k_a_yaw': 0.0, 'gains.tracking.amfc2.a_hat_max': [0.0] * 3}
 
 
@@ -187,8 +241,9 @@ def test_tracking_heavy_high_inertia_drones_old_yaw_gains_diverge():
 
 
 def test_tracking_heavy_high_inertia_drones_fly():
-    """1.5 kg drones with inertia x2 (not told to the controller): with k_a_yaw = 3 and the
-    AMFC-2 yaw projection A_hat <= 1.5 they fly past the old divergence (11.3 s) with the
+    """1.5 kg drones with inertia x2 (not told to the controller): with the yaw stiffness from
+    the angle loop (k_a_yaw, 3 in section 8, 1.5 with the own-weight feed-forward of section
+    12) and the AMFC-2 yaw projection they fly past the old divergence (11.3 s) with the
     formation, attitude and tracking targets met (60 s: docs/robustness.md)."""
     log = _fly('tracking', 20.0, **HEAVY_SLOW)
     assert log.failure == ''
@@ -225,8 +280,9 @@ def test_tracking_amfc3_a_hat_stays_bounded():
 def test_tracking_publishes_the_link_rate_feed_forward():
     """link_rate_ff (tracking default): dq_i^d is the low-passed (tau = 50 ms) backward
     difference of q_i^d, tangent to it; removing it brings back the link lag: with the C4
-    start the x-pair links then oscillate and the flight diverges (at 9.7 s; with the C2
-    start of before section 12 it only had the larger error)."""
+    start the x-pair links then oscillate and the flight diverges (at 6.1 s with the turn
+    feed-forward of section 12 "Yaw", 9.7 s before it; with the C2 start of before section 12
+    it only had the larger error)."""
     log = _fly('tracking', 14.0)
     assert log.failure == ''
     dt = 0.005
@@ -240,7 +296,7 @@ def test_tracking_publishes_the_link_rate_feed_forward():
     np.testing.assert_allclose(dq_des, expect, atol=1e-9)
     assert np.max(np.abs(dq_des[log.t >= 10.0])) > 1e-3
     off = _fly('tracking', 14.0, **{'gains.tracking.link_rate_ff': False})
-    assert off.failure != '' and off.t[-1] > 8.0
+    assert off.failure != '' and 5.0 < off.t[-1] < 8.0
 
 
 @pytest.mark.slow
@@ -255,9 +311,9 @@ def test_paper_configuration_60s_targets():
 
 @pytest.mark.slow
 def test_tracking_configuration_60s_targets():
-    """The 60 s targets of issue 12 (rotor model on), met with the own-weight feed-forward
-    (off by default since it destabilises heavy drones: docs/decisions.md section 12)."""
-    log = _fly('tracking', 60.0, **WEIGHT_FF)
+    """The 60 s targets of issue 12 (rotor model on, own-weight feed-forward on: the
+    defaults; docs/decisions.md section 12)."""
+    log = _fly('tracking', 60.0)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
     assert m.pos_err_rms <= 0.01
@@ -271,11 +327,41 @@ def test_tracking_configuration_60s_targets():
     assert np.max(np.abs(log.torque_body[log.t >= 10.0])) <= 0.2
 
 
+def _yaw_step(duration: float, **over):
+    log = _fly('tracking', duration, **{'reference.yaw': 0.3, **over})
+    assert log.failure == ''
+    yaw = so3.rot_to_euler_zyx(so3.quat_to_rot(log.quat))[:, 2]
+    return metrics.yaw_response(log.t, yaw, 0.3)
+
+
+def test_yaw_step_needs_the_drones_turn_carried():
+    """docs/decisions.md section 12, "Yaw": the yaw actuator's low-frequency gain was the
+    drones' inertia about the payload (sum m_i r_i^2 ~ 9 kg m^2 against J_o = 0.83); with
+    each agent carrying its own turn with the payload (weight_ff_turn, the default) the
+    0.3 rad yaw step overshoots <= 10 % and is within 0.03 rad from <= 5 s (measured 3.4 %,
+    3.3 s); without it (and the k_a_yaw = 1.5 of before) 14.7 % / 6.95 s (20 s flights).
+    The 60 s figure: test_tracking_yaw_step_60s_targets."""
+    overshoot, settle = _yaw_step(8.0)
+    assert overshoot <= 0.10 and settle is not None and settle <= 5.0
+    old, _ = _yaw_step(8.0, **{'gains.tracking.weight_ff_turn': False,
+                               'gains.tracking.k_a_yaw': 1.5})
+    assert old > 0.12
+
+
 @pytest.mark.slow
-def test_tracking_defaults_60s():
-    """The defaults (weight_ff off): the bounds of before issue 12 (measured: 1.48 / 2.01 cm,
-    Euler 0.0178 rad, formation 1.13 cm, t >= 10 s)."""
-    log = _fly('tracking', 60.0)
+def test_tracking_yaw_step_60s_targets():
+    """Issue 12: ``--set reference.yaw=0.3``, 60 s: overshoot <= 10 %, within 0.03 rad of the
+    set point after 5 s."""
+    overshoot, settle = _yaw_step(60.0)
+    assert overshoot <= 0.10
+    assert settle is not None and settle <= 5.0
+
+
+@pytest.mark.slow
+def test_tracking_without_weight_ff_60s():
+    """weight_ff off (the defaults at the merge of section 12): the bounds of before issue 12
+    (measured: 1.48 / 2.01 cm, Euler 0.0178 rad, formation 1.13 cm, t >= 10 s)."""
+    log = _fly('tracking', 60.0, **NO_WEIGHT_FF)
     assert log.failure == ''
     m = _metrics(log, t_from=10.0)
     assert m.pos_err_rms <= 0.02

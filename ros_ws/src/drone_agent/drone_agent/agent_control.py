@@ -86,10 +86,45 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
    ``u <- u + m_hat (ddp_o - G)``: its weight, and (``inertia``) the force that
    accelerates its own mass with the payload, which the PINV (sized for the payload) does
    not provide either -- the drones' share of errata 14's ``m_o / (m_o + sum m_i)``
-   under-response, so ``tracking`` no longer needs the ``c_a`` feed-forward. The first
-   sample pairs the acceleration at ``t_1`` with the command of ``t_0``; before it
-   ``m_hat = 0``. Without the payload's acceleration (``acc_payload_world = None``) the
-   estimate is kept and only the weight is added.
+   under-response, so ``tracking`` no longer needs the ``c_a`` feed-forward. Bumpless
+   take-over: when the agent starts, its motors deliver the hover collective ``T_0`` of
+   the flight controller it takes over from, which it does not know (it is ``m g``-sized:
+   telling it would tell the mass). ``T_0`` is the second unknown of the least squares:
+   the delivered thrust is the motor model's response to the commands plus
+   ``coef_k T_0`` (``coef`` = 1 at the take-over, then decaying with ``tau_m``), and
+   step 0's hover sample and the first commands determine both. Before, the first
+   command was taken as delivered at once: the first samples then underestimated the
+   mass by 25-40 % for ~0.2 s (the command lacked the weight the rotors were still
+   delivering), so mixed drones sagged unequally at the start, the payload tilted,
+   AMFC-2 wound up and the lightest, slowest drone's link flipped (mixes 5 and 23 of
+   tools/robustness.py, 1.5-1.7 s; docs/decisions.md section 12, "Mechanism"). Until
+   both unknowns are determined (step 0) ``m_hat = 0``. Without the payload's acceleration
+   (``acc_payload_world = None``) the estimate is kept and only the weight is added.
+
+9. AMFC-3 input gain (``cfg.weight.mass_norm`` = ``m_n`` > 0, ``tracking``; docs/decisions.md
+   section 12, "Mechanism"). Lemma-1 is model-free with ``B = I``, but the link plant of
+   step 3 has the input gain ``1 / (m_i l)``: Table I's AMFC-3 acts, through ``N_i``, on a
+   link loop whose gain falls with the drone's unknown mass. With the own weight carried
+   (step 8) that loop alone has to turn the link after ``q_i^d``, and the heavy drones'
+   slower link loop let the payload's lateral mode (payload translation against the
+   links' sideways swing, ~5 rad/s) grow: linearised at hover, 1.5 kg drones
+   ``s = +0.21 +- 5.1j`` 1/s, 1.3 kg ``+0.002``, 1.0 kg stable. The agent scales the AMFC-3
+   output by its onboard estimate, ``u_perp = -(m_hat / m_n) P_q N_i``, so every drone's
+   link loop has the gain of the ``m_n`` drone Table I was set for (the paper's 1 kg).
+   Before the first estimate (``m_hat = 0``) the output is unscaled.
+
+10. Own rotational inertia (``cfg.weight.turn``, ``tracking``; docs/decisions.md section 12,
+    "Yaw"). Step 8 carries the drone's mass as it translates with the payload; as the
+    payload turns, the drone, ``r_i = R_o rho_i - l q_i`` from the payload centre (eq. 25),
+    also has to accelerate by ``a_i = dw x r_i + w x (w x r_i)`` (``w = R_o w_o``,
+    ``dw = R_o dw_o``: eq. 27 for a link that keeps its direction in ``payload_frd``,
+    :func:`payload_common.geometry.rigid_turn_acceleration`). Without it that force comes
+    out of the link tension, so the payload's rotation sees the drones' inertia about it,
+    ``sum m_i |r_i x e|^2`` (~9 kg m^2 about the yaw axis in the paper's formation,
+    against ``J_o`` = 0.83 kg m^2 the PINV sizes the torque for: the rotational form of
+    errata 14). The agent adds ``m_hat a_i``, from what it has onboard: the transmitted
+    ``w_o``, ``dw_o``, ``R_o``, the payload geometry it is configured with (``rho_i``,
+    ``l``) and its own link estimate ``q``; never its true mass or position.
 
 The thrust ``T`` [N] is applied by the vehicle along its *actual* body ``-z`` axis; the
 torque ``tau`` [N m] is in ``drone_<i>/base_link_frd``.
@@ -122,11 +157,11 @@ import math
 
 from drone_agent import link_kf
 import numpy as np
-from payload_common import amfc
+from payload_common import amfc, geometry
 from payload_common import levant as levant_diff
 from payload_common import validate
 from payload_common.rotors import allocate, RotorGeometry
-from payload_common.so3 import rot_to_euler_zyx
+from payload_common.so3 import rot_to_euler_zyx_values
 from payload_common.validate import check_dt, positive
 
 FF_MODES = ('none', 'analytic', 'levant', 'filtered')
@@ -189,45 +224,69 @@ class WeightConfig:
     inertia : bool
         Also carry the drone's own inertia as it moves with the payload,
         ``u += m_hat ddp_o`` (transmitted payload acceleration).
+    mass_norm : float
+        ``m_n`` [kg] of the AMFC-3 input-gain normalisation (module doc, step 9),
+        ``u_perp = -(m_hat / m_n) P_q N_i``; 0: off (``B = I`` as in the paper).
+    turn : bool
+        Also carry the drone's own inertia as it turns with the payload (module doc,
+        step 10), ``u += m_hat (dw x r_i + w x (w x r_i))``, ``r_i = R_o rho_i - l q_i``.
     """
 
     tau: float
     motor_time_constant: float
     gravity: float
     inertia: bool
+    mass_norm: float
+    turn: bool
 
     def __post_init__(self):
+        object.__setattr__(self, 'mass_norm', validate.nonnegative('mass_norm', self.mass_norm))
         object.__setattr__(self, 'tau', positive('tau', self.tau))
         object.__setattr__(self, 'motor_time_constant',
                            validate.nonnegative('motor_time_constant', self.motor_time_constant))
         object.__setattr__(self, 'gravity', validate.positive('gravity', self.gravity))
         object.__setattr__(self, 'inertia', bool(self.inertia))
+        object.__setattr__(self, 'turn', bool(self.turn))
 
 
 @dataclass(frozen=True)
 class WeightState:
-    """Least-squares sums, estimate and thrust history of the weight estimate.
+    """Least-squares sums, estimates and motor prediction of the weight estimate.
+
+    The unknowns are ``m`` and the collective ``T_0`` the motors deliver when the agent
+    takes over (module doc, step 8): each sample's force is
+    ``(thrust_est + coef T_0) g``, ``g = P_q (-R e3)``.
 
     Attributes
     ----------
-    s_yp, s_pp : float
-        Forgetting sums [N m/s^2], [m^2/s^4].
+    s_pp, s_pg, s_gg, s_py, s_gy : float
+        Forgetting sums of the normal equations (``p = P_q (ddp_i - G)``, ``y`` the known
+        part of the force) [m^2/s^4], [m/s^2], [-], [N m/s^2], [N].
     mass : float
-        ``m_hat`` [kg] (0 until the first sample).
-    thrust_cmd : float or None
-        Last commanded thrust [N] (None before the first command).
+        ``m_hat`` [kg] (0 until the estimate is determined).
+    thrust0 : float
+        ``T_0`` estimate [N] (0 until determined).
     thrust_est : float
-        Predicted delivered thrust, mean over the last period [N].
+        Known part of the predicted delivered thrust, mean over the last period [N]
+        (the motor model started from 0).
     thrust_end : float
-        Predicted delivered thrust at the end of the last period [N].
+        Known part at the end of the last period [N].
+    coef, coef_end : float
+        Coefficient of ``T_0`` in the delivered thrust over the last period and at its end
+        [-] (1 before the first command: the motors hold ``T_0``).
     """
 
-    s_yp: float = 0.0
     s_pp: float = 0.0
+    s_pg: float = 0.0
+    s_gg: float = 0.0
+    s_py: float = 0.0
+    s_gy: float = 0.0
     mass: float = 0.0
-    thrust_cmd: float = None
+    thrust0: float = 0.0
     thrust_est: float = 0.0
     thrust_end: float = 0.0
+    coef: float = 1.0
+    coef_end: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -310,9 +369,10 @@ class DiffState:
 
     Attributes
     ----------
-    z0 : (3,) array
-        Tracked signal (Levant) or low-passed signal (filtered).
-    z1 : (3,) array
+    z0 : (3,) array or list of 3 floats
+        Tracked signal (Levant) or low-passed signal (filtered); :func:`step` keeps lists
+        (the next step reads them as they are, no array in between).
+    z1 : (3,) array or list of 3 floats
         Derivative estimate (Levant only).
     initialized : bool
         False until the first sample.
@@ -487,23 +547,36 @@ def differentiate(cfg: FeedForwardConfig, state: DiffState, signal: np.ndarray,
     derivative : (3,) array
         Estimate of ``df/dt`` at ``t_k`` [unit/s].
     """
+    nxt, deriv = _differentiate(cfg, state, _floats(signal), dt)
+    return nxt, np.array(deriv)
+
+
+_ZEROS3 = (0.0, 0.0, 0.0)
+
+
+def _floats(v) -> list:
+    """A 3-vector as Python floats (a list or tuple of floats as it is)."""
+    return v if type(v) is list or type(v) is tuple else np.asarray(v, dtype=float).tolist()
+
+
+def _differentiate(cfg: FeedForwardConfig, state: DiffState, fs: list, dt: float) -> tuple:
+    """:func:`differentiate` on Python floats: ``(next_state, derivative)``, the derivative
+    a list or tuple of 3 floats and the state's ``z0``, ``z1`` lists (the same numbers)."""
     if cfg.mode == 'none':
-        return state, np.zeros(3)
+        return state, _ZEROS3
     if not state.initialized:
-        return DiffState(z0=signal, z1=np.zeros(3), initialized=True), np.zeros(3)
+        return DiffState(z0=list(fs), z1=[0.0, 0.0, 0.0], initialized=True), _ZEROS3
     # per-channel Python floats: several times cheaper than NumPy on 3-vectors
-    fs = signal.tolist()
-    z0s = state.z0.tolist()
+    z0s = _floats(state.z0)
     if cfg.mode == 'filtered':
         decay = math.exp(-dt / cfg.tau)
         gain = (1.0 - decay) / dt
         deriv = [(f - z) * gain for f, z in zip(fs, z0s)]
         z0n = [f + decay * (z - f) for f, z in zip(fs, z0s)]
-        return DiffState(z0=np.array(z0n), z1=state.z1, initialized=True), np.array(deriv)
+        return DiffState(z0=z0n, z1=state.z1, initialized=True), deriv
     if cfg.mode == 'levant':
-        deriv, z0n, z1n = levant_diff.update(cfg.levant, z0s, state.z1.tolist(), fs, dt)
-        return (DiffState(z0=np.array(z0n), z1=np.array(z1n), initialized=True),
-                np.array(deriv))
+        deriv, z0n, z1n = levant_diff.update(cfg.levant, z0s, _floats(state.z1), fs, dt)
+        return DiffState(z0=z0n, z1=z1n, initialized=True), deriv
     raise ValueError(f'differentiate: unsupported mode {cfg.mode!r}')
 
 
@@ -512,42 +585,56 @@ def weight_step(cfg: WeightConfig, state: WeightState, q: np.ndarray,
                 dt: float) -> WeightState:
     """One least-squares update of the own-weight estimate (module doc, step 8).
 
-    ``acc_drone_world`` is ``ddp_i`` at ``t_k`` [m/s^2], the response to the thrust of
-    the previous step, whose delivered value ``state.thrust_est`` [N] along the IMU's body
-    ``-z`` gives the force. Returns the state with the new ``mass``; the caller records the
-    step's command with :func:`weight_command`.
+    ``acc_drone_world`` is ``ddp_i`` at ``t_k`` [m/s^2], the response to the thrust
+    delivered over the previous period, ``state.thrust_est + state.coef T_0`` [N] along
+    the IMU's body ``-z`` (before the first command: ``T_0`` itself, the take-over hover).
+    Perpendicular to the link, ``m p - T_0 coef g = thrust_est g``; the two unknowns are
+    fitted together (2x2 normal equations); once ``T_0`` no longer enters (its
+    coefficient decays with the motor lag) and is forgotten, ``m = S_py / S_pp``.
+    Returns the state with the new estimates; the caller records the step's command
+    with :func:`weight_command`.
     """
-    if state.thrust_cmd is None:
-        return state
-    force = -state.thrust_est * R_world_drone[:, 2]
+    r2 = R_world_drone[:, 2]
+    g = q * float(q @ r2) - r2                                 # P_q (-R e3)
     reg = acc_drone_world - np.array([0.0, 0.0, cfg.gravity])
-    y = force - float(q @ force) * q
     p = reg - float(q @ reg) * q
+    c = state.coef
+    known = state.thrust_est
+    pp, pg, gg = float(p @ p), float(p @ g), float(g @ g)
     lam = math.exp(-dt / cfg.tau)
-    s_yp = lam * state.s_yp + float(y @ p)
-    s_pp = lam * state.s_pp + float(p @ p)
-    mass = s_yp / s_pp if s_pp > 1e-12 else state.mass
-    return WeightState(s_yp=s_yp, s_pp=s_pp, mass=max(mass, 0.0),
-                       thrust_cmd=state.thrust_cmd, thrust_est=state.thrust_est,
-                       thrust_end=state.thrust_end)
+    s_pp = lam * state.s_pp + pp
+    s_pg = lam * state.s_pg + c * pg
+    s_gg = lam * state.s_gg + c * c * gg
+    s_py = lam * state.s_py + known * pg
+    s_gy = lam * state.s_gy + c * known * gg
+    mass, thrust0 = state.mass, state.thrust0
+    det = s_pp * s_gg - s_pg * s_pg
+    if s_gg > 1e-300 and det > 1e-9 * s_pp * s_gg:
+        mass = (s_py * s_gg - s_pg * s_gy) / det
+        thrust0 = (s_pg * s_py - s_pp * s_gy) / det
+    elif s_pp > 1e-12 and s_gg <= 1e-9 * s_pp:              # T_0 no longer enters
+        mass = s_py / s_pp
+    return WeightState(s_pp=s_pp, s_pg=s_pg, s_gg=s_gg, s_py=s_py, s_gy=s_gy,
+                       mass=max(mass, 0.0), thrust0=thrust0, thrust_est=state.thrust_est,
+                       thrust_end=state.thrust_end, coef=state.coef, coef_end=state.coef_end)
 
 
 def weight_command(cfg: WeightConfig, state: WeightState, thrust: float,
                    dt: float) -> WeightState:
     """Record the step's thrust command and predict what the motors deliver over the
     period: first order with ``cfg.motor_time_constant`` from the end of the last period
-    (the collective is linear in the rotor thrusts). The first command is taken as
-    delivered at once: the start's hover thrust is not known onboard."""
+    (the collective is linear in the rotor thrusts), split into the part known from the
+    commands (the model started from 0) and the coefficient of the unknown take-over
+    thrust ``T_0`` (module doc, step 8)."""
     tm = cfg.motor_time_constant
-    if state.thrust_cmd is None or tm == 0.0:
-        return WeightState(s_yp=state.s_yp, s_pp=state.s_pp, mass=state.mass,
-                           thrust_cmd=thrust, thrust_est=thrust, thrust_end=thrust)
-    decay = math.exp(-dt / tm)
-    mean_w = tm / dt * (1.0 - decay)
+    decay = math.exp(-dt / tm) if tm > 0.0 else 0.0
+    mean_w = tm / dt * (1.0 - decay) if tm > 0.0 else 0.0
     f0 = state.thrust_end
-    return WeightState(s_yp=state.s_yp, s_pp=state.s_pp, mass=state.mass, thrust_cmd=thrust,
+    return WeightState(s_pp=state.s_pp, s_pg=state.s_pg, s_gg=state.s_gg, s_py=state.s_py,
+                       s_gy=state.s_gy, mass=state.mass, thrust0=state.thrust0,
                        thrust_est=thrust + mean_w * (f0 - thrust),
-                       thrust_end=thrust + decay * (f0 - thrust))
+                       thrust_end=thrust + decay * (f0 - thrust),
+                       coef=mean_w * state.coef_end, coef_end=decay * state.coef_end)
 
 
 def link_rate_reference(q: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray,
@@ -570,12 +657,17 @@ def link_rate_reference(q: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray,
     (3,) array
         ``dq_ref`` [1/s], orthogonal to ``q``.
     """
-    q0, q1, q2 = q.tolist()
-    v0, v1, v2 = dq_des.tolist()
-    e0, e1, e2 = q_des.tolist()
+    return np.array(_link_rate_reference(q.tolist(), q_des.tolist(), dq_des.tolist(), k_q))
+
+
+def _link_rate_reference(q: list, q_des: list, dq_des: list, k_q: float) -> list:
+    """:func:`link_rate_reference` on lists of Python floats (the same numbers)."""
+    q0, q1, q2 = q
+    v0, v1, v2 = dq_des
+    e0, e1, e2 = q_des
     w0, w1, w2 = v0 + k_q * (e0 - q0), v1 + k_q * (e1 - q1), v2 + k_q * (e2 - q2)
     qw = q0 * w0 + q1 * w1 + q2 * w2
-    return np.array([w0 - qw * q0, w1 - qw * q1, w2 - qw * q2])
+    return [w0 - qw * q0, w1 - qw * q1, w2 - qw * q2]
 
 
 def link_rate_reference_derivative(q: np.ndarray, dq: np.ndarray, q_des: np.ndarray,
@@ -599,17 +691,24 @@ def link_rate_reference_derivative(q: np.ndarray, dq: np.ndarray, q_des: np.ndar
     (3,) array
         [1/s^2].
     """
-    q0, q1, q2 = q.tolist()
-    d0, d1, d2 = dq.tolist()
-    v0, v1, v2 = dq_des.tolist()
-    e0, e1, e2 = q_des.tolist()
+    return np.array(_link_rate_reference_derivative(q.tolist(), dq.tolist(), q_des.tolist(),
+                                                    dq_des.tolist(), k_q))
+
+
+def _link_rate_reference_derivative(q: list, dq: list, q_des: list, dq_des: list,
+                                    k_q: float) -> list:
+    """:func:`link_rate_reference_derivative` on lists of Python floats (the same numbers)."""
+    q0, q1, q2 = q
+    d0, d1, d2 = dq
+    v0, v1, v2 = dq_des
+    e0, e1, e2 = q_des
     w0, w1, w2 = v0 + k_q * (e0 - q0), v1 + k_q * (e1 - q1), v2 + k_q * (e2 - q2)
     a0, a1, a2 = k_q * (v0 - d0), k_q * (v1 - d1), k_q * (v2 - d2)
     qw = q0 * w0 + q1 * w1 + q2 * w2
     dw = d0 * w0 + d1 * w1 + d2 * w2
     qa = q0 * a0 + q1 * a1 + q2 * a2
-    return np.array([a0 - qa * q0 - qw * d0 - dw * q0, a1 - qa * q1 - qw * d1 - dw * q1,
-                     a2 - qa * q2 - qw * d2 - dw * q2])
+    return [a0 - qa * q0 - qw * d0 - dw * q0, a1 - qa * q1 - qw * d1 - dw * q1,
+            a2 - qa * q2 - qw * d2 - dw * q2]
 
 
 def perpendicular_force(q: np.ndarray, n_amfc3: np.ndarray) -> np.ndarray:
@@ -655,17 +754,23 @@ def thrust_to_attitude(u_world: np.ndarray) -> tuple:
     Phi_d : (3,) array
         ``[arcsin(u(2)/T), atan2(-u(1), -u(3)), 0]`` [rad] (zeros if ``T`` < ``THRUST_EPS``).
     """
-    u0, u1, u2 = (float(v) for v in u_world)
+    thrust, phi_d = _thrust_to_attitude(*(float(v) for v in u_world))
+    return thrust, np.array(phi_d)
+
+
+def _thrust_to_attitude(u0: float, u1: float, u2: float) -> tuple:
+    """:func:`thrust_to_attitude` of the components of ``u_world``: ``(T, [phi, theta, psi])``
+    with a list of Python floats (the same numbers)."""
     thrust = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
     if thrust < THRUST_EPS:
-        return thrust, np.zeros(3)
+        return thrust, [0.0, 0.0, 0.0]
     phi = math.asin(max(-1.0, min(1.0, u1 / thrust)))
     theta = math.atan2(-u0, -u2)
-    return thrust, np.array([phi, theta, 0.0])
+    return thrust, [phi, theta, 0.0]
 
 
 def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) -> tuple:
-    """One control step of the drone agent (module doc, steps 1-6).
+    """One control step of the drone agent (module doc, steps 1-10).
 
     Parameters
     ----------
@@ -680,6 +785,11 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     -------
     next_state : AgentState
     outputs : AgentOutputs
+
+    3-vectors travel as lists of Python floats between the stages (each element the same
+    IEEE operation as the NumPy expression it stands for, so the numbers are the same);
+    the dot products that NumPy evaluates (which may fuse multiply-adds) stay NumPy, and
+    arrays are made once, for the outputs.
     """
     dt = check_dt(dt)
     kf_state, est = link_kf.step(cfg.kf, state.kf, inputs.rel_pos_world, inputs.rel_acc_world,
@@ -689,18 +799,33 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
     dq = est.dq_tangent
     q_des = inputs.q_des_world
     q_des = q_des / math.sqrt(float(q_des @ q_des))
-    dq_des = inputs.dq_des_world
+    ql, dql, qdl = q.tolist(), dq.tolist(), q_des.tolist()
+    dqdl = inputs.dq_des_world.tolist()
 
     # link loop + AMFC-3 -> u_perp (errata 5)
-    dq_ref = link_rate_reference(q, q_des, dq_des, cfg.k_q)
+    dq_ref = _link_rate_reference(ql, qdl, dqdl, cfg.k_q)
     ff3_state = state.ff3
     if cfg.ff3.mode == 'analytic':
-        ddq_ref = link_rate_reference_derivative(q, dq, q_des, dq_des, cfg.k_q)
+        ddq_ref = _link_rate_reference_derivative(ql, dql, qdl, dqdl, cfg.k_q)
     else:
-        ff3_state, ddq_ref = differentiate(cfg.ff3, ff3_state, dq_ref, dt)
-    amfc3_state, n_i = amfc.step(cfg.amfc3, state.amfc3, dq, dq_ref, ddq_ref, dt)
-    u_world = (parallel_force(q, q_des, inputs.force_des, cfg.u_par_mode)
-               + perpendicular_force(q, n_i))
+        ff3_state, ddq_ref = _differentiate(cfg.ff3, ff3_state, dq_ref, dt)
+    amfc3_state, n_i = amfc.step_values(cfg.amfc3, state.amfc3, dql, dq_ref, ddq_ref, dt)
+    c = float(q @ np.array(n_i))                          # perpendicular_force, per element
+    u_perp = [c * qj - nj for qj, nj in zip(ql, n_i)]
+    if cfg.weight is not None and cfg.weight.mass_norm > 0.0 and state.weight.mass > 0.0:
+        scale = state.weight.mass / cfg.weight.mass_norm   # step 9
+        u_perp = [scale * v for v in u_perp]
+    mode = cfg.u_par_mode                                  # parallel_force, per element
+    if mode == 'desired':
+        mf = -inputs.force_des
+        u_par = [mf * v for v in qdl]
+    elif mode == 'along_link':
+        mf = -inputs.force_des
+        u_par = [mf * v for v in ql]
+    else:
+        mf = -inputs.force_des * max(float(q @ q_des), 0.0)
+        u_par = [mf * v for v in ql]
+    u_world = [a + b for a, b in zip(u_par, u_perp)]
     weight_state = state.weight
     if cfg.weight is not None:                 # step 8
         acc_o = (0.0, 0.0, 0.0)
@@ -710,38 +835,44 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
             if cfg.weight.inertia:
                 acc_o = inputs.acc_payload_world.tolist()
         m_hat = weight_state.mass
-        u_world = u_world + np.array([m_hat * acc_o[0], m_hat * acc_o[1],
-                                      m_hat * (acc_o[2] - cfg.weight.gravity)])
+        if cfg.weight.turn:                    # step 10
+            a_turn = geometry.rigid_turn_acceleration(
+                inputs.R_world_payload, inputs.omega_payload_frd, inputs.domega_payload_frd,
+                cfg.kf.rho_payload, cfg.kf.link_length, q).tolist()
+            acc_o = [a + b for a, b in zip(acc_o, a_turn)]
+        u_world = [u_world[0] + m_hat * acc_o[0], u_world[1] + m_hat * acc_o[1],
+                   u_world[2] + m_hat * (acc_o[2] - cfg.weight.gravity)]
 
     # eq. (5) -> AMFC-4 (errata 8): angles, then rates with the angle output as reference
-    thrust, phi_d = thrust_to_attitude(u_world)
-    phi = rot_to_euler_zyx(inputs.R_world_drone)
-    ff4a_state, dphi_d = differentiate(cfg.ff4_angle, state.ff4_angle, phi_d, dt)
-    amfc4a_state, omega_ref = amfc.step(cfg.amfc4_angle, state.amfc4_angle, phi, phi_d,
-                                        dphi_d, dt)
-    ff4r_state, domega_ref = differentiate(cfg.ff4_rate, state.ff4_rate, omega_ref, dt)
-    amfc4r_state, torque = amfc.step(cfg.amfc4_rate, state.amfc4_rate,
-                                     inputs.omega_drone_frd, omega_ref, domega_ref, dt)
+    thrust, phi_d = _thrust_to_attitude(*u_world)
+    phi = rot_to_euler_zyx_values(inputs.R_world_drone)
+    omega_l = inputs.omega_drone_frd.tolist()
+    ff4a_state, dphi_d = _differentiate(cfg.ff4_angle, state.ff4_angle, phi_d, dt)
+    amfc4a_state, omega_ref = amfc.step_values(cfg.amfc4_angle, state.amfc4_angle, phi, phi_d,
+                                               dphi_d, dt)
+    ff4r_state, domega_ref = _differentiate(cfg.ff4_rate, state.ff4_rate, omega_ref, dt)
+    amfc4r_state, torque = amfc.step_values(cfg.amfc4_rate, state.amfc4_rate, omega_l,
+                                            omega_ref, domega_ref, dt)
+    torque = np.array(torque)
     saturated = (False, False, False, False)
     if cfg.rotors is not None:                 # step 7: command within the rotor limits
         alloc = allocate(cfg.rotors, thrust, torque)
         saturated = alloc.saturated
         if any(saturated):
             cut = (torque - alloc.torque).tolist()
-            e_rate = (omega_ref - inputs.omega_drone_frd).tolist()
-            e_ang = (phi_d - phi).tolist()
+            e_rate = [a - b for a, b in zip(omega_ref, omega_l)]
+            e_ang = [a - b for a, b in zip(phi_d, phi)]
             hold_rate = [saturated[j + 1] and e_rate[j] * cut[j] > 0.0 for j in range(3)]
             hold_ang = [saturated[j + 1] and e_ang[j] * cut[j] > 0.0 for j in range(3)]
             if any(hold_rate):
-                amfc4r_state, _ = amfc.step(cfg.amfc4_rate, state.amfc4_rate,
-                                            inputs.omega_drone_frd, omega_ref, domega_ref,
-                                            dt, hold=hold_rate)
+                amfc4r_state, _ = amfc.step_values(cfg.amfc4_rate, state.amfc4_rate, omega_l,
+                                                   omega_ref, domega_ref, dt, hold=hold_rate)
             if any(hold_ang):
-                amfc4a_state, _ = amfc.step(cfg.amfc4_angle, state.amfc4_angle, phi, phi_d,
-                                            dphi_d, dt, hold=hold_ang)
+                amfc4a_state, _ = amfc.step_values(cfg.amfc4_angle, state.amfc4_angle, phi,
+                                                   phi_d, dphi_d, dt, hold=hold_ang)
             if saturated[0] or saturated[1] or saturated[2]:
-                amfc3_state, _ = amfc.step(cfg.amfc3, state.amfc3, dq, dq_ref, ddq_ref, dt,
-                                           hold=(True, True, True))
+                amfc3_state, _ = amfc.step_values(cfg.amfc3, state.amfc3, dql, dq_ref,
+                                                  ddq_ref, dt, hold=(True, True, True))
             thrust, torque = alloc.thrust, alloc.torque
 
     if cfg.weight is not None:
@@ -750,6 +881,6 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
                      amfc4_rate=amfc4r_state, ff3=ff3_state, ff4_angle=ff4a_state,
                      ff4_rate=ff4r_state, weight=weight_state)
     out = AgentOutputs(thrust=thrust, torque_body=torque, q_hat=q, dq_hat=dq,
-                       u_world=u_world, Phi_d=phi_d, saturated=saturated,
+                       u_world=np.array(u_world), Phi_d=np.array(phi_d), saturated=saturated,
                        mass_est=weight_state.mass)
     return nxt, out

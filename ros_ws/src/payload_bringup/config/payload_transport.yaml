@@ -108,6 +108,8 @@
     sim:
       # integrator sub-steps per control period [-]; range [1, 1000]; read by sim
       substeps: 1
+      # the per-step maths of the simulator (eq. 1 and its RK4 step, the sensors, the rotor model): compiled (numba kernels of payload_sim/kernels.py, compiled ahead at set-up) or reference (the readable numpy forms of dynamics.py, sensors.py, actuators.py that the docs cite); the two agree to round-off (1e-12 on every state over a 60 s flight, tested); read-only; read by sim
+      backend: 'compiled'
       # wall time to wait for the four commands of a step before reporting a timeout [s]; range [0.01, inf]; read by sim
       command_timeout_s: 2.0
       # publish /clock every this many steps (and at the last step); 10 is 20 Hz of sim time at 200 Hz. Lockstep nodes use the stamps of their inputs, so only ROS time (logs, stamps of side topics, bag times) moves in these increments [steps]; range [1, 10000]; read by sim
@@ -146,7 +148,7 @@
         k_p: 1.0
         # attitude P gain k_a [1/s]; range [0, inf]; read by controller
         k_a: 1.0
-        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 3, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8); range [0, inf]; read by controller
+        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 1.0, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8: 3; 1.5 with the own-weight feed-forward, 1.0 with the agents carrying their turn with the payload, weight_ff_turn: a near-unit yaw plant, section 12 "Yaw"); range [0, inf]; read by controller
         k_a_yaw: 0.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
@@ -215,16 +217,20 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 12); read by agent
+        # own-weight feed-forward: each agent estimates its weight (and the take-over thrust) onboard from its perpendicular Newton law (least squares) and adds it to its force; tracking: on (docs/decisions.md section 12); read by agent
         weight_ff: false
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
+        # the own-weight feed-forward also carries the drone's own inertia as it turns with the payload, u += m_hat (dw x r_i + w x (w x r_i)), r_i = R_o rho_i - l q_i, from the transmitted payload rates (docs/decisions.md section 12, "Yaw"); read by agent
+        weight_ff_turn: false
+        # with weight_ff: scale the AMFC-3 output by m_hat / this mass, so the link loop (input gain 1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, the paper's drone (docs/decisions.md section 12) [kg]; 0 = off (B = I); range [0, inf]; read by agent
+        amfc3_norm_kg: 0.0
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
-          # link KF initial std of dq [1/s]; range [1e-12, inf]; read by agent
+          # link KF initial std of dq [1/s]; tracking: 0.005, the take-over is at rest (0.05 let the first second's noisy link rates kick the payload yaw to 0.02 rad, docs/decisions.md section 12); range [1e-12, inf]; read by agent
           sigma_rate_init: 0.05
         amfc1:
           # gains.paper.amfc1 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
@@ -285,14 +291,14 @@
         k_p: 1.0
         # attitude P gain k_a [1/s]; range [0, inf]; read by controller
         k_a: 1.0
-        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 3, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8); range [0, inf]; read by controller
-        k_a_yaw: 3.0
+        # attitude P gain of the yaw axis [1/s], 0 = k_a; tracking: 1.0, yaw stiffness from the angle loop, not from the A_hat drift of AMFC-2 (docs/decisions.md section 8: 3; 1.5 with the own-weight feed-forward, 1.0 with the agents carrying their turn with the payload, weight_ff_turn: a near-unit yaw plant, section 12 "Yaw"); range [0, inf]; read by controller
+        k_a_yaw: 1.0
         # link direction P gain k_q [1/s]; range [0, inf]; read by agent
         k_q: 10.0
         # c_v: reference velocity feed-forward into the AMFC-1 set-point (errata 12) [-]; range [0, inf]; read by controller
         vel_ff_gain: 1.0
         # c_a: reference acceleration feed-forward added to X^d (errata 14) [-]; 0 when the agents carry their own inertia (weight_ff; docs/decisions.md section 12); range [0, inf]; read by controller
-        acc_ff_gain: 1.0
+        acc_ff_gain: 0.0
         # AMFC-1/2 dx_d: analytic (chain rule) or levant (super-twisting differentiator, errata 9); read by controller
         dxd_source: 'analytic'
         levant:
@@ -354,20 +360,24 @@
           eps: 0.01
           # ff4_rate filtered-derivative time constant [s]; range [1e-12, inf]; read by agent
           tau: 0.02
-        # own-weight feed-forward: each agent estimates its weight onboard from its perpendicular Newton law (least squares) and adds it to its force; off by default: it destabilises heavy and slow drones (docs/decisions.md section 12); read by agent
-        weight_ff: false
+        # own-weight feed-forward: each agent estimates its weight (and the take-over thrust) onboard from its perpendicular Newton law (least squares) and adds it to its force; tracking: on (docs/decisions.md section 12); read by agent
+        weight_ff: true
         # forgetting time constant of the own-weight estimate [s]; range [0.001, inf]; read by agent
         weight_ff_tau: 0.5
         # the own-weight feed-forward also carries the drone's own inertia as it moves with the payload, u += m_hat ddp_o (docs/decisions.md section 12); read by agent
         weight_ff_accel: true
+        # the own-weight feed-forward also carries the drone's own inertia as it turns with the payload, u += m_hat (dw x r_i + w x (w x r_i)), r_i = R_o rho_i - l q_i, from the transmitted payload rates (docs/decisions.md section 12, "Yaw"); read by agent
+        weight_ff_turn: true
+        # with weight_ff: scale the AMFC-3 output by m_hat / this mass, so the link loop (input gain 1/(m l)) has the gain of this drone whatever the own mass; tracking: 1 kg, the paper's drone (docs/decisions.md section 12) [kg]; 0 = off (B = I); range [0, inf]; read by agent
+        amfc3_norm_kg: 1.0
         kf:
           # link KF extra process noise std [m/s^2]; range [0, inf]; read by agent
           sigma_acc_model: 0.0
-          # link KF initial std of dq [1/s]; range [1e-12, inf]; read by agent
-          sigma_rate_init: 0.05
+          # link KF initial std of dq [1/s]; tracking: 0.005, the take-over is at rest (0.05 let the first second's noisy link rates kick the payload yaw to 0.02 rad, docs/decisions.md section 12); range [1e-12, inf]; read by agent
+          sigma_rate_init: 0.005
         amfc1:
           # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by controller
-          q: [1.0, 1.0, 1.0]
+          q: [0.25, 0.25, 1.0]
           # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) R; range [1e-12, inf]; read by controller
           r: [1.0, 1.0, 1.0]
           # gains.tracking.amfc1 (Lemma-1, diagonal of the 3x3 matrix) gamma1; range [1e-12, inf]; read by controller
@@ -392,7 +402,7 @@
           # gains.tracking.amfc2 beta2 (leakage of A_hat) [-]; range [1e-12, inf]; read by controller
           beta2: 0.001
           # AMFC-2 projection bound of A_hat per channel (roll, pitch, yaw), 0 = none [-]; range [0, inf]; read by controller
-          a_hat_max: [0.0, 0.0, 1.5]
+          a_hat_max: [0.0, 0.0, 0.5]
         amfc3:
           # gains.tracking.amfc3 (Lemma-1, diagonal of the 3x3 matrix) Q; range [1e-12, inf]; read by agent
           q: [1.0, 1.0, 1.0]

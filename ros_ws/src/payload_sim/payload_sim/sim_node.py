@@ -45,8 +45,9 @@ class PayloadSimNode(Node):
         self._pub_rel = [publisher(self, topics.relative_measurement(i), timing=timing)
                          for i in DRONES]
         self._pub_imu = [publisher(self, topics.imu(i), timing=timing) for i in DRONES]
-        self._pub_odom = publisher(self, topics.PAYLOAD_ODOM)
-        self._pub_drone_odom = [publisher(self, topics.drone_odom(i)) for i in DRONES]
+        self._pub_truth = ([publisher(self, topics.PAYLOAD_ODOM)]   # truth_messages' order
+                           + [publisher(self, topics.drone_odom(i)) for i in DRONES]
+                           + [publisher(self, topics.drone_applied(i)) for i in DRONES])
         self._pub_status, self._pub_params, self._pub_tf = (publisher(self, name) for name in (
             topics.SIM_STATUS, topics.SIM_PARAMS, topics.TF_STATIC))
         self._scene = SceneMessages(self._flat, self._cfg)  # /tf, /viz/scene: module doc
@@ -117,10 +118,9 @@ class PayloadSimNode(Node):
             self._pub_clock.publish(clock)
         if self._truth_msgs is None:
             self._truth_msgs = truth_messages(self._cfg, self._server.run)
-        odom, drone_odoms = self._truth_msgs
-        self._pub_odom.publish(odom)
-        for pub_o, o in zip(self._pub_drone_odom, drone_odoms):
-            pub_o.publish(o)
+        for pub, data in zip(self._pub_truth, self._truth_msgs):
+            if data is not None:
+                pub.publish(data)
 
     def _status(self, act: ls.Status) -> None:
         finished = isinstance(act, ls.Finish)

@@ -14,10 +14,18 @@ Per step (zero-order hold of the commands over ``[t_k, t_k+1]``):
    (:mod:`payload_sim.actuators`: mixer with rotor limits, motor lag; skipped when
    ``actuators.enabled`` is false), integrates the *applied* thrust and torque to ``x_k+1``
    (RK4, ``substeps``) and returns ``a_k+1``; what was applied is kept in
-   :attr:`SimRun.applied` (the bag records it next to the commands).
+   :attr:`SimRun.applied` (the bag records it next to the commands; with ideal actuators
+   the commands themselves, never saturated).
 
 The noise generator (``np.random.Generator``, seeded by ``seed``) is the one piece of
 mutable state; it is carried in :class:`SimRun` and drawn a fixed number of times per step.
+
+Backends (``sim.backend``): ``reference`` runs the readable numpy forms
+(:func:`payload_sim.dynamics.step`, :func:`payload_sim.sensors.measure`,
+:func:`payload_sim.actuators.step`); ``compiled`` (the default) runs the same maths on the
+numba kernels of :mod:`payload_sim.kernels` through :mod:`payload_sim.compiled` (same
+signatures, same noise draws, equal to round-off: ``test/test_compiled.py``). The start
+(:func:`start`: hover, initial accelerations and rotor thrusts) is the reference in both.
 """
 from __future__ import annotations
 
@@ -55,6 +63,8 @@ class SimConfig:
         Formation distances of the initial state [m].
     actuators : actuators.ActuatorConfig
         The drones' rotors and motors.
+    backend : str
+        ``'compiled'`` or ``'reference'`` (module doc).
     """
 
     system: dynamics.SystemParams
@@ -67,6 +77,16 @@ class SimConfig:
     r_x: float
     r_y: float
     actuators: actuators.ActuatorConfig
+    backend: str
+
+    def __post_init__(self):
+        validate.one_of('sim.backend', self.backend, schema.BACKENDS)
+        if self.backend == 'compiled':
+            from payload_sim import compiled
+            impl = (compiled.measure, compiled.advance)
+        else:
+            impl = (sensors.measure, None)
+        object.__setattr__(self, '_impl', impl)
 
     @property
     def dt(self) -> float:
@@ -126,7 +146,8 @@ def build(flat: dict) -> SimConfig:
                      system=system, sensors=sens, dt_ns=dt_ns, substeps=flat['sim.substeps'],
                      duration_ns=int(round(flat['duration_s'] * 1e9)), seed=flat['seed'],
                      initial_pos_world=np.asarray(flat['initial.position'], dtype=float),
-                     r_x=flat['formation.r_x'], r_y=flat['formation.r_y'])
+                     r_x=flat['formation.r_x'], r_y=flat['formation.r_y'],
+                     backend=flat['sim.backend'])
 
 
 def actuator_config(flat: dict) -> actuators.ActuatorConfig:
@@ -158,7 +179,7 @@ def start(cfg: SimConfig) -> SimRun:
 
 def measure(cfg: SimConfig, run: SimRun) -> sensors.Measurements:
     """All sensor readings at step ``run.k`` (draws the step's noise)."""
-    return sensors.measure(cfg.sensors, cfg.system, run.state, run.acc, run.rng)
+    return cfg._impl[0](cfg.sensors, cfg.system, run.state, run.acc, run.rng)
 
 
 def truth(cfg: SimConfig, run: SimRun) -> dynamics.DroneKinematics:
@@ -182,13 +203,31 @@ def advance(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
     ``actuators.enabled`` the dynamics get what the rotors deliver (module doc, 3).
     Raises ValueError for non-finite commands (never integrated) or a non-finite state.
     """
-    rotor_thrust, applied = run.rotor_thrust, None
+    fast = cfg._impl[1]
+    if fast is not None:
+        out = fast(cfg, run, thrust, torque_body)
+        if out is not None:
+            state, acc, rotor_thrust, applied = out
+            return SimRun(k=run.k + 1, state=state, acc=acc, rng=run.rng,
+                          rotor_thrust=rotor_thrust, applied=applied)
+    return _advance_reference(cfg, run, thrust, torque_body)
+
+
+def _advance_reference(cfg: SimConfig, run: SimRun, thrust, torque_body) -> SimRun:
+    """:func:`advance` in the reference form (``sim.backend: reference``, and the compiled
+    backend's fallback)."""
+    rotor_thrust = run.rotor_thrust
     if cfg.actuators.enabled:
         thrust = validate.finite_array('thrust', thrust)
         torque_body = validate.finite_array('torque_body', torque_body)
         rotor_thrust, applied = actuators.step(cfg.actuators, rotor_thrust, thrust,
                                                torque_body, cfg.dt)
         thrust, torque_body = applied.thrust, applied.torque_body
+    else:
+        applied = actuators.Applied(thrust=np.array(thrust, dtype=float),
+                                    torque_body=np.array(torque_body, dtype=float),
+                                    saturated=np.zeros((actuators.N_DRONES, len(rotors.AXES)),
+                                                       dtype=bool))
     state, acc = dynamics.step(cfg.system, run.state, thrust, torque_body, cfg.dt,
                                cfg.substeps)
     return SimRun(k=run.k + 1, state=state, acc=acc, rng=run.rng, rotor_thrust=rotor_thrust,
