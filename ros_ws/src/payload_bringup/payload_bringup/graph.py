@@ -131,7 +131,13 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
         start_graph(group, params_file, bag, timing=flat['timing'])
         if hosts is not None:
             hosts.start_extra(group, run_dir)
-        (run_dir / 'pids.yaml').write_text(yaml.safe_dump({p.name: p.pid for p in group.procs}))
+        if realtime and max_respawns > 0:   # warm standbys (payload_bringup.standby)
+            for p in list(group.procs):
+                if p.name not in supervise.NOT_RESPAWNED:
+                    group.start_standby(p)
+        (run_dir / 'pids.yaml').write_text(yaml.safe_dump(
+            {**{p.name: p.pid for p in group.procs},
+             **{f'{n}.standby': p.pid for n, p in group.standbys.items()}}))
         recorder = group.procs[0]
         while True:
             executor.spin_once(timeout_sec=0.1)
@@ -173,7 +179,10 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
             for ok, text, p in restart:
                 print(f'fly: {text} (log {p.log_path})', file=sys.stderr)
                 if ok:
-                    group.respawn(p)
+                    new = group.respawn(p)
+                    print(f'fly: {p.name} restarted as pid {new.pid}', file=sys.stderr)
+                    if sup.respawns < sup.max_respawns:
+                        group.start_standby(new)
             dead = [p for ok, _text, p in restart if not ok]
             if dead:
                 p = dead[0]

@@ -19,6 +19,7 @@ import os
 import pathlib
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -179,6 +180,8 @@ class ProcessGroup:
     env: dict
     log_dir: pathlib.Path
     procs: list = field(default_factory=list)
+    # name -> ManagedProcess: warm standbys of nodes to respawn (payload_bringup.standby)
+    standbys: dict = field(default_factory=dict)
     # wrap(name, argv) -> argv: how a process is started (e.g. on a host of its own,
     # payload_bringup.netns); None starts argv as it is.
     wrap: object = None
@@ -213,21 +216,65 @@ class ProcessGroup:
                 return proc
         raise KeyError(f'no process named {name!r}')
 
-    def respawn(self, proc: ManagedProcess) -> ManagedProcess:
-        """Start ``proc``'s argv again under the same name (it must have exited); its log
-        goes to ``<name>.<n>.log`` (n = 1, 2, ...) and it replaces ``proc`` in the group."""
-        if proc.popen.poll() is None:
-            raise RuntimeError(f'{proc.name} is still running')
-        n = sum(1 for p in self.log_dir.glob(f'{proc.name}.*.log')) + 1
-        log_path = self.log_dir / f'{proc.name}.{n}.log'
-        cmd = self.wrap(proc.name, proc.argv) if self.wrap is not None else proc.argv
+    def _next_log(self, name: str) -> pathlib.Path:
+        n = sum(1 for p in self.log_dir.glob(f'{name}.*.log')) + 1
+        return self.log_dir / f'{name}.{n}.log'
+
+    def start_standby(self, proc: ManagedProcess) -> ManagedProcess:
+        """Start a warm standby of ``proc`` (payload_bringup.standby: its entry point
+        imported, waiting for ``go`` on stdin) that :meth:`respawn` turns into ``proc``'s
+        successor. Its log is the successor's, ``<name>.<n>.log``."""
+        if proc.name in self.standbys:
+            return self.standbys[proc.name]
+        argv = [sys.executable, '-m', 'payload_bringup.standby', *proc.argv]
+        cmd = self.wrap(proc.name, argv) if self.wrap is not None else argv
+        log_path = self._next_log(proc.name)
         with open(log_path, 'wb') as log:
             popen = subprocess.Popen([str(a) for a in cmd], env=self.env, stdout=log,
-                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.PIPE,
                                      start_new_session=True)
-        new = ManagedProcess(proc.name, list(proc.argv), popen, log_path)
+        standby = ManagedProcess(proc.name, list(proc.argv), popen, log_path)
+        self.standbys[proc.name] = standby
+        return standby
+
+    def respawn(self, proc: ManagedProcess) -> ManagedProcess:
+        """Start ``proc``'s argv again under the same name (it must have exited): its warm
+        standby if it has a live one (told ``go``), else a new process. Its log goes to
+        ``<name>.<n>.log`` (n = 1, 2, ...) and it replaces ``proc`` in the group."""
+        if proc.popen.poll() is None:
+            raise RuntimeError(f'{proc.name} is still running')
+        standby = self.standbys.pop(proc.name, None)
+        new = None
+        if standby is not None and standby.popen.poll() is None:
+            try:
+                standby.popen.stdin.write(b'go\n')
+                standby.popen.stdin.close()
+                new = standby
+            except OSError:   # it died meanwhile: start a new process below
+                new = None
+        if new is None:
+            if standby is not None:
+                self._end_standby(standby)
+            log_path = self._next_log(proc.name)
+            cmd = self.wrap(proc.name, proc.argv) if self.wrap is not None else proc.argv
+            with open(log_path, 'wb') as log:
+                popen = subprocess.Popen([str(a) for a in cmd], env=self.env, stdout=log,
+                                         stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                         start_new_session=True)
+            new = ManagedProcess(proc.name, list(proc.argv), popen, log_path)
         self.procs[self.procs.index(proc)] = new
         return new
+
+    def _end_standby(self, standby: ManagedProcess) -> int:
+        """A standby not needed any more: end of stdin (it exits 0), then by its PID."""
+        try:
+            standby.popen.stdin.close()
+        except OSError:
+            pass
+        try:
+            return standby.popen.wait(2.0)
+        except subprocess.TimeoutExpired:
+            return self.stop(standby, 0.5)
 
     def cpu_seconds(self) -> dict:
         """User + system CPU time [s] of each running process (from /proc)."""
@@ -274,6 +321,9 @@ class ProcessGroup:
         Processes named in ``last`` (e.g. a recorder that must close its bag) are stopped
         after all the others, with their own, longer timeout.
         """
+        for standby in list(self.standbys.values()):
+            self._end_standby(standby)
+        self.standbys.clear()
         first = [p for p in self.procs if p.name not in last]
         later = [p for p in self.procs if p.name in last]
         codes = self._stop_group(first, timeout_s)

@@ -73,3 +73,76 @@ def test_fly_rejects_kill_and_realtime_where_they_do_not_apply(capsys):
         assert fly.main(argv) == fly.EXIT_USAGE, argv
     err = capsys.readouterr().err
     assert 'lockstep only' in err and '--kill' in err and '--respawn must be >= 0' in err
+
+
+def _agent_script():
+    from payload_bringup.processes import resolve_executable
+    import os
+    return resolve_executable('drone_agent', 'drone_agent_node', dict(os.environ))
+
+
+def test_standby_finds_the_entry_point_of_a_console_script(tmp_path):
+    from payload_bringup import standby
+    exe = _agent_script()
+    assert standby.entry_point_of(exe) == ('drone-agent', 'console_scripts',
+                                           'drone_agent_node')
+    from drone_agent import drone_agent_node
+    assert standby.load(exe) is drone_agent_node.main
+    plain = tmp_path / 'plain'
+    plain.write_text('#!/bin/sh\necho hi\n')
+    with pytest.raises(ValueError, match='not a console script'):
+        standby.entry_point_of(plain)
+    with pytest.raises(ValueError, match='cannot read'):
+        standby.entry_point_of(tmp_path / 'missing')
+
+
+def _wait_for_standby(standby):
+    import time
+    deadline = time.monotonic() + 60
+    while 'waiting' not in standby.log_text() and time.monotonic() < deadline:
+        assert standby.popen.poll() is None, standby.log_text()
+        time.sleep(0.1)
+    assert 'drone_agent_node imported, waiting' in standby.log_text()
+
+
+def test_a_standby_becomes_the_respawned_node_and_runs_its_arguments(processes):
+    """ProcessGroup.start_standby/respawn: the standby imports the agent and waits (no node,
+    no DDS); on respawn it is told go and runs the agent's entry point with the dead
+    process's own arguments (here an invalid drone_index: the node's own check, exit 2)."""
+    import sys
+    exe = _agent_script()
+    dead = processes.start('drone_3', [sys.executable, '-c', 'raise SystemExit(9)'])
+    assert dead.popen.wait(30) == 9
+    dead.argv = [str(exe), '--ros-args', '-p', 'drone_index:=9']
+    standby = processes.start_standby(dead)
+    assert processes.start_standby(dead) is standby           # one per name
+    _wait_for_standby(standby)
+    new = processes.respawn(dead)
+    assert new is standby and processes.get('drone_3') is standby
+    assert processes.standbys == {}
+    assert new.popen.wait(60) == 2, new.log_text()
+    text = new.log_text()
+    assert 'standby: go: starting drone_agent_node' in text and 'drone_index' in text
+
+
+def test_an_unused_standby_ends_quietly_with_the_group(processes):
+    import sys
+    dead = processes.start('drone_2', [sys.executable, '-c', 'pass'])
+    dead.popen.wait(30)
+    dead.argv = [str(_agent_script())]
+    standby = processes.start_standby(dead)
+    _wait_for_standby(standby)
+    codes = processes.stop_all()
+    assert standby.popen.returncode == 0 and processes.standbys == {}
+    assert 'waiting' in standby.log_text() and 'starting' not in standby.log_text()
+    assert codes == {'drone_2': 0}
+
+
+def test_respawn_without_a_live_standby_starts_a_new_process(processes):
+    import sys
+    first = processes.start('drone_1', [sys.executable, '-c', 'raise SystemExit(4)'])
+    first.popen.wait(30)
+    standby = processes.start_standby(first)   # its argv is not a console script: exits 2
+    assert standby.popen.wait(60) == 2
+    second = processes.respawn(first)
+    assert second is not standby and second.popen.wait(30) == 4

@@ -1,0 +1,92 @@
+"""A warm standby of a node process: imported and waiting, started by one word (real time).
+
+In real time ``./fly`` respawns a node that dies (payload_bringup.supervise). A new process
+spends most of its start-up importing (an agent: about 1.3 s of CPU on this project's
+machines, scipy and numpy through the link filter, rclpy), and the flight cannot wait that
+long: a drone without commands flies on its own flight controller, and the scheme recovers
+only from a short outage (docs/realtime.md). So in real time ``./fly`` keeps, for every node
+it would respawn, one standby process that has imported the node's entry point and waits;
+when the node dies, the standby is told ``go`` on its stdin and becomes the node: it calls
+the entry point with the node's own arguments, so it inits rclpy, creates the node and
+discovers the graph as a fresh process does. Nothing of the dead process is carried over
+(its filter starts from its first measurements, its adaptive states from their initial
+values). A new standby is started for the next death.
+
+    python -m payload_bringup.standby EXECUTABLE [ARG ...]
+
+``EXECUTABLE`` is the node's console script (as installed by colcon: its
+``EASY-INSTALL-ENTRY-SCRIPT`` line names the distribution and the entry point). While it
+waits the process runs at ``SCHED_IDLE`` (it takes no CPU from the flight while importing);
+on ``go`` it returns to ``SCHED_OTHER`` before the node starts (the node then applies its
+own policy, payload_common.ros.node_runtime). End of stdin without ``go`` (the flight
+ended) exits 0 without starting anything.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+import re
+import sys
+
+GO = 'go'
+_ENTRY = re.compile(r"EASY-INSTALL-ENTRY-SCRIPT: '([^'=]+)==[^']*','([^']+)','([^']+)'")
+
+
+def entry_point_of(executable: str | os.PathLike) -> tuple:
+    """``(distribution, group, name)`` of a colcon/setuptools console script; ValueError if
+    the file is not one."""
+    path = pathlib.Path(executable)
+    try:
+        head = path.read_text(errors='replace')[:4096]
+    except OSError as exc:
+        raise ValueError(f'standby: cannot read {path}: {exc}') from None
+    m = _ENTRY.search(head)
+    if m is None:
+        raise ValueError(f'standby: {path} is not a console script with an '
+                         'EASY-INSTALL-ENTRY-SCRIPT line')
+    return m.group(1), m.group(2), m.group(3)
+
+
+def load(executable: str | os.PathLike):
+    """The entry-point function of ``executable`` (imports its module)."""
+    from importlib.metadata import distribution
+    dist, group, name = entry_point_of(executable)
+    for ep in distribution(dist).entry_points:
+        if ep.group == group and ep.name == name:
+            return ep.load()
+    raise ValueError(f'standby: no entry point {group}:{name} in {dist}')
+
+
+def _set_policy(policy: int) -> None:
+    try:
+        os.sched_setscheduler(0, policy, os.sched_param(0))
+    except (AttributeError, OSError):
+        pass  # not on Linux, or not allowed: the standby only waits longer or competes
+
+
+def main(argv: list | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv:
+        print('usage: python -m payload_bringup.standby EXECUTABLE [ARG ...]', file=sys.stderr)
+        return 2
+    executable, args = argv[0], argv[1:]
+    _set_policy(getattr(os, 'SCHED_IDLE', 0))
+    try:
+        func = load(executable)
+        import rclpy.executors  # noqa: F401 - what node_runtime needs; imported while waiting
+    except (ValueError, ImportError) as exc:
+        print(f'standby: {exc}', file=sys.stderr, flush=True)
+        return 2
+    print(f'standby: {pathlib.Path(executable).name} imported, waiting', flush=True)
+    word = sys.stdin.readline().strip()
+    if word != GO:
+        return 0
+    _set_policy(getattr(os, 'SCHED_OTHER', 0))
+    print(f'standby: {GO}: starting {pathlib.Path(executable).name}', flush=True)
+    sys.argv = [str(executable), *args]
+    result = func()
+    return int(result or 0)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
