@@ -13,7 +13,14 @@
        the recorder overflowed the receive buffer (netstat: "receive buffer errors"), and a
        reliable writer repairs a loss only at its next heartbeat;
      - writers send a heartbeat every 50 ms (default 3 s), so a lost sample is repaired
-       within tens of milliseconds. -->
+       within tens of milliseconds;
+     - discovery of a participant that joins a running graph (a respawned node,
+       docs/realtime.md): initial peers 127.0.0.1 mean the participant ids 0..3 only by
+       default (maxInitialPeersRange 4), and a graph has eight participants, so a newcomer
+       reached the others only through their periodic announcements (every 3 s); here it
+       announces itself to ids 0..31, ten times 20 ms apart, and every participant
+       re-announces every 0.5 s. Measured with seven busy participants: the newcomer's first
+       sample from each of them 0.01 s after its node existed (1.0-1.7 s before). -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
@@ -21,6 +28,7 @@
       <type>UDPv4</type>
       <sendBufferSize>4194304</sendBufferSize>
       <receiveBufferSize>4194304</receiveBufferSize>
+      <maxInitialPeersRange>32</maxInitialPeersRange>
       <interfaceWhiteList>
         <address>127.0.0.1</address>
       </interfaceWhiteList>
@@ -32,6 +40,15 @@
         <transport_id>udp_loopback</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
+      <builtin>
+        <discovery_config>
+          <initialAnnouncements>
+            <count>10</count>
+            <period><sec>0</sec><nanosec>20000000</nanosec></period>
+          </initialAnnouncements>
+          <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
       <sendSocketBufferSize>4194304</sendSocketBufferSize>
       <listenSocketBufferSize>4194304</listenSocketBufferSize>
     </rtps>

@@ -131,7 +131,7 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
         start_graph(group, params_file, bag, timing=flat['timing'])
         if hosts is not None:
             hosts.start_extra(group, run_dir)
-        if realtime and max_respawns > 0:   # warm standbys (payload_bringup.standby)
+        if realtime and max_respawns > 0:   # warm standbys (payload_common.ros.standby)
             for p in list(group.procs):
                 if p.name not in supervise.NOT_RESPAWNED:
                     group.start_standby(p)

@@ -180,7 +180,7 @@ class ProcessGroup:
     env: dict
     log_dir: pathlib.Path
     procs: list = field(default_factory=list)
-    # name -> ManagedProcess: warm standbys of nodes to respawn (payload_bringup.standby)
+    # name -> ManagedProcess: warm standbys of nodes to respawn (payload_common.ros.standby)
     standbys: dict = field(default_factory=dict)
     # wrap(name, argv) -> argv: how a process is started (e.g. on a host of its own,
     # payload_bringup.netns); None starts argv as it is.
@@ -221,12 +221,12 @@ class ProcessGroup:
         return self.log_dir / f'{name}.{n}.log'
 
     def start_standby(self, proc: ManagedProcess) -> ManagedProcess:
-        """Start a warm standby of ``proc`` (payload_bringup.standby: its entry point
+        """Start a warm standby of ``proc`` (payload_common.ros.standby: its entry point
         imported, waiting for ``go`` on stdin) that :meth:`respawn` turns into ``proc``'s
         successor. Its log is the successor's, ``<name>.<n>.log``."""
         if proc.name in self.standbys:
             return self.standbys[proc.name]
-        argv = [sys.executable, '-m', 'payload_bringup.standby', *proc.argv]
+        argv = [sys.executable, '-m', 'payload_common.ros.standby', *proc.argv]
         cmd = self.wrap(proc.name, argv) if self.wrap is not None else argv
         log_path = self._next_log(proc.name)
         with open(log_path, 'wb') as log:

@@ -82,7 +82,7 @@ def _agent_script():
 
 
 def test_standby_finds_the_entry_point_of_a_console_script(tmp_path):
-    from payload_bringup import standby
+    from payload_common.ros import standby
     exe = _agent_script()
     assert standby.entry_point_of(exe) == ('drone-agent', 'console_scripts',
                                            'drone_agent_node')

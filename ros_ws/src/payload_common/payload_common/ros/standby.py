@@ -12,10 +12,12 @@ discovers the graph as a fresh process does. Nothing of the dead process is carr
 (its filter starts from its first measurements, its adaptive states from their initial
 values). A new standby is started for the next death.
 
-    python -m payload_bringup.standby EXECUTABLE [ARG ...]
+    python -m payload_common.ros.standby EXECUTABLE [ARG ...]
 
 ``EXECUTABLE`` is the node's console script (as installed by colcon: its
-``EASY-INSTALL-ENTRY-SCRIPT`` line names the distribution and the entry point). While it
+``EASY-INSTALL-ENTRY-SCRIPT`` line names the distribution and the entry point). Besides the
+node's module it imports the type support of every message type of the topic registry
+(payload_common.topics: about 0.14 s of a node's construction otherwise). While it
 waits the process runs at ``SCHED_IDLE`` (it takes no CPU from the flight while importing);
 on ``go`` it returns to ``SCHED_OTHER`` before the node starts (the node then applies its
 own policy, payload_common.ros.node_runtime). End of stdin without ``go`` (the flight
@@ -57,6 +59,16 @@ def load(executable: str | os.PathLike):
     raise ValueError(f'standby: no entry point {group}:{name} in {dist}')
 
 
+def _import_type_support() -> None:
+    """Import every registry message type and its C type support (what create_publisher
+    and create_subscription would import on first use)."""
+    from payload_common import topics
+    from payload_common.ros.topics import msg_class
+    for type_name in sorted({t.type for t in topics.TOPICS.values()}):
+        cls = msg_class(type_name)
+        cls.__class__.__import_type_support__()
+
+
 def _set_policy(policy: int) -> None:
     try:
         os.sched_setscheduler(0, policy, os.sched_param(0))
@@ -67,13 +79,14 @@ def _set_policy(policy: int) -> None:
 def main(argv: list | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv:
-        print('usage: python -m payload_bringup.standby EXECUTABLE [ARG ...]', file=sys.stderr)
+        print('usage: python -m payload_common.ros.standby EXECUTABLE [ARG ...]',
+              file=sys.stderr)
         return 2
     executable, args = argv[0], argv[1:]
     _set_policy(getattr(os, 'SCHED_IDLE', 0))
     try:
-        func = load(executable)
-        import rclpy.executors  # noqa: F401 - what node_runtime needs; imported while waiting
+        func = load(executable)   # the node module: rclpy and the cores come with it
+        _import_type_support()
     except (ValueError, ImportError) as exc:
         print(f'standby: {exc}', file=sys.stderr, flush=True)
         return 2
