@@ -33,6 +33,25 @@ def lost_from_sequence(previous: int | None, seq: int) -> int:
     return int(seq - previous - 1)
 
 
+def step_dt(dt: float, previous_ns: int | None, ns: int) -> float:
+    """The period [s] a core steps with for the sample stamped ``ns`` [ns] when the one it
+    computed before was stamped ``previous_ns``: ``dt`` times the whole control periods
+    between them, at least one.
+
+    Real time: a node that fell behind computes on the newest sample and skips the ones in
+    between (the controller's ``samples_skipped``, an agent's onboard queue of 2); its
+    integrators, adaptive laws and differentiators must then advance by the time that
+    passed, not by one period (with one period they saw a signal that jumped n periods in
+    one: the controller's Levant differentiator and AMFC states diverged to 1e73 within 7 s
+    in a factor-0.5 flight on a loaded machine). Lockstep never skips: ``dt`` itself, so the
+    lockstep runs stay bit for bit what they were.
+    """
+    if previous_ns is None:
+        return dt
+    n = int(round((int(ns) - int(previous_ns)) * 1e-9 / dt))
+    return dt if n <= 1 else n * dt
+
+
 class TimingStats:
     """Latencies [s], input ages [s] and counters of one node (module doc)."""
 

@@ -37,3 +37,14 @@ def test_stats_summary():
     assert s['ages_ms']['radio'] == pytest.approx((5.0, 5.0, 5.0))
     assert s['ages_ms']['cmd_1'] == pytest.approx((10.0, 10.0, 10.0))
     assert s['counters'] == {'radio_lost': 3, 'fallback_hold': 0, 'deadline_missed': 1}
+
+
+def test_step_dt_is_the_whole_periods_since_the_last_computed_sample():
+    from payload_common.timing import step_dt
+    dt, ns = 0.005, 5_000_000
+    assert step_dt(dt, None, 7 * ns) is dt
+    assert step_dt(dt, 6 * ns, 7 * ns) is dt          # consecutive: dt itself (lockstep)
+    assert step_dt(dt, 7 * ns, 7 * ns) is dt          # a repeat never steps by zero
+    assert step_dt(dt, 8 * ns, 7 * ns) is dt          # an older sample: one period
+    assert step_dt(dt, 3 * ns, 7 * ns) == 4 * dt
+    assert step_dt(dt, 3 * ns, 7 * ns + 1_000_000) == 4 * dt   # rounded to whole periods
