@@ -25,7 +25,7 @@ from drone_agent import agent_control as core
 from drone_agent import config as agent_config
 from drone_agent import radio_fallback as rf
 from payload_common import lockstep
-from payload_common.timing import lost_from_sequence, step_dt
+from payload_common.timing import lost_from_sequence
 
 LOCKSTEP, REALTIME = 'lockstep', 'realtime'
 ONBOARD_SLOTS = ('relative', 'imu')
@@ -81,7 +81,6 @@ class AgentRunner:
         self.counts = {case: 0 for case in rf.CASES}
         self.radio_lost = 0
         self.radio_received = 0
-        self._last_ns: int | None = None   # stamp of the last computed step
 
     def on_radio(self, seq: int, sample: rf.RadioSample) -> tuple:
         """A radio sample arrived. Returns ``(status, computed or None)`` (status of the
@@ -112,15 +111,12 @@ class AgentRunner:
         """Raises ValueError (the core's checks) without changing the state."""
         case, age_s, fields = rf.radio_fields(self.fallback, radio, stamp_ns)
         rel, imu = onboard['relative'], onboard['imu']
-        dt = step_dt(self.dt, self._last_ns, stamp_ns)   # skipped samples: the time passed
         if case == rf.NONE:
             self.state = rf.filter_only_step(self.cfg, self.state, rel['rel_pos_world'],
-                                             rel['rel_acc_world'], dt)
+                                             rel['rel_acc_world'], self.dt)
             self.counts[case] += 1
-            self._last_ns = stamp_ns
             return Computed(stamp_ns, None, case, None)
         inputs = core.AgentInputs(**rel, **imu, **fields)
-        self.state, out = self.law.step(self.cfg, self.state, inputs, dt)
+        self.state, out = self.law.step(self.cfg, self.state, inputs, self.dt)
         self.counts[case] += 1
-        self._last_ns = stamp_ns
         return Computed(stamp_ns, out, case, age_s)

@@ -123,28 +123,3 @@ def test_older_radio_samples_do_not_replace_newer_ones():
     run.on_radio(8, _radio(8))
     assert run.radio_lost == 2
 
-
-def test_realtime_steps_over_skipped_onboard_samples_with_the_time_that_passed():
-    """An agent behind its queue computes on the newest sample: its core then advances by
-    the periods that passed (payload_common.timing.step_dt), not by one."""
-    run = _runner(ar.REALTIME)
-    cfg = _cfg()
-    rng = np.random.default_rng(3)
-    rel, imu = _onboard(0, rng)
-    run.on_onboard('imu', 0, imu)
-    run.on_onboard('relative', 0, rel)            # filter only (no radio yet)
-    run.on_radio(0, _radio(0))
-    rel, imu = _onboard(1, rng)
-    run.on_onboard('imu', DT_NS, imu)
-    _, done = run.on_onboard('relative', DT_NS, rel)
-    state = run.state
-    rel, imu = _onboard(4, rng)                   # samples 2 and 3 skipped
-    run.on_onboard('imu', 4 * DT_NS, imu)
-    _, done = run.on_onboard('relative', 4 * DT_NS, rel)
-    _, _, fields = rf.radio_fields(run.fallback, run.radio, 4 * DT_NS)
-    inputs = ac.AgentInputs(**rel, **imu, **fields)
-    _, want = ac.step(cfg, state, inputs, 3 * DT)
-    _, one_period = ac.step(cfg, state, inputs, DT)
-    assert done.outputs.thrust == want.thrust
-    np.testing.assert_array_equal(done.outputs.torque_body, want.torque_body)
-    assert not np.array_equal(want.torque_body, one_period.torque_body)

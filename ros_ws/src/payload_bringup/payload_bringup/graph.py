@@ -139,8 +139,9 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
             {**{p.name: p.pid for p in group.procs},
              **{f'{n}.standby': p.pid for n, p in group.standbys.items()}}))
         recorder = group.procs[0]
+        poll_s = 0.02 if realtime else 0.1   # real time: a dead node is seen within 20 ms
         while True:
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_once(timeout_sec=poll_s)
             msg = status['msg']
             if msg is not None:
                 t_sim = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9

@@ -33,23 +33,39 @@ def lost_from_sequence(previous: int | None, seq: int) -> int:
     return int(seq - previous - 1)
 
 
-def step_dt(dt: float, previous_ns: int | None, ns: int) -> float:
-    """The period [s] a core steps with for the sample stamped ``ns`` [ns] when the one it
-    computed before was stamped ``previous_ns``: ``dt`` times the whole control periods
-    between them, at least one.
+MAX_CATCH_UP = 8   # periods a node that fell behind replays at most (40 ms at 200 Hz)
+
+
+def periods_since(dt: float, previous_ns: int | None, ns: int) -> int:
+    """Whole control periods ``dt`` [s] from the sample a node computed last
+    (``previous_ns`` [ns]) to the one stamped ``ns``: 1 for consecutive samples, the first
+    sample, a repeat or an older one; more when samples were skipped."""
+    if previous_ns is None:
+        return 1
+    return max(1, int(round((int(ns) - int(previous_ns)) * 1e-9 / dt)))
+
+
+def catch_up(step, state, t: float, dt: float, periods: int) -> tuple:
+    """Step a discrete-time core over ``periods`` control periods ending at ``t`` [s] with
+    the newest sample held: ``step(state, t_i, dt)`` for ``t_i = t - (n - 1) dt, .., t``
+    (``n = min(periods, MAX_CATCH_UP)``); returns the last ``(state, outputs)``.
 
     Real time: a node that fell behind computes on the newest sample and skips the ones in
-    between (the controller's ``samples_skipped``, an agent's onboard queue of 2); its
-    integrators, adaptive laws and differentiators must then advance by the time that
-    passed, not by one period (with one period they saw a signal that jumped n periods in
-    one: the controller's Levant differentiator and AMFC states diverged to 1e73 within 7 s
-    in a factor-0.5 flight on a loaded machine). Lockstep never skips: ``dt`` itself, so the
-    lockstep runs stay bit for bit what they were.
+    between (the controller's ``samples_skipped``). Stepping once with ``dt`` lets the
+    core's clock fall behind the reference it follows: its differentiators see the
+    reference move n periods in one (measured: the controller's AMFC states at 1e73 within
+    7 s of a factor-0.5 flight). Stepping once with ``n dt`` is not stable for these gains
+    (explicit discretisations; measured: lost at 1.3 s). So the missed periods are replayed,
+    each with ``dt`` and its own time, on the newest measurement (a zero-order hold of the
+    samples that never came); more than :data:`MAX_CATCH_UP` are not replayed (the earliest
+    dropped: the cost stays bounded for a node that is already behind). Lockstep never
+    skips: one step, bit for bit as before.
     """
-    if previous_ns is None:
-        return dt
-    n = int(round((int(ns) - int(previous_ns)) * 1e-9 / dt))
-    return dt if n <= 1 else n * dt
+    n = min(int(periods), MAX_CATCH_UP)
+    out = None
+    for i in range(n - 1, -1, -1):
+        state, out = step(state, t - i * dt if i else t, dt)
+    return state, out
 
 
 class TimingStats:

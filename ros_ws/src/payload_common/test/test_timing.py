@@ -39,12 +39,32 @@ def test_stats_summary():
     assert s['counters'] == {'radio_lost': 3, 'fallback_hold': 0, 'deadline_missed': 1}
 
 
-def test_step_dt_is_the_whole_periods_since_the_last_computed_sample():
-    from payload_common.timing import step_dt
+
+def test_periods_since_the_last_computed_sample():
+    from payload_common.timing import periods_since
     dt, ns = 0.005, 5_000_000
-    assert step_dt(dt, None, 7 * ns) is dt
-    assert step_dt(dt, 6 * ns, 7 * ns) is dt          # consecutive: dt itself (lockstep)
-    assert step_dt(dt, 7 * ns, 7 * ns) is dt          # a repeat never steps by zero
-    assert step_dt(dt, 8 * ns, 7 * ns) is dt          # an older sample: one period
-    assert step_dt(dt, 3 * ns, 7 * ns) == 4 * dt
-    assert step_dt(dt, 3 * ns, 7 * ns + 1_000_000) == 4 * dt   # rounded to whole periods
+    assert periods_since(dt, None, 7 * ns) == 1
+    assert periods_since(dt, 6 * ns, 7 * ns) == 1          # consecutive (lockstep)
+    assert periods_since(dt, 7 * ns, 7 * ns) == 1          # a repeat
+    assert periods_since(dt, 8 * ns, 7 * ns) == 1          # an older sample
+    assert periods_since(dt, 3 * ns, 7 * ns) == 4
+    assert periods_since(dt, 3 * ns, 7 * ns + 1_000_000) == 4   # rounded
+
+
+def test_catch_up_replays_the_missed_periods_each_with_dt_and_its_own_time():
+    from payload_common.timing import catch_up, MAX_CATCH_UP
+    calls = []
+
+    def step(state, t, dt):
+        calls.append((t, dt))
+        return state + 1, (state, t)
+
+    assert catch_up(step, 0, 1.0, 0.005, 1) == (1, (0, 1.0)) and calls == [(1.0, 0.005)]
+    calls.clear()
+    state, out = catch_up(step, 10, 1.0, 0.005, 3)
+    assert state == 13 and out == (12, 1.0)
+    assert [c[1] for c in calls] == [0.005] * 3
+    assert [round(c[0], 12) for c in calls] == [0.99, 0.995, 1.0] and calls[-1][0] == 1.0
+    calls.clear()
+    catch_up(step, 0, 2.0, 0.005, 50)
+    assert len(calls) == MAX_CATCH_UP and calls[-1][0] == 2.0

@@ -33,7 +33,7 @@ from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role
 from payload_common.ros.timing import TimingPublisher
 from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
-from payload_common.timing import lost_from_sequence, step_dt, TimingStats
+from payload_common.timing import catch_up, lost_from_sequence, periods_since, TimingStats
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
 from payload_controller.radio import radio_values
@@ -89,8 +89,10 @@ class PayloadControllerNode(Node):
             return
         try:
             meas = to_measurement(msg)
-            self._state, out = self._law.step(self._cfg, self._state, meas, cv.ns_to_seconds(
-                ns), step_dt(self._dt, self._stamp_ns if self._last else None, ns))
+            self._state, out = catch_up(   # samples skipped in real time: replayed
+                lambda s, t, dt: self._law.step(self._cfg, s, meas, t, dt), self._state,
+                cv.ns_to_seconds(ns), self._dt,
+                periods_since(self._dt, self._stamp_ns if self._last else None, ns))
         except ValueError as exc:
             self._reject(topics.PAYLOAD_STATE, str(exc))
             return
