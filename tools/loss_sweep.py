@@ -43,9 +43,12 @@ def cases() -> dict:
     return out
 
 
-def fly_argv(case: dict, bag: pathlib.Path, duration: float, timing: str) -> list:
+def fly_argv(case: dict, bag: pathlib.Path, duration: float, timing: str,
+             sets: tuple = ()) -> list:
     argv = [str(ROOT / 'fly'), '--hosts', 'netns', '--controller', 'tracking',
             '--duration', f'{duration:g}', '--bag', str(bag), '--no-figures', '--quiet']
+    for item in sets:   # --set NAME=VALUE, passed through (e.g. sim.realtime_factor)
+        argv += ['--set', item]
     if timing != 'lockstep':
         argv += ['--timing', timing]
     if case['loss']:
@@ -109,9 +112,9 @@ def case_metrics(bag: pathlib.Path, case: dict) -> dict:
 
 
 def run_case(name: str, case: dict, out_dir: pathlib.Path, duration: float, timing: str,
-             lock: bool) -> dict:
+             lock: bool, sets: tuple = ()) -> dict:
     bag = out_dir / f'bag_{name}_{time.strftime("%H%M%S")}'
-    argv = fly_argv(case, bag, duration, timing)
+    argv = fly_argv(case, bag, duration, timing, sets)
     print('loss_sweep: ' + ' '.join(argv[1:]), flush=True)
     fd = os.open(LOCK, os.O_RDWR | os.O_CREAT, 0o666) if lock else None
     try:
@@ -217,6 +220,9 @@ def main(argv=None) -> int:
     parser.add_argument('--outage-at', type=float, default=OUTAGE_AT_S, metavar='S',
                         help='sim time the outages start [s]')
     parser.add_argument('--no-lock', action='store_true', help='do not take the heavy lock')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='a parameter for every flight (./fly --set), e.g. '
+                             'sim.realtime_factor=0.5 on a machine that cannot keep 200 Hz')
     args = parser.parse_args(argv)
     OUTAGE_AT_S = args.outage_at
     if os.geteuid() != 0:
@@ -232,12 +238,13 @@ def main(argv=None) -> int:
     runs = out_dir / 'loss_sweep_runs' if out_dir != ROOT / 'docs' else \
         pathlib.Path('/tmp') / f'loss_sweep_{time.strftime("%Y%m%d_%H%M%S")}'
     runs.mkdir(parents=True, exist_ok=True)
-    rows = [run_case(n, todo[n], runs, args.duration, args.timing, not args.no_lock)
-            for n in names]
+    rows = [run_case(n, todo[n], runs, args.duration, args.timing, not args.no_lock,
+                     tuple(args.set)) for n in names]
     command = 'tools/loss_sweep.py' + (f' --cases {" ".join(names)}' if args.cases else '') \
         + (f' --duration {args.duration:g}' if args.duration != 60.0 else '') \
         + (f' --timing {args.timing}' if args.timing != 'realtime' else '') \
-        + (f' --outage-at {args.outage_at:g}' if args.outage_at != 20.0 else '')
+        + (f' --outage-at {args.outage_at:g}' if args.outage_at != 20.0 else '') \
+        + ''.join(f' --set {item}' for item in args.set)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_docs(rows, out_dir, args.duration, args.timing, command)
     print(f'loss_sweep: wrote {out_dir / "loss_sweep.md"} (runs in {runs})')

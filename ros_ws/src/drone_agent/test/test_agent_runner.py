@@ -122,4 +122,3 @@ def test_older_radio_samples_do_not_replace_newer_ones():
     assert run.radio.stamp_ns == 5 * DT_NS and run.radio_lost == 0
     run.on_radio(8, _radio(8))
     assert run.radio_lost == 2
-

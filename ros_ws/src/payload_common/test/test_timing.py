@@ -39,7 +39,6 @@ def test_stats_summary():
     assert s['counters'] == {'radio_lost': 3, 'fallback_hold': 0, 'deadline_missed': 1}
 
 
-
 def test_periods_since_the_last_computed_sample():
     from payload_common.timing import periods_since
     dt, ns = 0.005, 5_000_000
