@@ -99,6 +99,21 @@ def test_outage_follows_sim_time_and_ends_by_wall_time_when_sim_time_stalls():
     assert s.update(3.1, wall_s=12.0) == []                       # never again
 
 
+def test_on_a_slowed_clock_the_wall_bound_scales_with_it():
+    """sim.realtime_factor 0.25: D = 0.5 s of sim time takes 2 s of wall time; the wall
+    bound (for lockstep stalls) must not end the outage after 0.5 s of wall time."""
+    s = faults.OutageSchedule([faults.Outage(None, 20.0, 0.5)], wall_per_sim=4.0)
+    assert s.update(20.0, wall_s=100.0) == [(i, True) for i in range(1, 5)]
+    assert s.update(20.125, wall_s=100.5) == []                   # 0.5 s of wall: still out
+    assert s.update(20.5, wall_s=102.0) == [(i, False) for i in range(1, 5)]
+    stalled = faults.OutageSchedule([faults.Outage(1, 1.0, 0.5)], wall_per_sim=4.0)
+    stalled.update(1.0, wall_s=0.0)
+    assert stalled.update(1.0, wall_s=2.01) == [(1, False)]      # stalled: D * 4 of wall
+    for bad in (0.0, -1.0, float('inf'), float('nan')):
+        with pytest.raises(ValueError, match='wall_per_sim'):
+            faults.OutageSchedule([], wall_per_sim=bad)
+
+
 def test_overlapping_outages_merge():
     s = faults.OutageSchedule([faults.Outage(1, 1.0, 1.0), faults.Outage(None, 1.5, 1.0)])
     assert s.update(1.0, 0.0) == [(1, True)]

@@ -58,18 +58,12 @@ def fly_argv(case: dict, bag: pathlib.Path, duration: float, timing: str,
     return argv
 
 
-def fallbacks(bag: pathlib.Path) -> dict:
-    """Sum over the agents of each fallback counter of their last NodeTiming message."""
-    try:
-        from payload_bringup import analyze, bagio, timing_report
-    except ImportError:
-        return {}
-    raw, _info = analyze.read_raw(bag)
-    store = bagio.typestore()
-    msgs = {t: [store.deserialize_cdr(d, mt) for d in datas[-1:]]
-            for t, (mt, datas) in raw.items() if t.endswith('/timing')}
+def fallbacks(info: dict) -> dict:
+    """Sum over the agents of each fallback counter of their last NodeTiming message
+    (``info['timing']['summaries']`` of payload_bringup.analyze.load_series)."""
+    summaries = (info.get('timing') or {}).get('summaries') or {}
     total: dict = {}
-    for node, s in timing_report.node_summaries(msgs).items():
+    for node, s in summaries.items():
         if 'agent' not in node and 'drone' not in node:
             continue
         for name, n in s['counters'].items():
@@ -105,7 +99,7 @@ def case_metrics(bag: pathlib.Path, case: dict) -> dict:
         out['radio_down_packets'] = pk
         out['radio_down_drop_frac'] = out['radio_down_dropped'] / pk if pk else math.nan
     try:
-        out['fallbacks'] = fallbacks(bag)
+        out['fallbacks'] = fallbacks(info)
     except Exception as exc:  # noqa: BLE001 - a bag without timing still gives metrics
         out['fallbacks'] = {'error': f'{type(exc).__name__}: {exc}'}
     return out

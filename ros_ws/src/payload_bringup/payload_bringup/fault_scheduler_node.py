@@ -7,7 +7,7 @@ the ``nft`` commands in the run's bridge namespace; each change is appended (sim
 drone, start/end, wall time) as one JSON line to ``--log``. Runs until SIGINT/SIGTERM.
 
 Usage: ``python -m payload_bringup.fault_scheduler_node --bridge-ns NS --log FILE
---outage [I:]T:D [--outage ...]``
+--outage [I:]T:D [--outage ...] [--wall-per-sim X]``
 """
 from __future__ import annotations
 
@@ -55,9 +55,11 @@ def main(argv=None) -> int:
     parser.add_argument('--log', required=True)
     parser.add_argument('--outage', action='append', default=[])
     parser.add_argument('--drones', type=int, default=4)
+    parser.add_argument('--wall-per-sim', type=float, default=1.0,
+                        help='wall seconds per sim second (1 / sim.realtime_factor)')
     args = parser.parse_args(argv)
     schedule = faults.OutageSchedule([faults.parse_outage(o, args.drones)
-                                      for o in args.outage], args.drones)
+                                      for o in args.outage], args.drones, args.wall_per_sim)
 
     import rclpy
     from rclpy.executors import ExternalShutdownException

@@ -162,16 +162,21 @@ def outage_command(drone: int, start: bool) -> str:
 class OutageSchedule:
     """Which radio links are out, and the changes to apply since the last call.
 
-    An outage starts at the first sim time >= T and ends at sim time T + D, or once D
-    seconds of wall time have passed since it started, whichever comes first. In real time
-    the two coincide; in lockstep an outage stalls sim time (the simulator waits for the
-    commands), so there it lasts D seconds of wall time and the RELIABLE QoS delivers what
-    was held back afterwards. Overlapping outages of one link merge.
+    An outage starts at the first sim time >= T and ends at sim time T + D, or once
+    ``D * wall_per_sim`` seconds of wall time have passed since it started, whichever comes
+    first. In real time the two coincide (``wall_per_sim`` is ``1 / sim.realtime_factor``:
+    on a slowed clock D seconds of sim time take D / factor of wall time); in lockstep
+    (``wall_per_sim`` 1) an outage stalls sim time (the simulator waits for the commands),
+    so there it lasts D seconds of wall time and the RELIABLE QoS delivers what was held
+    back afterwards. Overlapping outages of one link merge.
     """
 
-    def __init__(self, outages, n_drones: int = 4) -> None:
+    def __init__(self, outages, n_drones: int = 4, wall_per_sim: float = 1.0) -> None:
+        if not wall_per_sim > 0.0 or wall_per_sim == float('inf'):
+            raise ValueError(f'wall_per_sim must be positive and finite, got {wall_per_sim}')
         self.outages = list(outages)
         self.n_drones = n_drones
+        self.wall_per_sim = float(wall_per_sim)
         self.out: set = set()
         self._wall_start: dict = {}
         self._done: set = set()
@@ -180,7 +185,7 @@ class OutageSchedule:
         if k in self._done or t_s < o.start_s:
             return False
         self._wall_start.setdefault(k, wall_s)
-        if t_s >= o.end_s or wall_s - self._wall_start[k] >= o.duration_s:
+        if t_s >= o.end_s or wall_s - self._wall_start[k] >= o.duration_s * self.wall_per_sim:
             self._done.add(k)
             return False
         return True

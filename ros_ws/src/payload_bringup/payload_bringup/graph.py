@@ -130,7 +130,8 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     try:
         start_graph(group, params_file, bag, timing=flat['timing'])
         if hosts is not None:
-            hosts.start_extra(group, run_dir)
+            hosts.start_extra(group, run_dir, 1.0 / flat['sim.realtime_factor'] if realtime
+                              else 1.0)
         if realtime and max_respawns > 0:   # warm standbys (payload_common.ros.standby)
             for p in list(group.procs):
                 if p.name not in supervise.NOT_RESPAWNED:

@@ -132,12 +132,14 @@ class HostsRun:
                     os.environ[k] = v
             self._saved_env = None
 
-    def start_extra(self, group, run_dir: pathlib.Path) -> None:
-        """Start the outage scheduler (when there are outages) on the world host."""
+    def start_extra(self, group, run_dir: pathlib.Path, wall_per_sim: float = 1.0) -> None:
+        """Start the outage scheduler (when there are outages) on the world host
+        (``wall_per_sim``: payload_bringup.faults.OutageSchedule)."""
         if not self.outages:
             return
         argv = [sys.executable, '-m', 'payload_bringup.fault_scheduler_node',
-                '--bridge-ns', self.topology.bridge_ns, '--log', run_dir / 'outages.jsonl']
+                '--bridge-ns', self.topology.bridge_ns, '--log', run_dir / 'outages.jsonl',
+                '--wall-per-sim', repr(float(wall_per_sim))]
         for o in self.outages:
             argv += ['--outage', f'{o.drone}:{o.start_s!r}:{o.duration_s!r}' if o.drone
                      else f'{o.start_s!r}:{o.duration_s!r}']

@@ -4,6 +4,7 @@ if the node's context is still up (after SIGINT/SIGTERM rclpy has shut it down a
 the last figures of a node stopped by a signal are those of the last second; the simulator
 also publishes when its run finishes)."""
 from payload_msgs.msg import NodeTiming
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock, ClockType
 
 from payload_common import topics
@@ -38,6 +39,16 @@ class TimingPublisher:
         self._pub.publish(msg)
 
     def close(self) -> None:
-        """The last message, when the context still allows it (module doc)."""
-        if self._node.context.ok():
+        """The last message, when the context still allows it (module doc).
+
+        rclpy's signal handler shuts the context down from its own thread, so it can go
+        between the ``ok()`` check and the write: that write then fails ("publisher's
+        context is invalid") and is dropped, as if the check had said no (it did exit a
+        controller with code 1 at the end of a flight that had flown)."""
+        if not self._node.context.ok():
+            return
+        try:
             self.publish()
+        except RCLError:
+            if self._node.context.ok():
+                raise
