@@ -192,17 +192,22 @@ class ProcessGroup:
 
     def start(self, name: str, argv: list, env: dict | None = None) -> ManagedProcess:
         """Start ``argv`` in its own session; stdout and stderr go to ``<log_dir>/<name>.log``."""
-        log_path = self.log_dir / f'{name}.log'
-        # The wrapped command runs; ManagedProcess.argv keeps the command itself (a restart
-        # through start() wraps it again).
-        cmd = self.wrap(name, argv) if self.wrap is not None else argv
-        with open(log_path, 'wb') as log:
-            popen = subprocess.Popen([str(a) for a in cmd], env=env or self.env,
-                                     stdout=log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, start_new_session=True)
-        proc = ManagedProcess(name, list(argv), popen, log_path)
+        proc = self._spawn(name, argv, self.log_dir / f'{name}.log', env=env)
         self.procs.append(proc)
         return proc
+
+    def _spawn(self, name: str, argv: list, log_path: pathlib.Path, env: dict | None = None,
+               stdin=subprocess.DEVNULL, run: list | None = None) -> ManagedProcess:
+        """Popen ``run`` (default ``argv``), wrapped (``wrap``), in its own session, output to
+        ``log_path``. The ManagedProcess keeps ``argv``, the command itself (a restart wraps
+        it again)."""
+        cmd = list(argv if run is None else run)
+        cmd = self.wrap(name, cmd) if self.wrap is not None else cmd
+        with open(log_path, 'wb') as log:
+            popen = subprocess.Popen([str(a) for a in cmd], env=env or self.env, stdout=log,
+                                     stderr=subprocess.STDOUT, stdin=stdin,
+                                     start_new_session=True)
+        return ManagedProcess(name, list(argv), popen, log_path)
 
     def start_node(self, name: str, package: str, executable: str, args: list,
                    env: dict | None = None) -> ManagedProcess:
@@ -226,14 +231,10 @@ class ProcessGroup:
         successor. Its log is the successor's, ``<name>.<n>.log``."""
         if proc.name in self.standbys:
             return self.standbys[proc.name]
-        argv = [sys.executable, '-m', 'payload_common.ros.standby', *proc.argv]
-        cmd = self.wrap(proc.name, argv) if self.wrap is not None else argv
-        log_path = self._next_log(proc.name)
-        with open(log_path, 'wb') as log:
-            popen = subprocess.Popen([str(a) for a in cmd], env=self.env, stdout=log,
-                                     stderr=subprocess.STDOUT, stdin=subprocess.PIPE,
-                                     start_new_session=True)
-        standby = ManagedProcess(proc.name, list(proc.argv), popen, log_path)
+        standby = self._spawn(proc.name, proc.argv, self._next_log(proc.name),
+                              stdin=subprocess.PIPE,
+                              run=[sys.executable, '-m', 'payload_common.ros.standby',
+                                   *proc.argv])
         self.standbys[proc.name] = standby
         return standby
 
@@ -247,7 +248,7 @@ class ProcessGroup:
         new = None
         if standby is not None and standby.popen.poll() is None:
             try:
-                standby.popen.stdin.write(b'go\n')
+                standby.popen.stdin.write(b'go\n')   # payload_common.ros.standby.GO
                 standby.popen.stdin.close()
                 new = standby
             except OSError:   # it died meanwhile: start a new process below
@@ -255,13 +256,7 @@ class ProcessGroup:
         if new is None:
             if standby is not None:
                 self._end_standby(standby)
-            log_path = self._next_log(proc.name)
-            cmd = self.wrap(proc.name, proc.argv) if self.wrap is not None else proc.argv
-            with open(log_path, 'wb') as log:
-                popen = subprocess.Popen([str(a) for a in cmd], env=self.env, stdout=log,
-                                         stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                         start_new_session=True)
-            new = ManagedProcess(proc.name, list(proc.argv), popen, log_path)
+            new = self._spawn(proc.name, proc.argv, self._next_log(proc.name))
         self.procs[self.procs.index(proc)] = new
         return new
 
