@@ -24,7 +24,10 @@ import numpy as np
 
 from payload_bringup.metrics import relative_positions_payload
 
-OUTAGE_MIN_S = 0.1      # [s] a gap in an agent's commands longer than this is an outage
+# [s] a gap in an agent's commands longer than this is an outage: 4 periods at 200 Hz. A
+# live agent commands on every onboard sample (its largest gap in the kill flights of
+# docs/realtime.md: one period); a respawn with the warm standby is 35-40 ms of sim time.
+OUTAGE_MIN_S = 0.02
 RECOVERED_M = 0.05      # [m] formation error below which the formation has recovered
 STATUS_TOPIC = '/sim/command_status'
 

@@ -102,7 +102,7 @@ def _wait_for_standby(standby):
     while 'waiting' not in standby.log_text() and time.monotonic() < deadline:
         assert standby.popen.poll() is None, standby.log_text()
         time.sleep(0.1)
-    assert 'drone_agent_node imported, waiting' in standby.log_text()
+    assert 'drone_agent_node imported, participant up, waiting' in standby.log_text()
 
 
 def test_a_standby_becomes_the_respawned_node_and_runs_its_arguments(processes):
@@ -122,7 +122,8 @@ def test_a_standby_becomes_the_respawned_node_and_runs_its_arguments(processes):
     assert processes.standbys == {}
     assert new.popen.wait(60) == 2, new.log_text()
     text = new.log_text()
-    assert 'standby: go: starting drone_agent_node' in text and 'drone_index' in text
+    assert 'standby: go: starting drone_agent_node' in text, text
+    assert 'drone_index' in text
 
 
 def test_an_unused_standby_ends_quietly_with_the_group(processes):

@@ -105,6 +105,26 @@ def shutdown(context=None) -> None:
             raise
 
 
+# A warm standby's placeholder node (payload_common.ros.standby): the process's rclpy
+# context is initialised already, with the node's arguments, and its DDS participant is
+# up; :func:`run` then creates the node in it and destroys the placeholder.
+_placeholder = None
+
+
+def hand_over_from(placeholder) -> None:
+    """Called by the standby before the node's entry point: :func:`run` uses the initialised
+    default context and destroys ``placeholder`` once the node exists."""
+    global _placeholder
+    _placeholder = placeholder
+
+
+def _drop_placeholder() -> None:
+    global _placeholder
+    if _placeholder is not None:
+        _placeholder.destroy_node()
+        _placeholder = None
+
+
 def run(node_factory, name: str, args=None) -> int:
     """Init, construct, spin and shut down one node; return its exit code (module doc)."""
     try:
@@ -112,13 +132,16 @@ def run(node_factory, name: str, args=None) -> int:
     except ValueError as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid environment: {exc}')
         return 2
-    rclpy.init(args=args)
+    if _placeholder is None:
+        rclpy.init(args=args)
     try:
         node = node_factory()
     except (ParameterError, ValueError) as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
+        _drop_placeholder()
         shutdown()
         return 2
+    _drop_placeholder()
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
     profile = _profiler(name)

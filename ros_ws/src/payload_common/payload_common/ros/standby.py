@@ -17,10 +17,22 @@ values). A new standby is started for the next death.
 ``EXECUTABLE`` is the node's console script (as installed by colcon: its
 ``EASY-INSTALL-ENTRY-SCRIPT`` line names the distribution and the entry point). Besides the
 node's module it imports the type support of every message type of the topic registry
-(payload_common.topics: about 0.14 s of a node's construction otherwise). While it
-waits the process runs at ``SCHED_IDLE`` (it takes no CPU from the flight while importing);
-on ``go`` it returns to ``SCHED_OTHER`` before the node starts (the node then applies its
-own policy, payload_common.ros.node_runtime). End of stdin without ``go`` (the flight
+(payload_common.topics: about 0.14 s of a node's construction otherwise).
+
+It also brings up its DDS participant ahead: ``rclpy.init`` with the node's own arguments
+(remaps, parameter files) and a placeholder node (``standby_<pid>``: no parameter
+services, no rosout, no global arguments, so no endpoint anyone writes to), so the rest of
+the graph has discovered the participant long before it is needed. On ``go`` the node is
+created in that context (payload_common.ros.node_runtime.run does not init twice) and only
+its endpoints are new; the placeholder is destroyed once the node exists. Measured
+(docs/realtime.md): a fresh participant that starts right after another was SIGKILLed got
+its first samples 1.6-3.4 s after its node existed, the same with only UDP, and 0.01 s
+when started 3 s later; one brought up ahead got them in 0.013-0.017 s, kill or not.
+
+While it waits the process runs at ``SCHED_IDLE`` (it takes no CPU from the flight while
+importing and while its participant is discovered); on ``go`` every thread of it (the DDS
+threads included) returns to ``SCHED_OTHER`` before the node starts (the node then applies
+its own policy, payload_common.ros.node_runtime). End of stdin without ``go`` (the flight
 ended) exits 0 without starting anything.
 """
 from __future__ import annotations
@@ -70,10 +82,24 @@ def _import_type_support() -> None:
 
 
 def _set_policy(policy: int) -> None:
-    try:
-        os.sched_setscheduler(0, policy, os.sched_param(0))
-    except (AttributeError, OSError):
-        pass  # not on Linux, or not allowed: the standby only waits longer or competes
+    """``policy`` for every thread of the process (Linux: per thread; new threads inherit
+    the policy of the thread that starts them)."""
+    tids = ([int(t) for t in os.listdir('/proc/self/task')]
+            if os.path.isdir('/proc/self/task') else [0])
+    for tid in tids:
+        try:
+            os.sched_setscheduler(tid, policy, os.sched_param(0))
+        except (AttributeError, OSError):
+            pass  # not on Linux, a thread that ended, or not allowed: it only competes
+
+
+def bring_up_participant(executable, args: list):
+    """``rclpy.init`` with the node's arguments and a placeholder node that creates the
+    context's DDS participant (module doc); returns the placeholder."""
+    import rclpy
+    rclpy.init(args=[str(executable), *args])
+    return rclpy.create_node(f'standby_{os.getpid()}', use_global_arguments=False,
+                             start_parameter_services=False, enable_rosout=False)
 
 
 def main(argv: list | None = None) -> int:
@@ -90,11 +116,17 @@ def main(argv: list | None = None) -> int:
     except (ValueError, ImportError) as exc:
         print(f'standby: {exc}', file=sys.stderr, flush=True)
         return 2
-    print(f'standby: {pathlib.Path(executable).name} imported, waiting', flush=True)
+    from payload_common.ros import node_runtime
+    placeholder = bring_up_participant(executable, args)
+    print(f'standby: {pathlib.Path(executable).name} imported, participant up, waiting',
+          flush=True)
     word = sys.stdin.readline().strip()
     if word != GO:
+        placeholder.destroy_node()
+        node_runtime.shutdown()
         return 0
     _set_policy(getattr(os, 'SCHED_OTHER', 0))
+    node_runtime.hand_over_from(placeholder)
     print(f'standby: {GO}: starting {pathlib.Path(executable).name}', flush=True)
     sys.argv = [str(executable), *args]
     result = func()
