@@ -87,16 +87,16 @@ def test_realtime_flight_keeps_its_pace_and_meets_the_bounds(ros_domain_id, tmp_
 
 def test_killed_agent_is_respawned_and_the_formation_recovers(ros_domain_id, tmp_path,
                                                               capfd):
-    """--kill 3@20 in real time (the issue's kill time): agent 3 is SIGKILLed, the graph
-    respawns it from its warm standby, the drone's own flight controller flies it meanwhile,
-    the restarted agent joins mid-flight from its initial states and the formation error of
-    drones 3-4 is back under 5 cm within 10 s of its first command; the flight goes on to
-    the end and exits 0. Not at 6 s: a restart from initial states during the trajectory's
-    early manoeuvre (5-8 s) is lost in about half the cases once the radio is one period
-    old, also in process (tools/agent_outage.py --radio-delay 1, docs/realtime.md)."""
-    flat = _flat(duration_s=28.0, controller='tracking', seed=4)
+    """--kill 3@6 in real time: agent 3 is SIGKILLed, the graph respawns it from its warm
+    standby, the drone's own flight controller flies it meanwhile, the restarted agent joins
+    mid-flight from its initial states (its first own-weight estimate from the drone's
+    attitude, agent_control step 8) and the formation error of drones 3-4 is back under 5 cm
+    within 10 s of its first command; the flight goes on to the end and exits 0. At 6 s, in
+    the trajectory's early manoeuvre: the restarts that were lost there before the take-over
+    (also in process: tests/test_agent_join.py)."""
+    flat = _flat(duration_s=22.0, controller='tracking', seed=4)
     bag = tmp_path / 'bag'
-    rc = graph.fly(flat, [], {}, bag, progress=False, kills=[(3, 20.0)])
+    rc = graph.fly(flat, [], {}, bag, progress=False, kills=[(3, 6.0)])
     err = capfd.readouterr().err
     assert rc == 0, f'{err}\n{_outage_of(bag, flat)}'
     assert 'SIGKILL to drone_3' in err and 'respawning it (1/3)' in err, err
@@ -106,7 +106,7 @@ def test_killed_agent_is_respawned_and_the_formation_recovers(ros_domain_id, tmp
     outs = timing_report.outages(timing['cmd_stamps_s'], float(series.t[-1]))
     assert [o['drone'] for o in outs] == [3], outs
     o = outs[0]
-    assert 19.9 <= o['last_s'] <= 20.5 and o['first_s'] is not None, o
+    assert 5.9 <= o['last_s'] <= 6.5 and o['first_s'] is not None, o
     rows = timing_report.outage_rows(series, outs, flat['formation.r_x'], flat['formation.r_y'])
     assert rows[0]['recovery_after_s'] is not None and rows[0]['recovery_after_s'] <= 10.0, rows
     st = timing['status']

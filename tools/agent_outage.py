@@ -3,7 +3,9 @@
 Drone ``--drone`` gets no command from ``--kill`` to ``--back`` [s of sim time]: its own
 flight controller flies it (payload_sim.flight_controller: hold, then level with the last
 thrust), as when ``./fly --timing realtime --kill I@T`` kills its agent; from ``--back`` its
-agent commands again, restarted from its initial states (``--keep-state``: as it was, i.e. a
+agent commands again, restarted from its initial states as a joining agent (as the graph's
+runner restarts it: agent_control step 8, the first command's own-weight estimate from the
+drone's attitude; ``--cold``: without that), or (``--keep-state``) as it was, i.e. a
 radio outage rather than a restart; ``--keep FIELD ...``: restarted but these fields of its
 state kept). The other agents and the controller run every step (the graph in real time
 with no other delay); ``--radio-delay N``: every agent computes with the radio of N steps
@@ -28,7 +30,19 @@ from payload_sim import realtime, simulator
 
 
 def run(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bool,
-        keep=(), radio_delay: int = 0, align: bool = False) -> str:
+        keep=(), radio_delay: int = 0, align: bool = False, cold: bool = False) -> str:
+    """One flight (module doc), as the line the tool prints."""
+    r = outcome(flat, drone, t_kill, t_back, keep_state, keep, radio_delay, align, cold)
+    if r['lost_at_s'] is not None:
+        return f'lost at t = {r["lost_at_s"]:.2f} s: {r["reason"][:70]}'
+    return (f'flies: position error max {100 * r["err_after_m"]:.1f} cm after the agent '
+            f'is back, {100 * r["err_last_2s_m"]:.1f} cm in the last 2 s')
+
+
+def outcome(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bool = False,
+            keep=(), radio_delay: int = 0, align: bool = False, cold: bool = False) -> dict:
+    """One flight (module doc): ``lost_at_s`` (None if it flew to the end) and ``reason``,
+    or the position error's maximum after the agent is back and over the last 2 s [m]."""
     cores = inprocess.build(flat)
     sim = realtime.RealtimeSim(cores.sim_cfg, fc.build(flat))
     law_c = ctrl_config.law(cores.ctrl_cfg)
@@ -46,14 +60,14 @@ def run(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bool,
             ctrl_state, ctrl_out = law_c.step(cores.ctrl_cfg, ctrl_state,
                                               inprocess.controller_inputs(meas), t, cores.dt)
         except ValueError as exc:
-            return f'lost at t = {t:.2f} s: {str(exc)[:70]}'
+            return {'lost_at_s': t, 'reason': str(exc)}
         links_hist.append((meas, ctrl_out.links))
         old_meas, old_links = links_hist[max(0, len(links_hist) - 1 - radio_delay)]
         for i in range(len(states)):
             if i == j and kill_k <= k < back_k:
                 continue
             if i == j and k == back_k and not keep_state:
-                fresh = laws[i].initial_state(cores.agent_cfgs[i])
+                fresh = laws[i].initial_state(cores.agent_cfgs[i], joining=not cold)
                 states[i] = dataclasses.replace(
                     fresh, **{f: getattr(states[i], f) for f in keep})
             inputs = inprocess.agent_inputs(meas, ctrl_out.links[i], i)
@@ -73,11 +87,11 @@ def run(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bool,
         try:
             sim.advance()
         except ValueError as exc:
-            return f'lost at t = {t:.2f} s: {str(exc)[:70]}'
+            return {'lost_at_s': t, 'reason': str(exc)}
     err = np.array(errors)
     t = np.arange(err.size) * cores.dt
-    return (f'flies: position error max {100 * err[t >= t_back].max():.1f} cm after the agent '
-            f'is back, {100 * err[t >= t[-1] - 2.0].max():.1f} cm in the last 2 s')
+    return {'lost_at_s': None, 'reason': '', 'err_after_m': float(err[t >= t_back].max()),
+            'err_last_2s_m': float(err[t >= t[-1] - 2.0].max())}
 
 
 def main() -> None:
@@ -93,17 +107,23 @@ def main() -> None:
                    help='every agent uses the radio of this many steps ago, as it is')
     p.add_argument('--align', action='store_true',
                    help='with --radio-delay: carry the radio forward by its age')
+    p.add_argument('--cold', action='store_true',
+                   help='restart without the take-over of the own-weight estimate from the '
+                        "drone's attitude (agent_control step 8: what a restart did before)")
+    p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                   help='a parameter (as ./fly --set), e.g. drones.mass=[1.0,1.3,1.5,0.8]')
     p.add_argument('--duration', type=float, default=16.0)
     p.add_argument('--seed', type=int, default=4)
     p.add_argument('--controller', default='tracking')
     a = p.parse_args()
     flat = params.load_files([fly.default_params_file()], {
+        **fly._parse_set(a.set),
         'controller': a.controller, 'seed': a.seed, 'duration_s': a.duration})
     for back in a.back:
+        result = run(flat, a.drone, a.kill, back, a.keep_state, a.keep, a.radio_delay, a.align,
+                     a.cold)
         print(f'drone {a.drone} out {a.kill:g}..{back:g} s '
-              f'({"state kept" if a.keep_state else "restarted"}): '
-              f'{run(flat, a.drone, a.kill, back, a.keep_state, a.keep, a.radio_delay, a.align)}',
-              flush=True)
+              f'({"state kept" if a.keep_state else "restarted"}): {result}', flush=True)
 
 
 if __name__ == '__main__':

@@ -100,6 +100,21 @@ Per control step (``world_ned`` unless stated; ``q = q_hat / |q_hat|``, ``P_q = 
    tools/robustness.py, 1.5-1.7 s; docs/decisions.md section 12, "Mechanism"). Until
    both unknowns are determined (step 0) ``m_hat = 0``. Without the payload's acceleration
    (``acc_payload_world = None``) the estimate is kept and only the weight is added.
+   **Joining a flight under way** (a respawned agent, docs/realtime.md): there is no hover
+   sample, and ``m_hat = 0`` in the first command drops the drone's weight from it (thrust
+   14.5 N against 22.4 N of hover in a kill flight) and turns the attitude set-point by
+   the link's tilt, so its AMFC-4 answers with torques of several N m and the step goes
+   to every agent through the payload's acceleration (tools/agent_outage.py: 29 of 90
+   restarts lost). But the drone's own flight controller still flies the last command of
+   the agent that died, so the drone's thrust axis ``b = -R e3`` (the IMU) is where that
+   agent's ``u`` pointed. The first command of a joining agent takes the ``m_hat`` that
+   puts its own ``u = u_link + m_hat a`` (``a`` the weight term's acceleration,
+   ``ddp_o + a_turn - G``) on that axis, least squares perpendicular to ``b``
+   (:func:`take_over_mass`); from the next step the least squares take over as at a start
+   (the first command's known part determines both unknowns). Same 90 restarts: none
+   lost. Onboard only: the IMU attitude, the link estimate and the transmitted payload
+   state; no mass is told. Where the axis does not tell (``|P_b a| < 0.05 g``: a drone
+   level within ~3 deg) the first command keeps ``m_hat = 0`` as before.
 
 9. AMFC-3 input gain (``cfg.weight.mass_norm`` = ``m_n`` > 0, ``tracking``; docs/decisions.md
    section 12, "Mechanism"). Lemma-1 is model-free with ``B = I``, but the link plant of
@@ -152,7 +167,7 @@ from). Each AMFC has its own :class:`FeedForwardConfig`:
 
 The differentiators start at the first sample (zero output on the first call).
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 
 from drone_agent import link_kf
@@ -274,6 +289,10 @@ class WeightState:
     coef, coef_end : float
         Coefficient of ``T_0`` in the delivered thrust over the last period and at its end
         [-] (1 before the first command: the motors hold ``T_0``).
+    joining : bool
+        The agent joins a flight under way (a restart: :func:`initial_state` with
+        ``joining=True``): its first command takes ``m_hat`` from the drone's attitude
+        (:func:`take_over_mass`, module doc step 8). Cleared by the first step.
     """
 
     s_pp: float = 0.0
@@ -287,6 +306,7 @@ class WeightState:
     thrust_end: float = 0.0
     coef: float = 1.0
     coef_end: float = 1.0
+    joining: bool = False
 
 
 @dataclass(frozen=True)
@@ -517,9 +537,10 @@ def initial_diff_state() -> DiffState:
     return DiffState(z0=np.zeros(3), z1=np.zeros(3), initialized=False)
 
 
-def initial_state(cfg: AgentConfig) -> AgentState:
-    """Initial agent state: filter waits for its first measurement; AMFCs per errata 10."""
-    return AgentState(kf=link_kf.initial_state(cfg.kf),
+def initial_state(cfg: AgentConfig, joining: bool = False) -> AgentState:
+    """Initial agent state: filter waits for its first measurement; AMFCs per errata 10.
+    ``joining``: the agent joins a flight under way (a restart; module doc, step 8)."""
+    return AgentState(kf=link_kf.initial_state(cfg.kf), weight=WeightState(joining=joining),
                       amfc3=amfc.initial_state(cfg.amfc3),
                       amfc4_angle=amfc.initial_state(cfg.amfc4_angle),
                       amfc4_rate=amfc.initial_state(cfg.amfc4_rate),
@@ -635,6 +656,29 @@ def weight_command(cfg: WeightConfig, state: WeightState, thrust: float,
                        thrust_est=thrust + mean_w * (f0 - thrust),
                        thrust_end=thrust + decay * (f0 - thrust),
                        coef=mean_w * state.coef_end, coef_end=decay * state.coef_end)
+
+
+TAKE_OVER_MIN_TILT = 0.05   # [-] |P_b a| / g below which the thrust axis tells no mass
+
+
+def take_over_mass(u_world, a_world, R_world_drone: np.ndarray, gravity: float) -> float:
+    """``m_hat`` [kg] of a joining agent's first command (module doc, step 8): the ``m`` that
+    puts ``u + m a`` on the drone's thrust axis ``b = -R_world_drone e3``, least squares
+    perpendicular to ``b``: ``m = -(P_b u . P_b a) / |P_b a|^2``, at least 0; 0 where
+    ``|P_b a| < TAKE_OVER_MIN_TILT * gravity`` (the axis does not tell).
+
+    ``u_world`` [N] is the command without the weight term, ``a_world`` [m/s^2] the weight
+    term's acceleration (``ddp_o + a_turn - G``), both ``world_ned``.
+    """
+    b = (-R_world_drone[0, 2], -R_world_drone[1, 2], -R_world_drone[2, 2])
+    bu = b[0] * u_world[0] + b[1] * u_world[1] + b[2] * u_world[2]
+    ba = b[0] * a_world[0] + b[1] * a_world[1] + b[2] * a_world[2]
+    pu = [u_world[i] - bu * b[i] for i in range(3)]
+    pa = [a_world[i] - ba * b[i] for i in range(3)]
+    den = pa[0] * pa[0] + pa[1] * pa[1] + pa[2] * pa[2]
+    if den < (TAKE_OVER_MIN_TILT * gravity) ** 2:
+        return 0.0
+    return max(0.0, -(pu[0] * pa[0] + pu[1] * pa[1] + pu[2] * pa[2]) / den)
 
 
 def link_rate_reference(q: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray,
@@ -840,8 +884,12 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
                 inputs.R_world_payload, inputs.omega_payload_frd, inputs.domega_payload_frd,
                 cfg.kf.rho_payload, cfg.kf.link_length, q).tolist()
             acc_o = [a + b for a, b in zip(acc_o, a_turn)]
-        u_world = [u_world[0] + m_hat * acc_o[0], u_world[1] + m_hat * acc_o[1],
-                   u_world[2] + m_hat * (acc_o[2] - cfg.weight.gravity)]
+        a_w = [acc_o[0], acc_o[1], acc_o[2] - cfg.weight.gravity]
+        if state.weight.joining and weight_state.s_py == 0.0 and weight_state.s_gy == 0.0:
+            m_hat = take_over_mass(u_world, a_w, inputs.R_world_drone, cfg.weight.gravity)
+            weight_state = replace(weight_state, mass=m_hat)
+        u_world = [u_world[0] + m_hat * a_w[0], u_world[1] + m_hat * a_w[1],
+                   u_world[2] + m_hat * a_w[2]]
 
     # eq. (5) -> AMFC-4 (errata 8): angles, then rates with the angle output as reference
     thrust, phi_d = _thrust_to_attitude(*u_world)

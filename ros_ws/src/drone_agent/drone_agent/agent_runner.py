@@ -14,6 +14,11 @@ radio (:class:`drone_agent.radio_fallback.RadioSample`, with its sequence number
     (:func:`drone_agent.radio_fallback.radio_fields`); without any radio sample yet only
     the link filter steps and no command is computed.
 
+An agent whose first onboard sample is stamped after ``t = 0`` joins a flight under way (a
+respawn, docs/realtime.md): its state is then the law's ``initial_state(cfg, joining=True)``
+(drone_agent.agent_control, step 8: the first command's own-weight estimate from the
+drone's attitude). A graph starts every agent at step 0, so lockstep never joins.
+
 The runner counts each fallback case and the radio samples lost (gaps in the sequence
 numbers); the node adds the wall-time latency and publishes.
 """
@@ -79,6 +84,7 @@ class AgentRunner:
         self.radio: rf.RadioSample | None = None
         self._radio_seq: int | None = None
         self.counts = {case: 0 for case in rf.CASES}
+        self.joined = None          # set at the first onboard sample: joined mid-flight?
         self.radio_lost = 0
         self.radio_received = 0
 
@@ -109,6 +115,10 @@ class AgentRunner:
 
     def _compute(self, stamp_ns: int, onboard: dict, radio) -> Computed:
         """Raises ValueError (the core's checks) without changing the state."""
+        if self.joined is None:
+            self.joined = stamp_ns > 0
+            if self.joined:
+                self.state = self.law.initial_state(self.cfg, joining=True)
         case, age_s, fields = rf.radio_fields(self.fallback, radio, stamp_ns)
         rel, imu = onboard['relative'], onboard['imu']
         if case == rf.NONE:

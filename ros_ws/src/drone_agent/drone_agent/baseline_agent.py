@@ -106,8 +106,9 @@ class BaselineAgentState:
     kf: link_kf.LinkKfState
 
 
-def initial_state(cfg: BaselineAgentConfig) -> BaselineAgentState:
-    """The observer waits for its first measurement."""
+def initial_state(cfg: BaselineAgentConfig, joining: bool = False) -> BaselineAgentState:
+    """The observer waits for its first measurement. ``joining`` (a restart mid-flight)
+    changes nothing here: the baseline is told its mass."""
     return BaselineAgentState(kf=link_kf.initial_state(cfg.kf))
 
 

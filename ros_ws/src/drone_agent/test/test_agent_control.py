@@ -609,3 +609,66 @@ def test_turn_feed_forward_is_the_force_that_turns_the_drone_with_the_payload():
                  + r_o @ exp_so3(-w_b * h + 0.5 * dw_b * h * h) @ RHO) / (h * h)
     assert np.linalg.norm(on.mass_est * acc_joint - delta) > 0.5
     assert np.linalg.norm(-delta - on.mass_est * acc) > 1.0
+
+
+# --- joining a flight under way (step 8) -----------------------------------------------------
+
+def test_take_over_mass_recovers_the_mass_that_puts_the_force_on_the_thrust_axis():
+    """u + m a along b = -R e3 for m = 1.37 kg: take_over_mass returns m (to rounding); a
+    level drone (b along a) tells nothing: 0; a negative solution is clipped to 0."""
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        u = np.array([rng.uniform(2.0, 5.0), rng.uniform(-5.0, 5.0), rng.uniform(-15.0, -8.0)])
+        a = np.array([0.3, -0.2, -9.81]) + 0.1 * rng.normal(size=3)
+        b = u + 1.37 * a
+        b = b / np.linalg.norm(b)
+        z = -b                                    # body z axis of a drone thrusting along b
+        x = np.cross([0.0, 1.0, 0.0], z)
+        x /= np.linalg.norm(x)
+        rot = np.column_stack([x, np.cross(z, x), z])
+        assert ac.take_over_mass(u.tolist(), a.tolist(), rot, 9.81) == pytest.approx(
+            1.37, rel=1e-9)
+    level = np.eye(3)                             # b = -e3, a vertical: P_b a = 0
+    assert ac.take_over_mass([2.0, 0.0, -12.0], [0.0, 0.0, -9.81], level, 9.81) == 0.0
+    tilted = exp_so3(np.array([0.2, 0.0, 0.0]))
+    b = -tilted[:, 2]
+    a = np.array([0.0, 0.0, -9.81])
+    u_wrong = (20.0 * b + 2.0 * (a - (a @ b) * b)).tolist()     # m = -2 would fit it
+    assert ac.take_over_mass(u_wrong, [0.0, 0.0, -9.81], tilted, 9.81) == 0.0
+
+
+def _tracking_cfg():
+    cfg, _ = agent_config.build({**schema.defaults(), 'controller': 'tracking',
+                                 'actuators.enabled': False}, 1)
+    assert cfg.weight is not None
+    return cfg
+
+
+def test_a_joining_agent_takes_its_first_weight_from_the_attitude_and_a_start_does_not():
+    """The first command of a joining agent (initial_state(joining=True)) carries the m_hat
+    that puts u on the drone's current thrust axis, so its attitude set-point is where the
+    drone already points; a start (joining=False, as in lockstep) keeps m_hat = 0 as before;
+    the flag is gone after the first step and the second step is the least squares'."""
+    cfg = _tracking_cfg()
+    b0 = np.array([3.0, 0.0, -21.4]) / np.linalg.norm([3.0, 0.0, -21.4])  # link pull + weight
+    z = -b0
+    x = np.cross([0.0, 1.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    rot = np.column_stack([x, np.cross(z, x), z])
+    inp = _inputs(R_world_drone=rot, q_des_world=Q_DES_1, rel_pos_world=RHO - L * Q_DES_1,
+                  acc_payload_world=np.zeros(3))
+    st_start, out_start = ac.step(cfg, ac.initial_state(cfg), inp, 0.005)
+    st_join, out_join = ac.step(cfg, ac.initial_state(cfg, joining=True), inp, 0.005)
+    assert out_start.mass_est == 0.0
+    assert 0.5 < out_join.mass_est < 2.0
+    b = -rot[:, 2]
+    a = np.array([0.0, 0.0, -9.81])               # no payload acceleration, no turn
+
+    def perp(v):
+        return v - (v @ b) * b
+    # least squares perpendicular to b: the residual is orthogonal to P_b a, and small
+    assert abs(perp(out_join.u_world) @ perp(a)) <= 1e-9 * np.linalg.norm(perp(a)) * 30.0
+    assert np.linalg.norm(perp(out_join.u_world)) < 0.1 * np.linalg.norm(perp(out_start.u_world))
+    assert not st_join.weight.joining and not st_start.weight.joining
+    st2, _ = ac.step(cfg, st_join, inp, 0.005)
+    assert st2.weight.s_py != 0.0                 # the first command's known part came in

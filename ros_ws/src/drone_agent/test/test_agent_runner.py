@@ -122,3 +122,17 @@ def test_older_radio_samples_do_not_replace_newer_ones():
     assert run.radio.stamp_ns == 5 * DT_NS and run.radio_lost == 0
     run.on_radio(8, _radio(8))
     assert run.radio_lost == 2
+
+
+def test_an_agent_whose_first_sample_is_after_t0_joins_and_one_from_step_0_does_not():
+    """agent_runner: the first onboard sample stamped after t = 0 (a respawned agent) makes
+    the state initial_state(joining=True); a start from step 0 keeps the plain one."""
+    cfg = agent_config.build({**schema.defaults(), 'controller': 'tracking'}, 1)[0]
+    rng = np.random.default_rng(3)
+    for k0, joining in ((0, False), (1234, True)):
+        run = ar.AgentRunner(cfg, DT, rf.FallbackConfig(DT, 0.1), ar.REALTIME)
+        rel, imu = _onboard(k0, rng)
+        run.on_onboard('relative', k0 * DT_NS, rel)
+        _, done = run.on_onboard('imu', k0 * DT_NS, imu)
+        assert done.case == rf.NONE and run.joined is joining
+        assert run.state.weight.joining is joining           # kept through the filter steps
