@@ -93,7 +93,7 @@ def test_killed_agent_is_respawned_and_the_formation_recovers(ros_domain_id, tmp
     attitude, agent_control step 8) and the formation error of drones 3-4 is back under 5 cm
     within 10 s of its first command; the flight goes on to the end and exits 0. At 6 s, in
     the trajectory's early manoeuvre: the restarts that were lost there before the take-over
-    (also in process: tests/test_agent_join.py)."""
+    (also in process: tests/test_agent_outages.py)."""
     flat = _flat(duration_s=22.0, controller='tracking', seed=4)
     bag = tmp_path / 'bag'
     rc = graph.fly(flat, [], {}, bag, progress=False, kills=[(3, 6.0)])

@@ -10,23 +10,38 @@ radio outage rather than a restart; ``--keep FIELD ...``: restarted but these fi
 state kept). The other agents and the controller run every step (the graph in real time
 with no other delay); ``--radio-delay N``: every agent computes with the radio of N steps
 ago, used as it is (the ``fresh`` case of drone_agent.radio_fallback at N = 1), or carried
-forward by its age with ``--align``. Prints whether the flight holds and the position
-error after the agent is back.
+forward by its age with ``--align``. ``--radio-outage T:D`` instead of a kill: no agent
+gets the radio from T for D seconds and each uses its newest sample by its age with the
+real-time fallbacks (fresh, extrapolated up to ``agent.max_input_age_s``, hold). Prints
+whether the flight holds and the position error after the agent (or the radio) is back.
 
     .venv/bin/python tools/agent_outage.py --kill 6 --back 6.75 --seed 4
+    .venv/bin/python tools/agent_outage.py --radio-outage 20:0.5 --radio-delay 1 --duration 26
 """
 import argparse
 import dataclasses
+import math
 
 import numpy as np
 from drone_agent import config as agent_config
 from drone_agent import radio_fallback
 from payload_bringup import fly, inprocess
 from payload_common import params
+from payload_common import so3
 from payload_common.conversions import ns_to_seconds
 from payload_controller import config as ctrl_config
 from payload_sim import flight_controller as fc
 from payload_sim import realtime, simulator
+
+
+def _radio_sample(meas, link, stamp_ns: int) -> radio_fallback.RadioSample:
+    """What the controller radioed from the payload sample ``meas`` stamped ``stamp_ns``."""
+    p = meas.payload
+    return radio_fallback.RadioSample(
+        stamp_ns=stamp_ns, R_world_payload=so3.quat_to_rot(p.quat_world_payload),
+        omega_payload_frd=p.omega_body, domega_payload_frd=p.domega_body,
+        q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
+        force_des=float(link.force_des), acc_payload_world=p.acc_world)
 
 
 def run(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bool,
@@ -40,18 +55,30 @@ def run(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bool,
 
 
 def outcome(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bool = False,
-            keep=(), radio_delay: int = 0, align: bool = False, cold: bool = False) -> dict:
+            keep=(), radio_delay: int = 0, align: bool = False, cold: bool = False,
+            radio_outage=None) -> dict:
     """One flight (module doc): ``lost_at_s`` (None if it flew to the end) and ``reason``,
-    or the position error's maximum after the agent is back and over the last 2 s [m]."""
+    or the position error's maximum after the agent is back and over the last 2 s [m].
+
+    ``radio_outage = (T, D)``: no agent receives a radio sample from T for D seconds [s];
+    every agent then uses its newest sample by its age with the real-time rules
+    (``radio_fallback.radio_fields``, ``agent.max_input_age_s``: fresh, extrapolated,
+    hold); outside it the sample of ``radio_delay`` steps ago."""
     cores = inprocess.build(flat)
     sim = realtime.RealtimeSim(cores.sim_cfg, fc.build(flat))
     law_c = ctrl_config.law(cores.ctrl_cfg)
     laws = [agent_config.law(c) for c in cores.agent_cfgs]
     states, ctrl_state = list(cores.agent_states), cores.ctrl_state
     j = drone - 1
-    kill_k, back_k = (int(round(t / cores.dt)) for t in (t_kill, t_back))
+    kill_k, back_k = (int(round(t / cores.dt)) if t < math.inf else -1
+                      for t in (t_kill, t_back))
     errors = []
     links_hist = []
+    fallback = radio_fallback.build(flat)
+    out_k = ((int(round(radio_outage[0] / cores.dt)),
+              int(round((radio_outage[0] + radio_outage[1]) / cores.dt)))
+             if radio_outage is not None else (-1, -1))
+    held = [None] * len(states)
     for k in range(cores.sim_cfg.n_steps):
         ns = sim.run.t_ns(cores.sim_cfg)
         t = ns_to_seconds(ns)
@@ -61,8 +88,8 @@ def outcome(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bo
                                               inprocess.controller_inputs(meas), t, cores.dt)
         except ValueError as exc:
             return {'lost_at_s': t, 'reason': str(exc)}
-        links_hist.append((meas, ctrl_out.links))
-        old_meas, old_links = links_hist[max(0, len(links_hist) - 1 - radio_delay)]
+        links_hist.append((meas, ctrl_out.links, ns))
+        old_meas, old_links, old_ns = links_hist[max(0, len(links_hist) - 1 - radio_delay)]
         for i in range(len(states)):
             if i == j and kill_k <= k < back_k:
                 continue
@@ -71,7 +98,12 @@ def outcome(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bo
                 states[i] = dataclasses.replace(
                     fresh, **{f: getattr(states[i], f) for f in keep})
             inputs = inprocess.agent_inputs(meas, ctrl_out.links[i], i)
-            if radio_delay:
+            if radio_outage is not None:
+                if not out_k[0] <= k < out_k[1]:
+                    held[i] = _radio_sample(old_meas, old_links[i], old_ns)
+                _case, _age, fields = radio_fallback.radio_fields(fallback, held[i], ns)
+                inputs = dataclasses.replace(inputs, **fields)
+            elif radio_delay:
                 # the radio from radio_delay steps ago, used as it is (the 'fresh' case)
                 radio = inprocess.agent_inputs(old_meas, old_links[i], i)
                 fields = {f: getattr(radio, f) for f in (
@@ -90,7 +122,8 @@ def outcome(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bo
             return {'lost_at_s': t, 'reason': str(exc)}
     err = np.array(errors)
     t = np.arange(err.size) * cores.dt
-    return {'lost_at_s': None, 'reason': '', 'err_after_m': float(err[t >= t_back].max()),
+    t_from = radio_outage[0] if radio_outage is not None else t_back
+    return {'lost_at_s': None, 'reason': '', 'err_after_m': float(err[t >= t_from].max()),
             'err_last_2s_m': float(err[t >= t[-1] - 2.0].max())}
 
 
@@ -107,6 +140,9 @@ def main() -> None:
                    help='every agent uses the radio of this many steps ago, as it is')
     p.add_argument('--align', action='store_true',
                    help='with --radio-delay: carry the radio forward by its age')
+    p.add_argument('--radio-outage', default=None, metavar='T:D',
+                   help='instead of a kill: no agent gets the radio from T for D s; the '
+                        "agents' real-time fallbacks (agent.max_input_age_s) by its age")
     p.add_argument('--cold', action='store_true',
                    help='restart without the take-over of the own-weight estimate from the '
                         "drone's attitude (agent_control step 8: what a restart did before)")
@@ -119,6 +155,15 @@ def main() -> None:
     flat = params.load_files([fly.default_params_file()], {
         **fly._parse_set(a.set),
         'controller': a.controller, 'seed': a.seed, 'duration_s': a.duration})
+    if a.radio_outage is not None:
+        t_out, d_out = (float(x) for x in a.radio_outage.split(':'))
+        r = outcome(flat, a.drone, math.inf, math.inf, radio_delay=a.radio_delay,
+                    radio_outage=(t_out, d_out))
+        print(f'all radio links out {t_out:g}..{t_out + d_out:g} s: ' + (
+            f'lost at t = {r["lost_at_s"]:.2f} s' if r['lost_at_s'] is not None else
+            f'flies: position error max {100 * r["err_after_m"]:.1f} cm after the outage'),
+            flush=True)
+        return
     for back in a.back:
         result = run(flat, a.drone, a.kill, back, a.keep_state, a.keep, a.radio_delay, a.align,
                      a.cold)

@@ -179,6 +179,6 @@ def test_filter_runs_without_radio_and_leaves_the_controllers_at_their_initial_v
 def test_build_from_parameters():
     from payload_common import params as schema
     cfg = rf.build(schema.defaults(schema.AGENT))
-    assert cfg.period_s == pytest.approx(0.005) and cfg.max_input_age_s == 0.2
+    assert cfg.period_s == pytest.approx(0.005) and cfg.max_input_age_s == 1.0
     with pytest.raises(ValueError, match='at least one control period'):
         rf.build({'agent.max_input_age_s': 0.001})

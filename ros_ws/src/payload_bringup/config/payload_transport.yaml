@@ -128,8 +128,8 @@
       # bandwidth w_n of the flight controller's levelling attitude loop (critically damped) [rad/s]; range [0.1, 100]; read by sim
       failsafe_level_bandwidth: 8.0
     agent:
-      # real time: a radio input older than one period is extrapolated with its rates up to this age, then held (last desired link direction and force) [s]; >= 1 / rate_hz; range [0, 10]; read by agent
-      max_input_age_s: 0.2
+      # real time: a radio input older than one period is extrapolated with its rates up to this age, then held (last desired link direction and force) [s]; >= 1 / rate_hz (1 s: all-links outages of 0.3-1 s fly with it, the hold loses them; docs/realtime.md); range [0, 10]; read by agent
+      max_input_age_s: 1.0
     radio:
       # QoS deadline of the radio topics /drone_<i>/radio (a few periods); each miss is counted by the controller (offered) and the agent (requested) [s]; range [0.001, 10]; read by controller,agent
       deadline_s: 0.02

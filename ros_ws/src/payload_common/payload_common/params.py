@@ -445,9 +445,10 @@ SCHEMA_LIST = [
     ParamSpec('sim.failsafe_level_bandwidth', 8.0, 'bandwidth w_n of the flight '
               'controller\'s levelling attitude loop (critically damped) [rad/s]', 0.1, 100.0,
               roles=(SIM,)),
-    ParamSpec('agent.max_input_age_s', 0.2, 'real time: a radio input older than one period '
+    ParamSpec('agent.max_input_age_s', 1.0, 'real time: a radio input older than one period '
               'is extrapolated with its rates up to this age, then held (last desired link '
-              'direction and force) [s]; >= 1 / rate_hz', 0.0, 10.0, roles=(AGENT,)),
+              'direction and force) [s]; >= 1 / rate_hz (1 s: all-links outages of 0.3-1 s '
+              'fly with it, the hold loses them; docs/realtime.md)', 0.0, 10.0, roles=(AGENT,)),
     ParamSpec('radio.deadline_s', 0.02, 'QoS deadline of the radio topics /drone_<i>/radio '
               '(a few periods); each miss is counted by the controller (offered) and the '
               'agent (requested) [s]', 0.001, 10.0, roles=(CTRL, AGENT)),
