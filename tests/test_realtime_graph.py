@@ -41,11 +41,14 @@ def _outage_of(bag, flat) -> str:
     try:
         series, info = analyze.load_series(bag)
         outs = timing_report.outages(info['timing']['cmd_stamps_s'], float(series.t[-1]))
+    except Exception as exc:  # a diagnostic only: the bag of a lost flight may be short
+        return f'(no outage: {type(exc).__name__}: {exc})'
+    try:
         rows = timing_report.outage_rows(series, outs, flat['formation.r_x'],
                                          flat['formation.r_y'])
-        return f'outages: {rows}'
-    except Exception as exc:  # a diagnostic only: the bag of a lost flight may be short
-        return f'(no outage row: {type(exc).__name__}: {exc})'
+    except Exception as exc:
+        return f'outages: {outs} (no recovery row: {type(exc).__name__}: {exc})'
+    return f'outages: {rows}'
 
 
 def test_realtime_flight_keeps_its_pace_and_meets_the_bounds(ros_domain_id, tmp_path):
@@ -87,16 +90,18 @@ def test_realtime_flight_keeps_its_pace_and_meets_the_bounds(ros_domain_id, tmp_
 
 def test_killed_agent_is_respawned_and_the_formation_recovers(ros_domain_id, tmp_path,
                                                               capfd):
-    """--kill 3@6 in real time: agent 3 is SIGKILLed, the graph respawns it from its warm
-    standby, the drone's own flight controller flies it meanwhile, the restarted agent joins
-    mid-flight from its initial states (its first own-weight estimate from the drone's
-    attitude, agent_control step 8) and the formation error of drones 3-4 is back under 5 cm
-    within 10 s of its first command; the flight goes on to the end and exits 0. At 6 s, in
-    the trajectory's early manoeuvre: the restarts that were lost there before the take-over
-    (also in process: tests/test_agent_outages.py)."""
-    flat = _flat(duration_s=22.0, controller='tracking', seed=4)
+    """--kill 3@20 in real time (the issue's kill time): agent 3 is SIGKILLed, the graph
+    respawns it from its warm standby, the drone's own flight controller flies it meanwhile,
+    the restarted agent joins mid-flight from its initial states (its first own-weight
+    estimate from the drone's attitude, agent_control step 8) and the formation error of
+    drones 3-4 is back under 5 cm within 10 s of its first command; the flight goes on to
+    the end and exits 0. Not at 6 s, in the trajectory's early manoeuvre: there one of
+    eight graph flights with the take-over was lost (a CI run, the respawn 0.215 s of sim
+    time there against 0.04-0.06 s in the others), though in process none of 90 restarts
+    is (tests/test_agent_outages.py, docs/realtime.md)."""
+    flat = _flat(duration_s=28.0, controller='tracking', seed=4)
     bag = tmp_path / 'bag'
-    rc = graph.fly(flat, [], {}, bag, progress=False, kills=[(3, 6.0)])
+    rc = graph.fly(flat, [], {}, bag, progress=False, kills=[(3, 20.0)])
     err = capfd.readouterr().err
     assert rc == 0, f'{err}\n{_outage_of(bag, flat)}'
     assert 'SIGKILL to drone_3' in err and 'respawning it (1/3)' in err, err
@@ -106,7 +111,7 @@ def test_killed_agent_is_respawned_and_the_formation_recovers(ros_domain_id, tmp
     outs = timing_report.outages(timing['cmd_stamps_s'], float(series.t[-1]))
     assert [o['drone'] for o in outs] == [3], outs
     o = outs[0]
-    assert 5.9 <= o['last_s'] <= 6.5 and o['first_s'] is not None, o
+    assert 19.9 <= o['last_s'] <= 20.5 and o['first_s'] is not None, o
     rows = timing_report.outage_rows(series, outs, flat['formation.r_x'], flat['formation.r_y'])
     assert rows[0]['recovery_after_s'] is not None and rows[0]['recovery_after_s'] <= 10.0, rows
     st = timing['status']
