@@ -24,10 +24,11 @@ import numpy as np
 
 from payload_bringup.metrics import relative_positions_payload
 
-# [s] a gap in an agent's commands longer than this is an outage: 4 periods at 200 Hz. A
-# live agent commands on every onboard sample (its largest gap in the kill flights of
-# docs/realtime.md: one period); a respawn with the warm standby is 35-40 ms of sim time.
-OUTAGE_MIN_S = 0.02
+# [s] a gap in an agent's commands longer than this is an outage: 6 periods at 200 Hz. A
+# live agent commands on every onboard sample (its largest gap: one period in the kill
+# flights at factor 0.25, 20 ms in a 60 s flight on separate hosts at factor 1,
+# docs/realtime.md); a respawn with the warm standby is 35-60 ms of sim time.
+OUTAGE_MIN_S = 0.03
 RECOVERED_M = 0.05      # [m] formation error below which the formation has recovered
 STATUS_TOPIC = '/sim/command_status'
 
