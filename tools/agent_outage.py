@@ -27,21 +27,10 @@ from drone_agent import config as agent_config
 from drone_agent import radio_fallback
 from payload_bringup import fly, inprocess
 from payload_common import params
-from payload_common import so3
 from payload_common.conversions import ns_to_seconds
 from payload_controller import config as ctrl_config
 from payload_sim import flight_controller as fc
 from payload_sim import realtime, simulator
-
-
-def _radio_sample(meas, link, stamp_ns: int) -> radio_fallback.RadioSample:
-    """What the controller radioed from the payload sample ``meas`` stamped ``stamp_ns``."""
-    p = meas.payload
-    return radio_fallback.RadioSample(
-        stamp_ns=stamp_ns, R_world_payload=so3.quat_to_rot(p.quat_world_payload),
-        omega_payload_frd=p.omega_body, domega_payload_frd=p.domega_body,
-        q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
-        force_des=float(link.force_des), acc_payload_world=p.acc_world)
 
 
 def run(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bool,
@@ -100,18 +89,14 @@ def outcome(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bo
             inputs = inprocess.agent_inputs(meas, ctrl_out.links[i], i)
             if radio_outage is not None:
                 if not out_k[0] <= k < out_k[1]:
-                    held[i] = _radio_sample(old_meas, old_links[i], old_ns)
+                    held[i] = inprocess.radio_sample(old_meas, old_links[i], old_ns)
                 _case, _age, fields = radio_fallback.radio_fields(fallback, held[i], ns)
                 inputs = dataclasses.replace(inputs, **fields)
             elif radio_delay:
                 # the radio from radio_delay steps ago, used as it is (the 'fresh' case)
-                radio = inprocess.agent_inputs(old_meas, old_links[i], i)
-                fields = {f: getattr(radio, f) for f in (
-                    'R_world_payload', 'omega_payload_frd', 'domega_payload_frd',
-                    'q_des_world', 'dq_des_world', 'force_des', 'acc_payload_world')}
-                if align:
-                    sample = radio_fallback.RadioSample(stamp_ns=0, **fields)
-                    fields = radio_fallback.extrapolate(sample, radio_delay * cores.dt)
+                sample = inprocess.radio_sample(old_meas, old_links[i])
+                fields = (radio_fallback.extrapolate(sample, radio_delay * cores.dt) if align
+                          else radio_fallback.as_is(sample))
                 inputs = dataclasses.replace(inputs, **fields)
             states[i], out = laws[i].step(cores.agent_cfgs[i], states[i], inputs, cores.dt)
             sim.command(i + 1, ns, out.thrust, out.torque_body)

@@ -885,7 +885,7 @@ def step(cfg: AgentConfig, state: AgentState, inputs: AgentInputs, dt: float) ->
                 cfg.kf.rho_payload, cfg.kf.link_length, q).tolist()
             acc_o = [a + b for a, b in zip(acc_o, a_turn)]
         a_w = [acc_o[0], acc_o[1], acc_o[2] - cfg.weight.gravity]
-        if state.weight.joining and weight_state.s_py == 0.0 and weight_state.s_gy == 0.0:
+        if state.weight.joining:               # the first step of a joining agent
             m_hat = take_over_mass(u_world, a_w, inputs.R_world_drone, cfg.weight.gravity)
             weight_state = replace(weight_state, mass=m_hat)
         u_world = [u_world[0] + m_hat * a_w[0], u_world[1] + m_hat * a_w[1],

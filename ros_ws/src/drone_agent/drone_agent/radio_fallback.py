@@ -156,6 +156,15 @@ def extrapolate(sample: RadioSample, age_s: float) -> dict:
             'acc_payload_world': sample.acc_payload_world}
 
 
+def as_is(sample: RadioSample) -> dict:
+    """The radio's share of the agent's inputs from ``sample`` as it is (case ``fresh``)."""
+    return {'R_world_payload': sample.R_world_payload,
+            'omega_payload_frd': sample.omega_payload_frd,
+            'domega_payload_frd': sample.domega_payload_frd,
+            'q_des_world': sample.q_des_world, 'dq_des_world': sample.dq_des_world,
+            'force_des': sample.force_des, 'acc_payload_world': sample.acc_payload_world}
+
+
 def radio_fields(cfg: FallbackConfig, sample: RadioSample | None, now_ns: int) -> tuple:
     """The radio's share of the agent's inputs at onboard sample time ``now_ns``.
 
@@ -175,12 +184,7 @@ def radio_fields(cfg: FallbackConfig, sample: RadioSample | None, now_ns: int) -
     age_s = (int(now_ns) - int(sample.stamp_ns)) * 1e-9
     case = classify(cfg, age_s)
     if case == FRESH:
-        return case, age_s, {
-            'R_world_payload': sample.R_world_payload,
-            'omega_payload_frd': sample.omega_payload_frd,
-            'domega_payload_frd': sample.domega_payload_frd,
-            'q_des_world': sample.q_des_world, 'dq_des_world': sample.dq_des_world,
-            'force_des': sample.force_des, 'acc_payload_world': sample.acc_payload_world}
+        return case, age_s, as_is(sample)
     if case == EXTRAPOLATED:
         return case, age_s, extrapolate(sample, age_s)
     held = extrapolate(sample, cfg.max_input_age_s)

@@ -65,6 +65,22 @@ def controller_inputs(meas) -> payload_control.PayloadMeasurement:
                                               omega_body=p.omega_body)
 
 
+def radio_sample(meas, link, stamp_ns: int = 0,
+                 R_world_payload=None) -> radio_fallback.RadioSample:
+    """What the controller radios to one drone (drone_agent.radio_fallback.RadioSample):
+    the payload sample ``meas`` stamped ``stamp_ns`` [ns] and that drone's ``link``
+    set-point. ``R_world_payload``: the matrix of the payload quaternion if the caller has
+    it, else it is converted here."""
+    p = meas.payload
+    if R_world_payload is None:
+        R_world_payload = so3.quat_to_rot(p.quat_world_payload)
+    return radio_fallback.RadioSample(
+        stamp_ns=stamp_ns, R_world_payload=R_world_payload,
+        omega_payload_frd=p.omega_body, domega_payload_frd=p.domega_body,
+        q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
+        force_des=float(link.force_des), acc_payload_world=p.acc_world)
+
+
 def agent_inputs(meas, link, i: int, R_world_payload=None) -> agent_control.AgentInputs:
     """What drone agent ``i`` (0-based) builds from its three input messages: its onboard
     relative measurement and IMU, and the radio from the controller (what the payload
@@ -74,14 +90,7 @@ def agent_inputs(meas, link, i: int, R_world_payload=None) -> agent_control.Agen
     has it (every agent turns the same quaternion into the same matrix: the loop does it
     once per step; no agent writes it), else it is converted here.
     """
-    p = meas.payload
-    if R_world_payload is None:
-        R_world_payload = so3.quat_to_rot(p.quat_world_payload)
-    sample = radio_fallback.RadioSample(
-        stamp_ns=0, R_world_payload=R_world_payload,
-        omega_payload_frd=p.omega_body, domega_payload_frd=p.domega_body,
-        q_des_world=link.q_des_world, dq_des_world=link.dq_des_world,
-        force_des=float(link.force_des), acc_payload_world=p.acc_world)
+    sample = radio_sample(meas, link, 0, R_world_payload)
     _case, _age, radio = radio_fallback.radio_fields(_LOCKSTEP_RADIO, sample, 0)
     return agent_control.AgentInputs(
         rel_pos_world=meas.relative.pos_rel_world[i],
