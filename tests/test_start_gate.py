@@ -52,6 +52,57 @@ def _old_gate(sim):
     return gate
 
 
+def _stand_in_graph(fake, keep) -> list:
+    """Every lockstep endpoint of the controller and the agents on node ``fake`` (kept in
+    ``keep``); returns the list the simulator's /payload/state samples go to."""
+    from payload_common.ros.topics import publisher, subscription
+    step0 = []
+    keep.append(subscription(fake, topics.PAYLOAD_STATE, step0.append, raw=True))
+    keep.append(publisher(fake, topics.REFERENCE))
+    for i in range(1, N + 1):
+        for name in (topics.relative_measurement(i), topics.imu(i), topics.radio(i)):
+            keep.append(subscription(fake, name, lambda _m: None))
+        keep.append(publisher(fake, topics.radio(i)))
+        keep.append(publisher(fake, topics.drone_cmd(i)))
+    return step0
+
+
+@pytest.mark.ros
+def test_gate_waits_for_the_clock_subscribers_outside_the_graph(rclpy_context):
+    """``sim.wait_clock_subscribers`` 1 (./fly with a radio-outage scheduler): every partner
+    ready, the gate stays closed until one more /clock subscriber has matched. Without it a
+    scheduler that matched late saw no sim time of a 2.5 s flight and applied no outage."""
+    import rclpy
+    from payload_common.ros.topics import publisher, subscription
+    from payload_sim.sim_node import PayloadSimNode
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from std_msgs.msg import String
+    sim = PayloadSimNode(context=rclpy_context, parameter_overrides=[
+        Parameter('sim.wait_clock_subscribers', Parameter.Type.INTEGER, 1)])
+    fake = rclpy.create_node('stand_in_graph', context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(sim)
+    ex.add_node(fake)
+    keep = []
+    try:
+        step0 = _stand_in_graph(fake, keep)
+        ready = publisher(fake, topics.GRAPH_READY)
+        for p in topics.PARTNERS:
+            ready.publish(String(data=topics.fully_qualified(p)))
+        assert _spin_until(ex, lambda: 'graph/ready' not in (sim._gate.why_closed() or ''))
+        _spin_until(ex, lambda: False, 1.5)
+        assert not step0, 'stepped before the /clock observer matched'
+        assert '/clock (pub): 0 of 1' in sim._gate.why_closed()
+        clocks = []
+        keep.append(subscription(fake, topics.CLOCK, clocks.append))
+        assert _spin_until(ex, lambda: step0 and clocks), 'did not step with the observer'
+    finally:
+        ex.shutdown()
+        fake.destroy_node()
+        sim.destroy_node()
+
+
 @pytest.mark.ros
 def test_gate_stays_closed_until_the_partners_have_announced(rclpy_context):
     import rclpy
@@ -66,14 +117,7 @@ def test_gate_stays_closed_until_the_partners_have_announced(rclpy_context):
     ex.add_node(fake)
     keep = []
     try:
-        step0 = []   # what the simulator publishes once it steps
-        keep.append(subscription(fake, topics.PAYLOAD_STATE, step0.append, raw=True))
-        keep.append(publisher(fake, topics.REFERENCE))
-        for i in range(1, N + 1):
-            for name in (topics.relative_measurement(i), topics.imu(i), topics.radio(i)):
-                keep.append(subscription(fake, name, lambda _m: None))
-            keep.append(publisher(fake, topics.radio(i)))
-            keep.append(publisher(fake, topics.drone_cmd(i)))
+        step0 = _stand_in_graph(fake, keep)
         assert _spin_until(ex, _old_gate(sim)), 'the stand-in graph never matched'
         _spin_until(ex, lambda: False, 3.0)   # three times the settle time (1 s)
         assert not step0, 'stepped on the graph counts alone'

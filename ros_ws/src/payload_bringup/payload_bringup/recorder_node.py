@@ -18,7 +18,15 @@ With ``stop_on_finish`` the recorder ends ``drain_s`` after /sim/status reports
 on ``/recorder/ready`` (the simulator waits for ``sim.wait_extra_subscribers``). Parameters:
 bag_path (required), topics ('name:pkg/msg/Type'), discover, poll_period_s, flush_period_s,
 drain_s, stop_on_finish, timing (lockstep | realtime: the registry's QoS of that mode).
+
+Signals (``handle_signals``, set by ``main``): SIGINT and SIGTERM only ask the recorder to
+stop (``done``); it then takes what is queued and closes the bag. rclpy's own handler would
+let Python raise KeyboardInterrupt wherever the main thread is, also between taking a
+message from DDS and writing it, and that message was lost: a fresh-clone CI run had one
+step missing in the middle of a bag (tests/test_bag_robustness.py; the unit test is
+tests/test_recorder_signals.py).
 """
+import functools
 import pathlib
 import signal
 import time
@@ -37,8 +45,9 @@ from std_msgs.msg import String
 class RecorderNode(Node):
     """Record topics to MCAP (see module doc)."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, handle_signals: bool = False, **kwargs) -> None:
         super().__init__('recorder', **kwargs)
+        self.stop_signal = None
         p = {name: self.declare_parameter(name, default).value for name, default in (
             ('bag_path', ''), ('topics', [topics.topic(topics.CLOCK).entry]),
             ('discover', True), ('flush_period_s', 0.1), ('drain_s', 1.0),
@@ -72,6 +81,14 @@ class RecorderNode(Node):
         self.create_timer(0.2, self._on_timer, clock=steady)
         self.create_timer(p['flush_period_s'], self.flush, clock=steady)
         self.create_timer(p['poll_period_s'], self._poll, clock=steady)
+        if handle_signals:
+            signal.signal(signal.SIGINT, self._on_signal)
+            signal.signal(signal.SIGTERM, self._on_signal)
+
+    def _on_signal(self, signum, _frame) -> None:
+        """SIGINT/SIGTERM: stop at the end of the current callback (module doc)."""
+        self.stop_signal = signal.Signals(signum).name
+        self.done = True
 
     def _add_topic(self, name: str, type_name: str) -> None:
         if name in self._subs:
@@ -135,6 +152,8 @@ class RecorderNode(Node):
         """Write the MCAP summary and metadata.yaml. Further SIGINT/SIGTERM are ignored
         while closing: a second Ctrl-C must not leave a bag without its metadata."""
         if self._writer is not None:
+            if self.stop_signal is not None:
+                self.get_logger().info(f'{self.stop_signal}: closing the bag')
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
             try:
@@ -146,4 +165,5 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run(RecorderNode, 'recorder', args))
+    raise SystemExit(run(functools.partial(RecorderNode, handle_signals=True), 'recorder',
+                         args))
