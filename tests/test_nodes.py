@@ -82,34 +82,49 @@ def test_integer_for_a_float_parameter_starts_the_node(node_env, processes, with
     assert 'start gate closed' in proc.log_text(), proc.log_text()
 
 
-def test_invalid_scheduling_policy_stops_the_node(node_env):
-    env = {**node_env, 'PAYLOAD_SCHED_POLICY': 'fifo'}
+@pytest.mark.parametrize('value', ['fifo', 'fifo:0', 'fifo:100', 'rr:10', 'fifo:x'])
+def test_invalid_scheduling_policy_stops_the_node(node_env, value):
+    env = {**node_env, 'PAYLOAD_SCHED_POLICY': value}
     proc = subprocess.run([str(resolve_executable('drone_agent', 'drone_agent_node', env))],
                           env=env, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert 'PAYLOAD_SCHED_POLICY' in proc.stdout + proc.stderr
 
 
+def _fifo_permitted() -> bool:
+    import os
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except (AttributeError, PermissionError):
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
 @pytest.mark.parametrize('value,policy', [('batch', 'SCHED_BATCH'), ('other', 'SCHED_OTHER'),
-                                          ('', 'SCHED_OTHER')])
+                                          ('', 'SCHED_OTHER'), ('fifo:7', 'SCHED_FIFO')])
 def test_scheduling_policy_reaches_the_threads_rclpy_starts(node_env, value, policy):
     """ros.node_runtime applies PAYLOAD_SCHED_POLICY before rclpy.init, so the DDS threads
-    inherit it (every thread of the process is checked)."""
+    inherit it (every thread of the process is checked; ``fifo:N`` also the priority)."""
     import os
     import sys
+    if policy == 'SCHED_FIFO' and not _fifo_permitted():
+        pytest.skip('SCHED_FIFO is not permitted to this user')
     code = ('import os, rclpy\n'
             'from payload_common.ros.node_runtime import apply_sched_policy, SCHED_POLICY_ENV\n'
             'apply_sched_policy(os.environ.get(SCHED_POLICY_ENV))\n'
             'rclpy.init(); node = rclpy.create_node("policy_probe")\n'
             'tids = [int(t) for t in os.listdir("/proc/self/task")]\n'
-            'print(len(tids), sorted({os.sched_getscheduler(t) for t in tids}))\n'
+            'print(len(tids), sorted({os.sched_getscheduler(t) for t in tids}),\n'
+            '      sorted({os.sched_getparam(t).sched_priority for t in tids}))\n'
             'node.destroy_node(); rclpy.shutdown()\n')
     proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           env={**node_env, 'PAYLOAD_SCHED_POLICY': value}, timeout=60)
     assert proc.returncode == 0, proc.stderr
-    n_threads, policies = proc.stdout.split(maxsplit=1)
+    n_threads, rest = proc.stdout.split(maxsplit=1)
     assert int(n_threads) > 3  # rclpy and Fast DDS threads exist
-    assert policies.strip() == str([getattr(os, policy)]), proc.stdout
+    prio = value.partition(':')[2] or '0'
+    assert rest.strip() == f'{[getattr(os, policy)]} {[int(prio)]}', proc.stdout
 
 
 class _Probe:
@@ -243,3 +258,45 @@ def test_simulator_never_integrates_a_non_finite_command(processes, rclpy_contex
     assert [r.rejected_messages for r in rejected] == [1, 2]
     assert 'thrust must be a finite float' in rejected[0].last_reason
     assert 'drone_index 2' in rejected[1].last_reason
+
+
+def test_fifo_not_permitted_falls_back_to_the_default_policy(monkeypatch):
+    """Without the privilege (EPERM) ``fifo:N`` leaves every thread at SCHED_OTHER and says
+    so by its return value (the node logs a warning and flies on)."""
+    import os
+    from payload_common.ros import node_runtime
+    calls = []
+
+    def fake(tid, policy, param):
+        if policy == os.SCHED_FIFO:
+            raise PermissionError(1, 'Operation not permitted')
+        calls.append((tid, policy, param.sched_priority))
+    monkeypatch.setattr(os, 'sched_setscheduler', fake)
+    assert node_runtime.apply_sched_policy('fifo:20') == 'other'
+    assert calls and {(p, prio) for _t, p, prio in calls} == {(os.SCHED_OTHER, 0)}
+    monkeypatch.undo()
+    assert node_runtime.parse_sched_policy(' FIFO:99 ') == ('fifo', 99)
+    assert node_runtime.parse_sched_policy(None) == ('other', 0)
+
+
+def test_main_thread_policy_leaves_the_dds_threads_theirs(node_env):
+    """PAYLOAD_SCHED_MAIN_THREAD (the recorder in real time): the main thread alone changes
+    once the node exists; the DDS threads keep PAYLOAD_SCHED_POLICY."""
+    import os
+    import sys
+    if not _fifo_permitted():
+        pytest.skip('SCHED_FIFO is not permitted to this user')
+    code = ('import os, threading, rclpy\n'
+            'from payload_common.ros import node_runtime as nr\n'
+            'nr.apply_sched_policy("fifo:25")\n'
+            'rclpy.init(); node = rclpy.create_node("policy_probe")\n'
+            'print(nr.apply_main_thread_policy("fifo:10"))\n'
+            'main = threading.get_native_id()\n'
+            'tids = [int(t) for t in os.listdir("/proc/self/task")]\n'
+            'print(os.sched_getparam(main).sched_priority,\n'
+            '      sorted({os.sched_getparam(t).sched_priority for t in tids if t != main}))\n'
+            'node.destroy_node(); rclpy.shutdown()\n')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          env=node_env, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split('\n')[:2] == ['fifo:10', '10 [25]'], proc.stdout

@@ -23,6 +23,7 @@ from payload_common import params
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 FACTOR = float(os.environ.get('PAYLOAD_REALTIME_FACTOR', '0.25'))
+KILL_GAP_PERIODS = 2.5   # the kill test's outage: a gap of more than this (below)
 
 
 def _flat(**over):
@@ -40,7 +41,8 @@ def _outage_of(bag, flat) -> str:
     """The outage row of a failed kill flight (what to look at first), from its bag."""
     try:
         series, info = analyze.load_series(bag)
-        outs = timing_report.outages(info['timing']['cmd_stamps_s'], float(series.t[-1]))
+        outs = timing_report.outages(info['timing']['cmd_stamps_s'], float(series.t[-1]),
+                                     min_gap_s=KILL_GAP_PERIODS / flat['rate_hz'])
     except Exception as exc:  # a diagnostic only: the bag of a lost flight may be short
         return f'(no outage: {type(exc).__name__}: {exc})'
     try:
@@ -108,7 +110,11 @@ def test_killed_agent_is_respawned_and_the_formation_recovers(ros_domain_id, tmp
     assert (tmp_path / 'bag_run' / 'logs' / 'drone_3.1.log').is_file()
     series, info = analyze.load_series(bag)
     timing = info['timing']
-    outs = timing_report.outages(timing['cmd_stamps_s'], float(series.t[-1]))
+    # At factor 0.25 the respawn's wall time is a quarter in sim time: 25 ms measured with
+    # SCHED_FIFO, under the report's OUTAGE_MIN_S; a live agent's largest gap here is one
+    # period, so more than 2.5 periods is an outage.
+    outs = timing_report.outages(timing['cmd_stamps_s'], float(series.t[-1]),
+                                 min_gap_s=KILL_GAP_PERIODS / flat['rate_hz'])
     assert [o['drone'] for o in outs] == [3], outs
     o = outs[0]
     assert 19.9 <= o['last_s'] <= 20.5 and o['first_s'] is not None, o

@@ -27,6 +27,7 @@ def test_signal_during_a_write_loses_no_message(rclpy_context, tmp_path, sig):
     rclpy = pytest.importorskip('rclpy')
     from rclpy.parameter import Parameter
     from payload_bringup.recorder_node import RecorderNode
+    from payload_common.ros.node_runtime import stop_on_signals
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import get_typestore, Stores
     from std_msgs.msg import String
@@ -35,10 +36,10 @@ def test_signal_during_a_write_loses_no_message(rclpy_context, tmp_path, sig):
     bag = tmp_path / 'bag'
     pub_node = rclpy.create_node('talker', context=rclpy_context)
     try:
-        rec = RecorderNode(handle_signals=True, context=rclpy_context, parameter_overrides=[
+        rec = stop_on_signals(RecorderNode(context=rclpy_context, parameter_overrides=[
             Parameter('bag_path', value=str(bag)),
             Parameter('topics', value=['/chatter:std_msgs/msg/String']),
-            Parameter('discover', value=False)])
+            Parameter('discover', value=False)]))
         qos = rclpy.qos.QoSProfile(depth=1000, reliability=rclpy.qos.ReliabilityPolicy.RELIABLE)
         pub = pub_node.create_publisher(String, '/chatter', qos)
         sub = rec._subs['/chatter']

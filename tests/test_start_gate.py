@@ -106,7 +106,7 @@ def test_gate_waits_for_the_clock_subscribers_outside_the_graph(rclpy_context):
 @pytest.mark.ros
 def test_gate_stays_closed_until_the_partners_have_announced(rclpy_context):
     import rclpy
-    from payload_common.ros.topics import publisher, subscription
+    from payload_common.ros.topics import publisher
     from payload_sim.sim_node import PayloadSimNode
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import String

@@ -24,11 +24,23 @@ from payload_bringup.progress import SimProgress
 from payload_common import params
 from payload_common import topics
 
-EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
-# Scheduling policy of the nodes in real time (payload_common.ros.node_runtime; measured in
-# docs/realtime.md); lockstep uses SCHED_BATCH.
-REALTIME_SCHED = 'other'
 N_DRONES = topics.N_DRONES
+EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+# Scheduling of the nodes in real time (payload_common.ros.node_runtime; measured in
+# docs/realtime.md, Scheduling): SCHED_FIFO, the simulator (the world: its ticks must come
+# on time) above the vehicles' computers (the controller and the agents: a control step is
+# not preempted by another node's); the recorder's DDS threads between the two (each sample
+# taken before the writer's KEEP_LAST 2 history drops it; at the default policy the bag
+# lost 30-100 ms of every topic when the vehicles took both cores), its main thread below
+# the vehicles. The harness (monitor, standbys, fault scheduler) at the default policy.
+# Lockstep: SCHED_BATCH for every node. PAYLOAD_SCHED_POLICY in the caller's environment
+# replaces both for every node.
+REALTIME_SCHED = {'payload_sim': {'PAYLOAD_SCHED_POLICY': 'fifo:30'},
+                  'recorder': {'PAYLOAD_SCHED_POLICY': 'fifo:25',
+                               'PAYLOAD_SCHED_MAIN_THREAD': 'fifo:10'},
+                  **{name: {'PAYLOAD_SCHED_POLICY': 'fifo:20'} for name in
+                     ['payload_controller', *(f'drone_{i}' for i in range(1, N_DRONES + 1))]}}
+LOCKSTEP_SCHED = 'batch'
 
 
 def contract_topics() -> list:
@@ -102,9 +114,14 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     # SCHED_BATCH for every node (payload_common.ros.node_runtime): fewer context switches per
     # lockstep step; PAYLOAD_SCHED_POLICY=other in the caller's environment turns it off.
     realtime = flat['timing'] == 'realtime'
-    env.setdefault('PAYLOAD_SCHED_POLICY', REALTIME_SCHED if realtime else 'batch')
+    sched_by_name = {}
+    if 'PAYLOAD_SCHED_POLICY' not in env:
+        if realtime:
+            sched_by_name = REALTIME_SCHED
+        else:
+            env['PAYLOAD_SCHED_POLICY'] = LOCKSTEP_SCHED
     sup = supervise.Supervisor(respawn=realtime, max_respawns=max_respawns, kills=list(kills))
-    group = ProcessGroup(env=env, log_dir=run_dir / 'logs')
+    group = ProcessGroup(env=env, log_dir=run_dir / 'logs', env_by_name=sched_by_name)
     if hosts is not None:
         group.env, group.wrap = hosts.node_env(env), hosts.wrap
         hosts.enter_monitor()

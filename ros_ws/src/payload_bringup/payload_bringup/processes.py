@@ -185,6 +185,9 @@ class ProcessGroup:
     # wrap(name, argv) -> argv: how a process is started (e.g. on a host of its own,
     # payload_bringup.netns); None starts argv as it is.
     wrap: object = None
+    # name -> {variable: value}: what a process of that name gets on top of ``env`` (its
+    # successors and standbys too), e.g. its PAYLOAD_SCHED_POLICY
+    env_by_name: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.log_dir = pathlib.Path(self.log_dir)
@@ -204,7 +207,8 @@ class ProcessGroup:
         cmd = list(argv if run is None else run)
         cmd = self.wrap(name, cmd) if self.wrap is not None else cmd
         with open(log_path, 'wb') as log:
-            popen = subprocess.Popen([str(a) for a in cmd], env=env or self.env, stdout=log,
+            env = env or {**self.env, **self.env_by_name.get(name, {})}
+            popen = subprocess.Popen([str(a) for a in cmd], env=env, stdout=log,
                                      stderr=subprocess.STDOUT, stdin=stdin,
                                      start_new_session=True)
         return ManagedProcess(name, list(argv), popen, log_path)

@@ -12,21 +12,14 @@ lockstep step (docs/results.md). Bag timestamps come in batches (analysis: heade
 
 Durability: the MCAP chunk is closed and the file flushed every ``flush_period_s`` (under
 1 ms each): a SIGKILL loses that much wall time plus one poll (0.035-0.165 s of sim time,
-tests/test_bag_robustness.py, bags/README.md); SIGINT/SIGTERM close the bag (metadata.yaml).
-With ``stop_on_finish`` the recorder ends ``drain_s`` after /sim/status reports
-``finished``. Start-up: once every topic of ``topics`` has a matched publisher, it says so
-on ``/recorder/ready`` (the simulator waits for ``sim.wait_extra_subscribers``). Parameters:
-bag_path (required), topics ('name:pkg/msg/Type'), discover, poll_period_s, flush_period_s,
-drain_s, stop_on_finish, timing (lockstep | realtime: the registry's QoS of that mode).
-
-Signals (``handle_signals``, set by ``main``): SIGINT and SIGTERM only ask the recorder to
-stop (``done``); it then takes what is queued and closes the bag. rclpy's own handler would
-let Python raise KeyboardInterrupt wherever the main thread is, also between taking a
-message from DDS and writing it, and that message was lost: a fresh-clone CI run had one
-step missing in the middle of a bag (tests/test_bag_robustness.py; the unit test is
-tests/test_recorder_signals.py).
+tests/test_bag_robustness.py, bags/README.md); SIGINT/SIGTERM close the bag (metadata.yaml),
+no message taken lost (``node_runtime.stop_on_signals``). With ``stop_on_finish`` the
+recorder ends ``drain_s`` after /sim/status reports ``finished``. Start-up: once every
+topic of ``topics`` has a matched publisher, it says so on ``/recorder/ready`` (the
+simulator waits for ``sim.wait_extra_subscribers``). Parameters: bag_path (required),
+topics ('name:pkg/msg/Type'), discover, poll_period_s, flush_period_s, drain_s,
+stop_on_finish, timing (lockstep | realtime: the registry's QoS of that mode).
 """
-import functools
 import pathlib
 import signal
 import time
@@ -34,7 +27,7 @@ import time
 import rclpy
 from payload_bringup import bagio
 from payload_common import topics
-from payload_common.ros.node_runtime import run
+from payload_common.ros.node_runtime import run, stop_on_signals
 from payload_common.ros.topics import msg_class, publisher, qos_profile
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -45,9 +38,8 @@ from std_msgs.msg import String
 class RecorderNode(Node):
     """Record topics to MCAP (see module doc)."""
 
-    def __init__(self, handle_signals: bool = False, **kwargs) -> None:
+    def __init__(self, **kwargs) -> None:
         super().__init__('recorder', **kwargs)
-        self.stop_signal = None
         p = {name: self.declare_parameter(name, default).value for name, default in (
             ('bag_path', ''), ('topics', [topics.topic(topics.CLOCK).entry]),
             ('discover', True), ('flush_period_s', 0.1), ('drain_s', 1.0),
@@ -66,8 +58,7 @@ class RecorderNode(Node):
         self._store = bagio.typestore()
         self._writer = Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
-        self._connections = {}
-        self._subs = {}     # topic -> subscription (None: a type that cannot be recorded)
+        self._connections, self._subs = {}, {}   # topic -> subscription (None: not recordable)
         self._sub_node = rclpy.create_node('recorder_subscriptions', context=self.context,
                                            namespace=self.get_namespace())
         self._ready_sent = False
@@ -81,14 +72,6 @@ class RecorderNode(Node):
         self.create_timer(0.2, self._on_timer, clock=steady)
         self.create_timer(p['flush_period_s'], self.flush, clock=steady)
         self.create_timer(p['poll_period_s'], self._poll, clock=steady)
-        if handle_signals:
-            signal.signal(signal.SIGINT, self._on_signal)
-            signal.signal(signal.SIGTERM, self._on_signal)
-
-    def _on_signal(self, signum, _frame) -> None:
-        """SIGINT/SIGTERM: stop at the end of the current callback (module doc)."""
-        self.stop_signal = signal.Signals(signum).name
-        self.done = True
 
     def _add_topic(self, name: str, type_name: str) -> None:
         if name in self._subs:
@@ -152,8 +135,6 @@ class RecorderNode(Node):
         """Write the MCAP summary and metadata.yaml. Further SIGINT/SIGTERM are ignored
         while closing: a second Ctrl-C must not leave a bag without its metadata."""
         if self._writer is not None:
-            if self.stop_signal is not None:
-                self.get_logger().info(f'{self.stop_signal}: closing the bag')
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
             try:
@@ -165,5 +146,4 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run(functools.partial(RecorderNode, handle_signals=True), 'recorder',
-                         args))
+    raise SystemExit(run(lambda: stop_on_signals(RecorderNode()), 'recorder', args))

@@ -27,7 +27,9 @@ from payload_bringup.metrics import relative_positions_payload
 # [s] a gap in an agent's commands longer than this is an outage: 6 periods at 200 Hz. A
 # live agent commands on every onboard sample (its largest gap: one period in the kill
 # flights at factor 0.25, 20 ms in a 60 s flight on separate hosts at factor 1,
-# docs/realtime.md); a respawn with the warm standby is 35-60 ms of sim time.
+# docs/realtime.md); a respawn with the warm standby is 35-60 ms of sim time at factor
+# 0.25 with the default scheduling, 25 ms with SCHED_FIFO (below this threshold: the kill
+# test passes its own, tests/test_realtime_graph.py), about 0.1-0.25 s at factor 1.
 OUTAGE_MIN_S = 0.03
 RECOVERED_M = 0.05      # [m] formation error below which the formation has recovered
 STATUS_TOPIC = '/sim/command_status'
@@ -123,8 +125,8 @@ def formation_errors(series, r_x: float, r_y: float) -> tuple:
     return np.abs(np.abs(d12[:, 0]) - r_x), np.abs(np.abs(d34[:, 1]) - r_y)
 
 
-def outages(cmd_stamps_s: dict, t_end_s: float) -> list:
-    """Outages of the agents from their command stamps.
+def outages(cmd_stamps_s: dict, t_end_s: float, min_gap_s: float = OUTAGE_MIN_S) -> list:
+    """Outages of the agents from their command stamps: gaps longer than ``min_gap_s``.
 
     Parameters
     ----------
@@ -132,6 +134,8 @@ def outages(cmd_stamps_s: dict, t_end_s: float) -> list:
         ``{drone index: sorted (M,) array of /drone_<i>/cmd stamps [s]}``.
     t_end_s : float
         End of the flight [s] (an agent silent until then never came back).
+    min_gap_s : float
+        [s] sim time; the report's default :data:`OUTAGE_MIN_S`.
 
     Returns
     -------
@@ -145,10 +149,10 @@ def outages(cmd_stamps_s: dict, t_end_s: float) -> list:
         if t.size == 0:
             continue
         gaps = np.diff(t)
-        for j in np.flatnonzero(gaps > OUTAGE_MIN_S):
+        for j in np.flatnonzero(gaps > min_gap_s):
             out.append({'drone': i, 'last_s': float(t[j]), 'first_s': float(t[j + 1]),
                         'gap_s': float(gaps[j])})
-        if t_end_s - t[-1] > OUTAGE_MIN_S:
+        if t_end_s - t[-1] > min_gap_s:
             out.append({'drone': i, 'last_s': float(t[-1]), 'first_s': None,
                         'gap_s': float(t_end_s - t[-1])})
     return out

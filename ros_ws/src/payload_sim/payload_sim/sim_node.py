@@ -35,10 +35,8 @@ class PayloadSimNode(Node):
         self._flat = declare_for_role(self, 'sim')
         self._extra = declare_int(self, 'sim.wait_extra_subscribers', 0, 0, 100,
                                   'observers (recorders) to wait for on every published topic')
-        self._clock_extra = declare_int(
-            self, 'sim.wait_clock_subscribers', 0, 0, 100,
-            'subscribers of /clock outside the graph to wait for before step 0 (./fly sets 1 '
-            'for the radio-outage scheduler, which follows sim time on /clock)')
+        self._clock_extra = declare_int(self, 'sim.wait_clock_subscribers', 0, 0, 100,
+                                        'further /clock subscribers (the outage scheduler)')
         self._cfg = simulator.build(self._flat)
         self._server = rtl.server(self._cfg, self._flat)
         timing = self._flat['timing']   # the onboard links' QoS (topics.ONBOARD_REALTIME)
@@ -117,8 +115,7 @@ class PayloadSimNode(Node):
             pub_i.publish(m)
         self._pub_state.publish(state)
         self._server.sent(time.monotonic())
-        k = self._server.run.k
-        if k % self._clock_period == 0 or k >= self._cfg.n_steps:
+        if (k := self._server.run.k) % self._clock_period == 0 or k >= self._cfg.n_steps:
             self._pub_clock.publish(clock)
         if self._truth_msgs is None:
             self._truth_msgs = truth_messages(self._cfg, self._server.run)

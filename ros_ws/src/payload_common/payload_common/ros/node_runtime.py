@@ -18,7 +18,15 @@ Environment (process-level settings, so not ROS parameters):
   publisher in the middle of its burst of messages, so a step costs extra context switches.
   ``./fly`` sets it for every node it starts (about a quarter less CPU per step, see
   docs/results.md). Any user may select it (no privilege); ``other`` or unset leaves the
-  default policy. Any other value is an error (exit code 2).
+  default policy. ``fifo:N`` runs it under ``SCHED_FIFO`` at priority N (1..99): in real
+  time ``./fly`` gives the simulator and the vehicles' nodes fixed priorities so that a
+  tick or a control step is not preempted by the other nodes (docs/realtime.md, Scheduling);
+  without the privilege the node warns and runs with the default policy. Any other value is
+  an error (exit code 2).
+- ``PAYLOAD_SCHED_MAIN_THREAD`` (same values): the main thread's policy once the node is
+  constructed, its DDS threads keeping ``PAYLOAD_SCHED_POLICY``. The recorder in real time:
+  its DDS threads must take each sample before the writer's KEEP_LAST 2 history drops it
+  (above the vehicles' nodes), its main thread writing the bag may lag (below them).
 - ``PAYLOAD_PROFILE_DIR=DIR`` writes a cProfile of the spin loop to
   ``DIR/<node>-<pid>.prof`` at exit (a debugging aid; read it with ``python -m pstats``).
 """
@@ -57,28 +65,90 @@ class RejectCounter:
 
 
 SCHED_POLICY_ENV = 'PAYLOAD_SCHED_POLICY'
+SCHED_MAIN_ENV = 'PAYLOAD_SCHED_MAIN_THREAD'
+
+
+FIFO_PRIORITIES = (1, 99)
+
+
+def parse_sched_policy(value: str | None) -> tuple:
+    """``PAYLOAD_SCHED_POLICY`` -> ``(name, priority)``: ``other`` / unset, ``batch``, or
+    ``fifo:N`` (Linux ``SCHED_FIFO`` at priority N in 1..99). ValueError otherwise."""
+    text = (value or 'other').strip().lower()
+    if text in ('other', 'batch'):
+        return text, 0
+    name, _, prio = text.partition(':')
+    lo, hi = FIFO_PRIORITIES
+    if name == 'fifo' and prio.isdigit() and lo <= int(prio) <= hi:
+        return name, int(prio)
+    raise ValueError(f'{SCHED_POLICY_ENV}={value!r}: expected "other", "batch" or '
+                     f'"fifo:N" with N in {lo}..{hi}')
+
+
+def _set_thread_policy(tid: int, name: str, prio: int) -> None:
+    policy = {'other': os.SCHED_OTHER, 'batch': os.SCHED_BATCH, 'fifo': os.SCHED_FIFO}[name]
+    os.sched_setscheduler(tid, policy, os.sched_param(prio))
+
+
+def apply_main_thread_policy(value: str | None) -> str | None:
+    """``PAYLOAD_SCHED_MAIN_THREAD`` (module doc): the calling thread only, once the node
+    and its DDS threads exist. Returns the policy set (None: unset or not permitted)."""
+    if not value or not hasattr(os, 'SCHED_BATCH'):
+        return None
+    name, prio = parse_sched_policy(value)
+    try:
+        _set_thread_policy(0, name, prio)
+    except PermissionError:
+        return None
+    return name if name != 'fifo' else f'{name}:{prio}'
 
 
 def apply_sched_policy(value: str | None) -> str:
     """Apply ``PAYLOAD_SCHED_POLICY`` (module doc) to every thread of the process, before
-    rclpy starts its own (they inherit it); return the policy in effect."""
-    value = (value or 'other').strip().lower()
-    if value == 'other':
-        return value
-    if value != 'batch':
-        raise ValueError(f'{SCHED_POLICY_ENV}={value!r}: expected "batch" or "other"')
-    if not hasattr(os, 'SCHED_BATCH'):
-        return 'other'  # not Linux: nothing to do
+    rclpy starts its own (they inherit it); return the policy in effect (``fifo:N`` that is
+    not permitted, e.g. without CAP_SYS_NICE or a real-time budget, leaves ``other``: the
+    caller logs it)."""
+    name, prio = parse_sched_policy(value)
+    if name == 'other' or not hasattr(os, 'SCHED_BATCH'):
+        return 'other'  # the default, or not Linux: nothing to do
+    policy = os.SCHED_BATCH if name == 'batch' else os.SCHED_FIFO
     # Every thread that exists already (numpy's BLAS pool, ...); threads started later
     # (rclpy, Fast DDS) inherit the policy of the thread that starts them.
     tids = [int(t) for t in os.listdir('/proc/self/task')] if os.path.isdir(
         '/proc/self/task') else [0]
     for tid in tids:
         try:
-            os.sched_setscheduler(tid, os.SCHED_BATCH, os.sched_param(0))
+            os.sched_setscheduler(tid, policy, os.sched_param(prio))
         except ProcessLookupError:
             pass  # a thread that ended meanwhile
-    return value
+        except PermissionError:
+            if name == 'batch':
+                raise
+            for t in tids:   # back to the default for all, not a mix
+                try:
+                    os.sched_setscheduler(t, os.SCHED_OTHER, os.sched_param(0))
+                except OSError:
+                    pass
+            return 'other'
+    return name if name == 'batch' else f'{name}:{prio}'
+
+
+def stop_on_signals(node):
+    """Return ``node``, on which SIGINT and SIGTERM now set ``stop_signal`` (the signal's
+    name, None until then) and ``done``
+    instead of rclpy's handler: that one lets Python raise KeyboardInterrupt wherever the
+    main thread is, and a recorder lost the message it had taken from DDS and not yet
+    written (docs/test_flakes.md, cause 7). :func:`run`'s loop then ends after the current
+    callback. Call it from the main thread after ``rclpy.init``."""
+    import signal
+
+    def on_signal(signum, _frame) -> None:
+        node.stop_signal = signal.Signals(signum).name
+        node.done = True
+    node.stop_signal = None
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    return node
 
 
 def _profiler(name: str):
@@ -127,11 +197,16 @@ def _drop_placeholder() -> None:
 
 def run(node_factory, name: str, args=None) -> int:
     """Init, construct, spin and shut down one node; return its exit code (module doc)."""
+    asked = os.environ.get(SCHED_POLICY_ENV)
     try:
-        apply_sched_policy(os.environ.get(SCHED_POLICY_ENV))
+        policy = apply_sched_policy(asked)
     except ValueError as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid environment: {exc}')
         return 2
+    if parse_sched_policy(asked)[0] == 'fifo' and policy == 'other':
+        rclpy.logging.get_logger(name).warning(
+            f'{SCHED_POLICY_ENV}={asked}: SCHED_FIFO not permitted here (CAP_SYS_NICE or '
+            f'RLIMIT_RTPRIO), running with the default policy')
     if _placeholder is None:
         rclpy.init(args=args)
     try:
@@ -142,6 +217,13 @@ def run(node_factory, name: str, args=None) -> int:
         shutdown()
         return 2
     _drop_placeholder()
+    try:
+        apply_main_thread_policy(os.environ.get(SCHED_MAIN_ENV))
+    except ValueError as exc:
+        node.get_logger().fatal(f'invalid environment: {exc}')
+        node.destroy_node()
+        shutdown()
+        return 2
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
     profile = _profiler(name)
