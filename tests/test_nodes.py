@@ -282,7 +282,6 @@ def test_fifo_not_permitted_falls_back_to_the_default_policy(monkeypatch):
 def test_main_thread_policy_leaves_the_dds_threads_theirs(node_env):
     """PAYLOAD_SCHED_MAIN_THREAD (the recorder in real time): the main thread alone changes
     once the node exists; the DDS threads keep PAYLOAD_SCHED_POLICY."""
-    import os
     import sys
     if not _fifo_permitted():
         pytest.skip('SCHED_FIFO is not permitted to this user')
