@@ -181,14 +181,15 @@ def write_docs(rows: list, out_dir: pathlib.Path, duration: float, timing: str,
         return
     for r in rows:
         fb = r.get('fallbacks')
-        r['fallbacks_used'] = sum(v for k, v in fb.items() if 'fallback' in k) \
+        r['fallbacks_used'] = sum(v for k, v in fb.items() if k.startswith('fallback_')
+                                  and k != 'fallback_fresh') \
             if isinstance(fb, dict) and 'error' not in fb else math.nan
     x = [100 * r['loss'] for r in loss]
     fig, ax = plt.subplots(1, 4, figsize=(15, 3.4))
     for a, key, label in ((ax[0], 'pos_rms_m', 'position RMS [m]'),
                           (ax[1], 'euler_max_rad', 'max |Euler| [rad]'),
                           (ax[2], 'formation_max_m', 'formation error max [m]'),
-                          (ax[3], 'fallbacks_used', 'agents\' fallbacks used [count]')):
+                          (ax[3], 'fallbacks_used', 'agent steps not on a fresh radio sample')):
         a.plot(x, [r[key] for r in loss], 'o-')
         for r in rows:
             if r['case'].startswith('outage') and key in r:
