@@ -7,6 +7,7 @@ drone 1 had not yet matched one of its inputs; the step was lost, re-requested a
 graph satisfies every count the old gate looked at (``topics.start_gate``): the gate must
 stay closed until the controller and the four agents have announced on /graph/ready.
 """
+import contextlib
 import time
 
 import pytest
@@ -52,19 +53,34 @@ def _old_gate(sim):
     return gate
 
 
-def _stand_in_graph(fake, keep) -> list:
-    """Every lockstep endpoint of the controller and the agents on node ``fake`` (kept in
-    ``keep``); returns the list the simulator's /payload/state samples go to."""
+@contextlib.contextmanager
+def _sim_and_stand_in(rclpy_context, overrides=()):
+    """The simulator node (parameter ``overrides``) and, on a node ``fake``, every lockstep
+    endpoint of the controller and the agents, spun by one executor; yields ``(sim, fake,
+    ex, step0)``, ``step0`` the list the simulator's /payload/state samples go to."""
+    import rclpy
     from payload_common.ros.topics import publisher, subscription
-    step0 = []
-    keep.append(subscription(fake, topics.PAYLOAD_STATE, step0.append, raw=True))
-    keep.append(publisher(fake, topics.REFERENCE))
-    for i in range(1, N + 1):
-        for name in (topics.relative_measurement(i), topics.imu(i), topics.radio(i)):
-            keep.append(subscription(fake, name, lambda _m: None))
-        keep.append(publisher(fake, topics.radio(i)))
-        keep.append(publisher(fake, topics.drone_cmd(i)))
-    return step0
+    from payload_sim.sim_node import PayloadSimNode
+    from rclpy.executors import SingleThreadedExecutor
+    sim = PayloadSimNode(context=rclpy_context, parameter_overrides=list(overrides))
+    fake = rclpy.create_node('stand_in_graph', context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(sim)
+    ex.add_node(fake)
+    keep, step0 = [], []
+    try:
+        keep.append(subscription(fake, topics.PAYLOAD_STATE, step0.append, raw=True))
+        keep.append(publisher(fake, topics.REFERENCE))
+        for i in range(1, N + 1):
+            for name in (topics.relative_measurement(i), topics.imu(i), topics.radio(i)):
+                keep.append(subscription(fake, name, lambda _m: None))
+            keep.append(publisher(fake, topics.radio(i)))
+            keep.append(publisher(fake, topics.drone_cmd(i)))
+        yield sim, fake, ex, step0
+    finally:
+        ex.shutdown()
+        fake.destroy_node()
+        sim.destroy_node()
 
 
 @pytest.mark.ros
@@ -72,21 +88,12 @@ def test_gate_waits_for_the_clock_subscribers_outside_the_graph(rclpy_context):
     """``sim.wait_clock_subscribers`` 1 (./fly with a radio-outage scheduler): every partner
     ready, the gate stays closed until one more /clock subscriber has matched. Without it a
     scheduler that matched late saw no sim time of a 2.5 s flight and applied no outage."""
-    import rclpy
     from payload_common.ros.topics import publisher, subscription
-    from payload_sim.sim_node import PayloadSimNode
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
     from std_msgs.msg import String
-    sim = PayloadSimNode(context=rclpy_context, parameter_overrides=[
-        Parameter('sim.wait_clock_subscribers', Parameter.Type.INTEGER, 1)])
-    fake = rclpy.create_node('stand_in_graph', context=rclpy_context)
-    ex = SingleThreadedExecutor(context=rclpy_context)
-    ex.add_node(sim)
-    ex.add_node(fake)
-    keep = []
-    try:
-        step0 = _stand_in_graph(fake, keep)
+    with _sim_and_stand_in(rclpy_context, [
+            Parameter('sim.wait_clock_subscribers', Parameter.Type.INTEGER, 1)]) as (
+            sim, fake, ex, step0):
         ready = publisher(fake, topics.GRAPH_READY)
         for p in topics.PARTNERS:
             ready.publish(String(data=topics.fully_qualified(p)))
@@ -95,29 +102,16 @@ def test_gate_waits_for_the_clock_subscribers_outside_the_graph(rclpy_context):
         assert not step0, 'stepped before the /clock observer matched'
         assert '/clock (pub): 0 of 1' in sim._gate.why_closed()
         clocks = []
-        keep.append(subscription(fake, topics.CLOCK, clocks.append))
+        observer = subscription(fake, topics.CLOCK, clocks.append)
         assert _spin_until(ex, lambda: step0 and clocks), 'did not step with the observer'
-    finally:
-        ex.shutdown()
-        fake.destroy_node()
-        sim.destroy_node()
+        assert observer.get_publisher_count() == 1
 
 
 @pytest.mark.ros
 def test_gate_stays_closed_until_the_partners_have_announced(rclpy_context):
-    import rclpy
     from payload_common.ros.topics import publisher
-    from payload_sim.sim_node import PayloadSimNode
-    from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import String
-    sim = PayloadSimNode(context=rclpy_context)
-    fake = rclpy.create_node('stand_in_graph', context=rclpy_context)
-    ex = SingleThreadedExecutor(context=rclpy_context)
-    ex.add_node(sim)
-    ex.add_node(fake)
-    keep = []
-    try:
-        step0 = _stand_in_graph(fake, keep)
+    with _sim_and_stand_in(rclpy_context) as (sim, fake, ex, step0):
         assert _spin_until(ex, _old_gate(sim)), 'the stand-in graph never matched'
         _spin_until(ex, lambda: False, 3.0)   # three times the settle time (1 s)
         assert not step0, 'stepped on the graph counts alone'
@@ -131,10 +125,6 @@ def test_gate_stays_closed_until_the_partners_have_announced(rclpy_context):
         assert topics.PARTNERS[-1] in sim._gate.why_closed()
         ready.publish(String(data=names[-1]))
         assert _spin_until(ex, lambda: step0), 'did not step once every partner was ready'
-    finally:
-        ex.shutdown()
-        fake.destroy_node()
-        sim.destroy_node()
 
 
 def _announcer_pair(rclpy_context, overrides=()):
