@@ -84,27 +84,30 @@ def _sim_and_stand_in(rclpy_context, overrides=()):
 
 
 @pytest.mark.ros
-def test_gate_waits_for_the_clock_subscribers_outside_the_graph(rclpy_context):
-    """``sim.wait_clock_subscribers`` 1 (./fly with a radio-outage scheduler): every partner
-    ready, the gate stays closed until one more /clock subscriber has matched. Without it a
-    scheduler that matched late saw no sim time of a 2.5 s flight and applied no outage."""
+def test_gate_waits_for_the_observers_outside_the_graph(rclpy_context):
+    """``sim.wait_observers`` 1 (./fly with a radio-outage scheduler): every partner ready
+    and every /clock subscriber of the graph matched (the agents' and the controller's
+    sim-time subscriptions), the gate stays closed until one more name is heard on
+    /graph/ready. A count of /clock subscribers was met by the graph's own, and a scheduler
+    that matched late saw no sim time of a 2.5 s flight and applied no outage."""
     from payload_common.ros.topics import publisher, subscription
     from rclpy.parameter import Parameter
     from std_msgs.msg import String
     with _sim_and_stand_in(rclpy_context, [
-            Parameter('sim.wait_clock_subscribers', Parameter.Type.INTEGER, 1)]) as (
+            Parameter('sim.wait_observers', Parameter.Type.INTEGER, 1)]) as (
             sim, fake, ex, step0):
+        clocks = []
+        sim_time = [subscription(fake, topics.CLOCK, clocks.append) for _ in range(6)]
         ready = publisher(fake, topics.GRAPH_READY)
         for p in topics.PARTNERS:
             ready.publish(String(data=topics.fully_qualified(p)))
-        assert _spin_until(ex, lambda: 'graph/ready' not in (sim._gate.why_closed() or ''))
+        assert _spin_until(ex, lambda: 'graph/ready from' not in (sim._gate.why_closed() or '')
+                           and all(s.get_publisher_count() for s in sim_time))
         _spin_until(ex, lambda: False, 1.5)
-        assert not step0, 'stepped before the /clock observer matched'
-        assert '/clock (pub): 0 of 1' in sim._gate.why_closed()
-        clocks = []
-        observer = subscription(fake, topics.CLOCK, clocks.append)
+        assert not step0, 'stepped before the observer was ready'
+        assert '0 of 1 observers' in sim._gate.why_closed()
+        ready.publish(String(data='/fault_scheduler'))
         assert _spin_until(ex, lambda: step0 and clocks), 'did not step with the observer'
-        assert observer.get_publisher_count() == 1
 
 
 @pytest.mark.ros

@@ -4,7 +4,9 @@ A test-harness process of ``./fly --hosts netns --radio-outage ...`` (not part o
 vehicles' graph), started on the ``world`` host. At each ``/clock`` sample it asks the
 pure :class:`payload_bringup.faults.OutageSchedule` which radio links must be out and runs
 the ``nft`` commands in the run's bridge namespace; each change is appended (sim time,
-drone, start/end, wall time) as one JSON line to ``--log``. Runs until SIGINT/SIGTERM.
+drone, start/end, wall time) as one JSON line to ``--log``. Once its /clock subscription
+has matched the simulator it says so on /graph/ready (the simulator's
+``sim.wait_observers``). Runs until SIGINT/SIGTERM.
 
 Usage: ``python -m payload_bringup.fault_scheduler_node --bridge-ns NS --log FILE
 --outage [I:]T:D [--outage ...] [--wall-per-sim X]``
@@ -64,7 +66,8 @@ def main(argv=None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from payload_common.ros import node_runtime
-    from payload_common.ros.topics import subscription
+    from payload_common.ros.topics import publisher, subscription
+    from std_msgs.msg import String
 
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node('fault_scheduler')
@@ -91,7 +94,15 @@ def main(argv=None) -> int:
         sim['t_s'] = msg.clock.sec + msg.clock.nanosec * 1e-9
         check()
 
-    subscription(node, topics.CLOCK, on_clock)   # the registry's /clock (type and QoS)
+    clock_sub = subscription(node, topics.CLOCK, on_clock)   # the registry's /clock
+    # The simulator waits for this word before step 0 (sim.wait_observers): sent once the
+    # /clock subscription has matched the simulator's publisher.
+    ready_pub, ready = publisher(node, topics.GRAPH_READY), {'sent': False}
+
+    def announce() -> None:
+        if not ready['sent'] and clock_sub.get_publisher_count() > 0:
+            ready_pub.publish(String(data=node.get_fully_qualified_name()))
+            ready['sent'] = True
     stop = {'now': False}
 
     def on_signal(*_):
@@ -101,6 +112,7 @@ def main(argv=None) -> int:
     try:
         while not stop['now'] and rclpy.ok():
             rclpy.spin_once(node, timeout_sec=0.02)
+            announce()
             check()  # wall-clock end of an outage while sim time stalls (lockstep)
     except ExternalShutdownException:
         pass

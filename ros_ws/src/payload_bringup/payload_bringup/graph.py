@@ -146,9 +146,9 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     first = None
     try:
         # The outage scheduler follows sim time on /clock: the simulator waits for it too.
-        clock_observers = hosts.clock_subscribers() if hosts is not None else 0
+        observers = hosts.observers() if hosts is not None else 0
         start_graph(group, params_file, bag, timing=flat['timing'], extra_args={
-            'sim': {'sim.wait_clock_subscribers': clock_observers}} if clock_observers else None)
+            'sim': {'sim.wait_observers': observers}} if observers else None)
         if hosts is not None:
             hosts.start_extra(group, run_dir, 1.0 / flat['sim.realtime_factor'] if realtime
                               else 1.0)

@@ -132,11 +132,11 @@ class HostsRun:
                     os.environ[k] = v
             self._saved_env = None
 
-    def clock_subscribers(self) -> int:
-        """/clock subscribers :meth:`start_extra` adds (the simulator's
-        ``sim.wait_clock_subscribers``): a fault scheduler that matched the simulator late
-        saw no sim time of a short lockstep flight and applied no outage (fresh-clone CI, a
-        2.5 s flight with ``--radio-outage 1:0.5``)."""
+    def observers(self) -> int:
+        """Observers :meth:`start_extra` adds (the simulator's ``sim.wait_observers``): the
+        fault scheduler says so on /graph/ready once its /clock subscription has matched.
+        One that matched the simulator late saw no sim time of a short lockstep flight and
+        applied no outage (fresh-clone CI, a 2.5 s flight with ``--radio-outage 1:0.5``)."""
         return 1 if self.outages else 0
 
     def start_extra(self, group, run_dir: pathlib.Path, wall_per_sim: float = 1.0) -> None:

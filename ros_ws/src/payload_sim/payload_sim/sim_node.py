@@ -35,8 +35,8 @@ class PayloadSimNode(Node):
         self._flat = declare_for_role(self, 'sim')
         self._extra = declare_int(self, 'sim.wait_extra_subscribers', 0, 0, 100,
                                   'observers (recorders) to wait for on every published topic')
-        self._clock_extra = declare_int(self, 'sim.wait_clock_subscribers', 0, 0, 100,
-                                        'further /clock subscribers (the outage scheduler)')
+        self._observers = declare_int(self, 'sim.wait_observers', 0, 0, 100,
+                                      'observers to hear from on /graph/ready (the harness)')
         self._cfg = simulator.build(self._flat)
         self._server = rtl.server(self._cfg, self._flat)
         timing = self._flat['timing']   # the onboard links' QoS (topics.ONBOARD_REALTIME)
@@ -58,7 +58,7 @@ class PayloadSimNode(Node):
         for i in DRONES:
             subscription(self, topics.drone_cmd(i), lambda m, i=i: self._on_cmd(i, m),
                          raw=True, timing=timing)
-        self._gate = StartGate(self, self._extra, self._clock_extra)
+        self._gate = StartGate(self, self._extra, self._observers)
         self.create_timer(0.05, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         stats = rtl.stats_for(timing)
         self._timing = TimingPublisher(self, stats, timing, self._server.t_ns)

@@ -83,17 +83,11 @@ def gate_open(node, extra_subscribers: int) -> bool:
     return True
 
 
-def missing_matches(node, name: str, extra_subscribers: int = 0,
-                    extra_by_topic: dict | None = None) -> list:
+def missing_matches(node, name: str, extra_subscribers: int = 0) -> list:
     """The entries of ``topics.matches_needed(name)`` that the lockstep endpoints of ``node``
     do not meet yet, as ``'/topic (pub): 0 of 5'`` strings (empty: all matched). Counts are
-    the endpoints' own (``get_subscription_count`` / ``get_publisher_count``).
-    ``extra_by_topic``: ``{topic: n}`` subscribers more that the node's publisher of that
-    topic must have matched (observers outside the registry, e.g. the fault scheduler)."""
+    the endpoints' own (``get_subscription_count`` / ``get_publisher_count``)."""
     need = topics.matches_needed(name, extra_subscribers)
-    for t, n in (extra_by_topic or {}).items():
-        if n:
-            need[(t, 'pub')] = need.get((t, 'pub'), 0) + int(n)
     have = {(p.topic_name, 'pub'): p.get_subscription_count() for p in node.publishers}
     have.update({(s.topic_name, 'sub'): s.get_publisher_count() for s in node.subscriptions})
     return [f'{t} ({kind}): ' + (f'{have[(t, kind)]} of {n}' if (t, kind) in have else
@@ -143,9 +137,9 @@ class StartGate:
     """The simulator's gate before step 0 (module doc). Create it after the simulator's
     lockstep endpoints; :meth:`why_closed` says what is still missing (None: open)."""
 
-    def __init__(self, node, extra_subscribers: int, clock_subscribers: int = 0) -> None:
+    def __init__(self, node, extra_subscribers: int, observers: int = 0) -> None:
         self._node, self._extra = node, int(extra_subscribers)
-        self._extra_by_topic = {topics.CLOCK: int(clock_subscribers)}
+        self._observers = int(observers)
         self.recorders, self.partners = set(), set()
         subscription(node, topics.RECORDER_READY, lambda m: self.recorders.add(m.data))
         subscription(node, topics.GRAPH_READY, lambda m: self.partners.add(m.data))
@@ -158,5 +152,8 @@ class StartGate:
             return f'waiting for /graph/ready from {", ".join(waiting)}'
         if len(self.recorders) < self._extra:
             return f'{len(self.recorders)} of {self._extra} recorders ready'
-        missing = missing_matches(self._node, topics.SIM, self._extra, self._extra_by_topic)
+        observers = self.partners - {topics.fully_qualified(p) for p in topics.PARTNERS}
+        if len(observers) < self._observers:
+            return f'{len(observers)} of {self._observers} observers ready on /graph/ready'
+        missing = missing_matches(self._node, topics.SIM, self._extra)
         return f'own endpoints not matched: {"; ".join(missing)}' if missing else None
