@@ -111,14 +111,13 @@ def apply_sched_policy(value: str | None) -> str:
     name, prio = parse_sched_policy(value)
     if name == 'other' or not hasattr(os, 'SCHED_BATCH'):
         return 'other'  # the default, or not Linux: nothing to do
-    policy = os.SCHED_BATCH if name == 'batch' else os.SCHED_FIFO
     # Every thread that exists already (numpy's BLAS pool, ...); threads started later
     # (rclpy, Fast DDS) inherit the policy of the thread that starts them.
     tids = [int(t) for t in os.listdir('/proc/self/task')] if os.path.isdir(
         '/proc/self/task') else [0]
     for tid in tids:
         try:
-            os.sched_setscheduler(tid, policy, os.sched_param(prio))
+            _set_thread_policy(tid, name, prio)
         except ProcessLookupError:
             pass  # a thread that ended meanwhile
         except PermissionError:
@@ -126,7 +125,7 @@ def apply_sched_policy(value: str | None) -> str:
                 raise
             for t in tids:   # back to the default for all, not a mix
                 try:
-                    os.sched_setscheduler(t, os.SCHED_OTHER, os.sched_param(0))
+                    _set_thread_policy(t, 'other', 0)
                 except OSError:
                     pass
             return 'other'
@@ -135,11 +134,11 @@ def apply_sched_policy(value: str | None) -> str:
 
 def stop_on_signals(node):
     """Return ``node``, on which SIGINT and SIGTERM now set ``stop_signal`` (the signal's
-    name, None until then) and ``done``
-    instead of rclpy's handler: that one lets Python raise KeyboardInterrupt wherever the
-    main thread is, and a recorder lost the message it had taken from DDS and not yet
-    written (docs/test_flakes.md, cause 7). :func:`run`'s loop then ends after the current
-    callback. Call it from the main thread after ``rclpy.init``."""
+    name, None until then) and ``done`` instead of rclpy's handler: that one lets Python
+    raise KeyboardInterrupt wherever the main thread is, and a recorder lost the message it
+    had taken from DDS and not yet written (docs/test_flakes.md, cause 7). :func:`run`'s
+    loop then ends after the current callback. Call it from the main thread after
+    ``rclpy.init``."""
     import signal
 
     def on_signal(signum, _frame) -> None:
