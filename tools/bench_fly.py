@@ -17,7 +17,9 @@ rosbags' chunks) and ``fast=False`` (rosbags' public ``Writer.write`` per messag
 alternating. With ``--graph``: the whole ``./fly`` (graph mode: five node processes and the
 recorder over loopback DDS, bag, metrics; ``--no-figures``) of this checkout and of a clone of
 it at ``REV`` (``git clone --shared``, set up by its own ``./fly`` on a first 0.5 s warm-up
-flight that is not timed), alternating; the same figures as above.
+flight that is not timed), alternating; the same figures as above, and for each run its
+start-up: from starting ``./fly`` to the simulator's step 0 (its "graph complete" log line),
+warm (the untimed warm-up flight has done the set-up and filled the page cache).
 
 ``--set NAME=VALUE`` (repeatable) is passed to the working tree's ``./fly`` only: a feature
 added since ``REV`` (e.g. ``actuators.enabled=false``: the rotor model; ``viz.period_steps=
@@ -71,9 +73,10 @@ def _fly(src: pathlib.Path, bag: pathlib.Path, duration: float, extra: list) -> 
     ament = [str(_share_shim(src, bag.parent)), os.environ.get('AMENT_PREFIX_PATH', '')]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in paths if p),
                AMENT_PREFIX_PATH=os.pathsep.join(p for p in ament if p))
-    return _timed([sys.executable, '-m', 'payload_bringup.fly', '--mode', 'inprocess',
-                   '--duration', str(duration), '--seed', '0', '--quiet', '--bag', str(bag),
-                   *extra], env, None)
+    wall, metrics = _timed([sys.executable, '-m', 'payload_bringup.fly', '--mode', 'inprocess',
+                            '--duration', str(duration), '--seed', '0', '--quiet', '--bag',
+                            str(bag), *extra], env, None)
+    return wall, metrics, None
 
 
 def _timed(cmd: list, env: dict, cwd) -> tuple:
@@ -105,15 +108,25 @@ def _alternate(fly, trees: dict, tmp: pathlib.Path, args) -> None:
     both = (['--no-figures'] if args.no_figures else []) + (
         ['--controller', args.controller] if args.controller else [])
     walls = {k: [] for k in trees}
+    starts = {k: [] for k in trees}
     printed = {}
     for r in range(args.repeats):
         for i, (label, tree) in enumerate(trees.items()):
             extra = both + (work if label == 'working tree' else [])
-            wall, metrics = fly(tree, tmp / f'bag_{r}_{i}', args.duration, extra)
+            wall, metrics, start = fly(tree, tmp / f'bag_{r}_{i}', args.duration, extra)
             walls[label].append(wall)
             printed.setdefault(label, metrics)
-            print(f'{label:<28} run {r + 1}: {wall:6.2f} s', flush=True)
+            line = f'{label:<28} run {r + 1}: {wall:6.2f} s'
+            if start is not None:
+                starts[label].append(start)
+                line += f'; start-up (./fly to the first step) {start:5.2f} s'
+            print(line, flush=True)
     _summary(walls, printed)
+    if all(starts.values()):
+        med = {k: statistics.median(v) for k, v in starts.items()}
+        a, b = med.values()
+        print('start-up medians: ' + ', '.join(f'{k} {v:.2f} s' for k, v in med.items())
+              + f'; ratio working/baseline {a / b:.3f}')
 
 
 def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float, extra: list) -> tuple:
@@ -122,9 +135,20 @@ def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float, extra: li
     env = {k: v for k, v in os.environ.items() if not k.startswith((
         'AMENT', 'PAYLOAD', 'COLCON', 'PYTHONPATH', 'CMAKE_PREFIX_PATH', 'NUMBA_CACHE_DIR',
         'VIRTUAL_ENV'))}
-    return _timed([str(root / 'fly'), '--duration', str(duration), '--seed', '0', '--quiet',
-                   '--no-figures', '--bag', str(bag), *[a for a in extra if a != '--no-figures']],
-                  env, root)
+    t0 = time.time()
+    wall, metrics = _timed([str(root / 'fly'), '--duration', str(duration), '--seed', '0',
+                            '--quiet', '--no-figures', '--bag', str(bag),
+                            *[a for a in extra if a != '--no-figures']], env, root)
+    return wall, metrics, first_step_wall(pathlib.Path(str(bag) + '_run')) - t0
+
+
+def first_step_wall(run_dir: pathlib.Path) -> float:
+    """Wall time [s since the epoch] of the simulator's step 0 in a graph run: the stamp of
+    its "graph complete" log line (rcutils stamps every line with the system clock)."""
+    for line in (run_dir / 'logs' / 'payload_sim.log').read_text().splitlines():
+        if 'graph complete' in line:
+            return float(line.split('[')[2].split(']')[0])
+    sys.exit(f'{run_dir}: no "graph complete" line in logs/payload_sim.log')
 
 
 def bench_graph(args) -> None:

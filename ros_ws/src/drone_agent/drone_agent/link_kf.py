@@ -62,7 +62,6 @@ from payload_common import geometry
 from payload_common.so3 import skew
 from payload_common import validate
 from payload_common.validate import check_dt
-from scipy.linalg import expm
 
 
 @dataclass(frozen=True)
@@ -360,6 +359,7 @@ def matrices_eq30(cfg: LinkKfConfig, dt: float) -> tuple:
     aug = np.zeros((9, 9))
     aug[:6, :6] = a_ob
     aug[:6, 6:] = b_ob
+    from scipy.linalg import expm   # reference path only (start-up: docs/realtime.md)
     e_aug = expm(aug * dt)
     f_d = e_aug[:6, :6]
     b_d = e_aug[:6, 6:]

@@ -69,7 +69,13 @@ import math
 import numpy as np
 from payload_common import validate
 from payload_common.validate import check_dt
-from scipy.linalg import expm
+
+
+def expm(a: np.ndarray) -> np.ndarray:
+    """``scipy.linalg.expm``, imported on first use: only the full-matrix reference forms
+    need it, and scipy.linalg costs a node ~0.4 s of start-up (docs/realtime.md)."""
+    from scipy.linalg import expm as _expm
+    return _expm(a)
 
 
 def _vector(name: str, value, n: int) -> np.ndarray:

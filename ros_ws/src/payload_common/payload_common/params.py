@@ -491,11 +491,18 @@ def _flatten(tree: dict, prefix: str = '') -> dict:
     return flat
 
 
+_SAFE_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
+
 def parse_param_text(text: str, node_names=('/**',), source: str = 'parameters') -> dict:
     """Flat ``{dotted name: value}`` of the matching sections of a ROS 2 parameter file's
-    text (``node_names=None``: every section), unchecked."""
+    text (``node_names=None``: every section), unchecked.
+
+    Parsed with libyaml's scanner where PyYAML has it (``CSafeLoader``: the same safe
+    constructors and resolvers, 0.4 s less of ``./fly``'s start-up for the bringup file
+    on the project's machine than the pure-Python scanner)."""
     try:
-        doc = yaml.safe_load(text) or {}
+        doc = yaml.load(text, Loader=_SAFE_LOADER) or {}
     except yaml.YAMLError as exc:
         raise ValueError(f'cannot parse {source}: {exc}') from None
     if not isinstance(doc, dict):

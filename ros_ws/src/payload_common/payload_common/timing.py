@@ -12,7 +12,34 @@ numbers.
 """
 from __future__ import annotations
 
+import math
+import time
+
 import numpy as np
+
+
+class LogThrottle:
+    """At most one message per ``period_s`` of wall time: ``if throttle.due(): log(...)``.
+
+    rclpy's own ``throttle_duration_sec`` decides only after it has walked the caller's stack
+    with ``inspect`` on every call: 0.9 ms in a shallow stack, ~6 ms inside a node's timer
+    callback on the project's machine. A node's start-gate check (every 50 ms, while the
+    graph starts) or a rejected message every step then costs a tenth of a core or more,
+    taken from the other nodes' start-up on a 2-core machine. This check costs a clock read.
+    """
+
+    def __init__(self, period_s: float, clock=time.monotonic) -> None:
+        if not period_s > 0.0:
+            raise ValueError(f'LogThrottle: period_s must be positive, got {period_s!r}')
+        self._period, self._clock, self._next = float(period_s), clock, -math.inf
+
+    def due(self) -> bool:
+        """True (and the period restarts) when ``period_s`` has passed since the last True."""
+        now = self._clock()
+        if now < self._next:
+            return False
+        self._next = now + self._period
+        return True
 
 
 def percentiles(values) -> tuple:

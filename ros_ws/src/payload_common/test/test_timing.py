@@ -67,3 +67,19 @@ def test_catch_up_replays_the_missed_periods_each_with_dt_and_its_own_time():
     calls.clear()
     catch_up(step, 0, 2.0, 0.005, 50)
     assert len(calls) == MAX_CATCH_UP and calls[-1][0] == 2.0
+
+
+def test_log_throttle_lets_one_message_through_per_period():
+    now = [100.0]
+    throttle = timing.LogThrottle(5.0, clock=lambda: now[0])
+    seen = []
+    for t in (100.0, 101.0, 104.99, 105.0, 106.0, 110.5, 110.6):
+        now[0] = t
+        seen.append(throttle.due())
+    assert seen == [True, False, False, True, False, True, False]
+
+
+def test_log_throttle_rejects_a_period_that_is_not_positive():
+    for bad in (0.0, -1.0, float('nan')):
+        with pytest.raises(ValueError, match='period_s'):
+            timing.LogThrottle(bad)

@@ -77,7 +77,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from payload_common import geometry, so3, validate
-from scipy.linalg import lapack
 
 N_DRONES = 4
 _E3 = np.array([0.0, 0.0, 1.0])
@@ -99,8 +98,6 @@ _EYE3.flags.writeable = False
 _SL_DOMEGA_O = slice(75, 78)
 _SL_DOMEGA_D = slice(78, 90)
 _N_PACKED = 90
-_DPOSV = lapack.dposv     # Cholesky solve of the SPD 6x6 system (factor + solve)
-_DPOTRS = lapack.dpotrs   # solve with a kept factor
 
 
 def _readonly(name: str, value, shape: tuple) -> np.ndarray:
@@ -405,11 +402,14 @@ def _solve_spd(geo: list, rhs: np.ndarray) -> np.ndarray:
     fraction of np.linalg.solve's overhead. Should LAPACK report failure (never for finite
     data) np.linalg.solve decides, as before.
     """
+    # scipy.linalg imported on first use: the compiled backend (the default) never comes
+    # here, and the import costs the simulator ~0.4 s of start-up (docs/realtime.md).
+    from scipy.linalg import lapack
     factor = geo[14]
     if factor is not None:
-        x, info = _DPOTRS(factor, rhs)
+        x, info = lapack.dpotrs(factor, rhs)
     else:
-        factor, x, info = _DPOSV(geo[13], rhs)
+        factor, x, info = lapack.dposv(geo[13], rhs)
         if info == 0:
             geo[14] = factor
     if info != 0:

@@ -68,8 +68,8 @@ class PayloadSimNode(Node):
 
     def _on_timer(self) -> None:
         why = None if self._server.started else self._gate.why_closed()
-        if why:
-            self.get_logger().info(f'start gate closed: {why}', throttle_duration_sec=5.0)
+        if why and self._gate.log.due():   # timing.LogThrottle, not rclpy's (ms per call)
+            self.get_logger().info(f'start gate closed: {why}')
         self._do(self._server.on_tick(time.monotonic(), why is None))
 
     def _on_cmd(self, index: int, data: bytes) -> None:

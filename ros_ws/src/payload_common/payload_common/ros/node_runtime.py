@@ -40,6 +40,7 @@ from rclpy.experimental import EventsExecutor
 from payload_common import topics
 from payload_common.ros.ros_params import ParameterError
 from payload_common.ros.topics import qos_profile
+from payload_common.timing import LogThrottle
 
 
 class RejectCounter:
@@ -52,11 +53,12 @@ class RejectCounter:
                                           qos_profile(topics.EVENTS))
         self._stamp_fn = stamp_fn or (lambda: node.get_clock().now().to_msg())
         self.count = 0
+        self._log = LogThrottle(2.0)
 
     def __call__(self, topic: str, reason: str) -> None:
         self.count += 1
-        self._node.get_logger().warning(f'rejected input ({topic}): {reason}',
-                                        throttle_duration_sec=2.0)
+        if self._log.due():   # not rclpy's throttle: it costs ms per call (timing.LogThrottle)
+            self._node.get_logger().warning(f'rejected input ({topic}): {reason}')
         msg = RejectCount(node=self._node.get_fully_qualified_name(),
                           rejected_messages=self.count, last_topic=topic,
                           last_reason=reason[:200])

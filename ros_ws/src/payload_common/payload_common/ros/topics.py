@@ -20,6 +20,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from payload_common import topics
 from payload_common.ros.ros_params import declare_int
+from payload_common.timing import LogThrottle
 
 _RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
                 'best_effort': ReliabilityPolicy.BEST_EFFORT}
@@ -116,6 +117,7 @@ class ReadyAnnouncer:
             'matched before it says it is ready for step 0', read_only=True)
         self._pub = publisher(node, topics.GRAPH_READY)
         self.sent = False
+        self._log = LogThrottle(5.0)
         self._timer = node.create_timer(0.05, self._check,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -123,9 +125,8 @@ class ReadyAnnouncer:
         missing = [] if self.sent else missing_matches(self._node, self._name,
                                                        self.extra_subscribers)
         if self.sent or missing:
-            if missing:
-                self._node.get_logger().info(
-                    f'not ready for step 0: {"; ".join(missing)}', throttle_duration_sec=5.0)
+            if missing and self._log.due():   # not rclpy's throttle (timing.LogThrottle)
+                self._node.get_logger().info(f'not ready for step 0: {"; ".join(missing)}')
             return
         self.sent = True
         self._pub.publish(msg_class(topics.topic(topics.GRAPH_READY).type)(
@@ -140,6 +141,7 @@ class StartGate:
     def __init__(self, node, extra_subscribers: int, observers: int = 0) -> None:
         self._node, self._extra = node, int(extra_subscribers)
         self._observers = int(observers)
+        self.log = LogThrottle(5.0)   # for the caller's "start gate closed" message
         self.recorders, self.partners = set(), set()
         subscription(node, topics.RECORDER_READY, lambda m: self.recorders.add(m.data))
         subscription(node, topics.GRAPH_READY, lambda m: self.partners.add(m.data))
