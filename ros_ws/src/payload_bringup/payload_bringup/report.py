@@ -116,18 +116,18 @@ def report(bag, figures: bool = True, out_dir=None):
     written = []
     if figures:
         flat = info['params']
-        try:
-            written = plots_write(series, out, float(flat['formation.r_x']),
-                                  float(flat['formation.r_y']))
-        except Exception as exc:  # noqa: BLE001 - a plotting failure must not lose the report
-            info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
-            _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
-        try:
-            from payload_bringup import animation
-            written += animation.write_all(series, info, out)
-        except Exception as exc:  # noqa: BLE001 - the same for the 3D figures
-            info['warnings'].append(f'3D figures failed: {type(exc).__name__}: {exc}')
-            _err(f'warning: 3D figures failed: {type(exc).__name__}: {exc}')
+        with FigureWorker(_write_3d, series, info, out) as worker:   # the 3D figures beside
+            try:
+                written = plots_write(series, out, float(flat['formation.r_x']),
+                                      float(flat['formation.r_y']))
+            except Exception as exc:  # noqa: BLE001 - a plot failure must not lose the report
+                info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
+                _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
+            paths, error = worker.result()
+        written += paths
+        if error:
+            info['warnings'].append(f'3D figures failed: {error}')
+            _err(f'warning: 3D figures failed: {error}')
     try:   # the Timing section and the outage figure (payload_bringup.timing_report)
         flat = info['params']
         info['timing_lines'], fig = timing_report.section(
@@ -150,6 +150,72 @@ def _append_radio(path: pathlib.Path, bag) -> None:
         from payload_bringup import faults
         with open(path, 'a') as f:
             f.write('\n' + '\n'.join(faults.report_lines(json.loads(radio.read_text()))))
+
+
+def _write_3d(series, info: dict, out) -> list:
+    from payload_bringup import animation
+    return animation.write_all(series, info, out)
+
+
+class FigureWorker:
+    """``fn(*args)`` (a list of paths) in a forked child while the caller draws the other
+    figures: matplotlib holds the GIL, so two figure sets on two cores need two processes.
+    On the project's 2-core machine the 3D figures (the GIF: ~11 s for a 60 s flight) and the
+    2D ones (~7 s) then take the longer of the two instead of their sum. Where ``fork`` is
+    not available the work runs in this process, in :meth:`result`.
+
+    ``with FigureWorker(fn, *args) as w: ...; paths, error = w.result()``: ``error`` is None
+    or the text of the child's exception (or of its death); leaving the block early (an
+    exception, Ctrl-C) ends the child.
+    """
+
+    def __init__(self, fn, *args) -> None:
+        self._fn, self._args, self._proc, self._conn = fn, args, None, None
+
+    def __enter__(self) -> 'FigureWorker':
+        import multiprocessing
+        if 'fork' in multiprocessing.get_all_start_methods():
+            ctx = multiprocessing.get_context('fork')
+            self._conn, child = ctx.Pipe(duplex=False)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            self._proc = ctx.Process(target=_figure_child, args=(child, self._fn, self._args),
+                                     daemon=True)
+            self._proc.start()
+            child.close()
+        return self
+
+    def result(self) -> tuple:
+        """``(paths, error)`` once the work is done (waits for the child)."""
+        if self._proc is None:
+            try:
+                return self._fn(*self._args), None
+            except Exception as exc:  # noqa: BLE001 - reported as the figures' warning
+                return [], f'{type(exc).__name__}: {exc}'
+        try:
+            paths, error = self._conn.recv()
+        except EOFError:
+            paths, error = [], None
+        self._proc.join()
+        if error is None and self._proc.exitcode != 0:
+            error = f'the figure process ended with exit code {self._proc.exitcode}'
+        return [pathlib.Path(p) for p in paths], error
+
+    def __exit__(self, *exc) -> None:
+        if self._proc is not None and self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join(5.0)
+        if self._conn is not None:
+            self._conn.close()
+
+
+def _figure_child(conn, fn, args) -> None:
+    try:
+        result = ([str(p) for p in fn(*args)], None)
+    except Exception as exc:  # noqa: BLE001 - sent to the parent, which warns
+        result = ([], f'{type(exc).__name__}: {exc}')
+    conn.send(result)
+    conn.close()
 
 
 def plots_write(series, out_dir, r_x: float, r_y: float) -> list:
