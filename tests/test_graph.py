@@ -87,6 +87,29 @@ def test_diverged_flight_stops_both_modes_alike(ros_domain_id, tmp_path, capfd):
     assert err <= 1e-9, f'graph and in-process differ by {err:.3g}'
 
 
+def test_fly_command_forks_its_nodes_and_matches_inprocess(ros_domain_id, tmp_path):
+    """The ./fly command starts the nodes as forks of itself (processes.FORKABLE: one import
+    for seven processes); the graph flies as with executables: the recorded ground truth
+    equals the in-process run to 1e-9."""
+    flat = _flat(duration_s=3.0, controller='tracking', seed=3)
+    bag = tmp_path / 'bag'
+    proc = subprocess.run([sys.executable, '-m', 'payload_bringup.fly', '--duration', '3',
+                           '--controller', 'tracking', '--seed', '3', '--bag', str(bag),
+                           '--no-figures', '--quiet'], env=dict(os.environ),
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert 'nodes forked' in proc.stderr
+    series, info = analyze.load_series(bag)
+    log = inprocess.run(flat)
+    assert info['n_steps'] == log.steps == 601
+    for name, ref in (('pos_world', log.pos), ('pos_drone_world', log.drone_pos),
+                      ('thrust', log.thrust), ('torque_body', log.torque_body),
+                      ('q1_est_world', log.q_hat[:, 0])):
+        err = float(np.max(np.abs(getattr(series, name) - ref)))
+        assert err <= 1e-9, f'{name}: forked graph and in-process differ by {err:.3g}'
+    assert info['status']['command_timeouts'] == 0, info['status']
+
+
 # ./fly started with SIGINT ignored, as a background job of a non-interactive shell starts
 # it (the disposition survives exec): Ctrl-C must still stop it.
 _SIGINT_IGNORED = ('import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); '

@@ -259,8 +259,9 @@ def main(argv=None) -> int:
         code = inprocess.fly(flat, bag, progress=not args.quiet)
     elif hosts is None:
         from payload_bringup import graph
+        from payload_bringup.processes import fork_allowed
         code = graph.fly(flat, files, overrides, bag, progress=not args.quiet, kills=kills,
-                         max_respawns=respawns)
+                         max_respawns=respawns, fork_nodes=fork_allowed())
     else:
         from payload_bringup import hosts as hosts_mod
         code = hosts_mod.fly(hosts, flat, files, overrides, bag, progress=not args.quiet)

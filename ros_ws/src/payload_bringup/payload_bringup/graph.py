@@ -9,6 +9,7 @@ and the end of the run. Every process is ended by PID at the end, on failure and
 """
 from __future__ import annotations
 
+import functools
 import os
 import pathlib
 import signal
@@ -19,7 +20,7 @@ import time
 import yaml
 
 from payload_bringup import processes, supervise
-from payload_bringup.processes import ProcessGroup, ros_args, ros_env
+from payload_bringup.processes import preload_nodes, ProcessGroup, ros_args, ros_env
 from payload_bringup.progress import SimProgress
 from payload_common import params
 from payload_common import topics
@@ -66,35 +67,43 @@ def pick_domain_id() -> int:
 
 def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Path | None,
                 extra_args: dict | None = None, recorder: bool = True,
-                observers: int = 0, timing: str = 'lockstep') -> None:
-    """Start recorder (optional), controller, four agents and the simulator.
+                observers: int = 0, timing: str = 'lockstep', fork: bool = False) -> None:
+    """Start recorder (optional), controller, four agents and the simulator (``fork``: as
+    forks of this process, which imports the nodes' modules first; processes.FORKABLE).
 
     ``observers``: recorders the caller starts itself. Every lockstep node waits before step
     0 until each of its recorded publishers has matched the recorders too
     (``sim.wait_extra_subscribers``, the partners' ``wait_extra_subscribers``).
     """
     extra_args = extra_args or {}
+    if fork:
+        preload_nodes()
+    start_node = functools.partial(group.start_node, fork=fork)
     recorders = (1 if recorder and bag is not None else 0) + int(observers)
     sim_time = {'use_sim_time': True}
     partner = {**sim_time, 'wait_extra_subscribers': recorders}
     if recorder and bag is not None:
-        group.start_node('recorder', 'payload_bringup', 'recorder_node', ros_args(
+        start_node('recorder', 'payload_bringup', 'recorder_node', ros_args(
             overrides={**sim_time, 'bag_path': str(bag), 'topics': contract_topics(),
                        'timing': timing}))
-    group.start_node('payload_controller', 'payload_controller', 'payload_controller_node',
-                     ros_args([params_file], partner))
+    start_node('payload_controller', 'payload_controller', 'payload_controller_node',
+               ros_args([params_file], partner))
     for i in range(1, N_DRONES + 1):
-        group.start_node(f'drone_{i}', 'drone_agent', 'drone_agent_node', ros_args(
+        start_node(f'drone_{i}', 'drone_agent', 'drone_agent_node', ros_args(
             [params_file], {**partner, 'drone_index': i}, namespace=topics.drone_namespace(i)))
-    group.start_node('payload_sim', 'payload_sim', 'payload_sim_node', ros_args(
+    start_node('payload_sim', 'payload_sim', 'payload_sim_node', ros_args(
         [params_file], {'sim.wait_extra_subscribers': recorders,
                         **extra_args.get('sim', {})}))
 
 
 def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
         log_dir: pathlib.Path | None = None, hosts=None, kills=(),
-        max_respawns: int = supervise.DEFAULT_RESPAWNS) -> int:
+        max_respawns: int = supervise.DEFAULT_RESPAWNS, fork_nodes: bool = False) -> int:
     """Run the graph until the simulator finishes; return an exit code (module doc).
+
+    ``fork_nodes``: start the nodes as forks of this process (one import for all,
+    payload_bringup.processes; one host only). Only for a process that has never
+    initialised rclpy: ``./fly`` passes :func:`payload_bringup.processes.fork_allowed`.
 
     ``hosts`` (a :class:`payload_bringup.hosts.HostsRun`, or None for one host) puts every
     process and this monitor on the host of its own (network namespaces). ``kills``:
@@ -125,22 +134,30 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
     if hosts is not None:
         group.env, group.wrap = hosts.node_env(env), hosts.wrap
         hosts.enter_monitor()
+    fork = fork_nodes and hosts is None
     print(f'fly: graph on ROS_DOMAIN_ID={domain} '
-          f'({"separate hosts" if hosts else "loopback"}), bag {bag}, logs {run_dir}',
-          file=sys.stderr)
+          f'({"separate hosts" if hosts else "loopback"}{"; nodes forked" if fork else ""}), '
+          f'bag {bag}, logs {run_dir}', file=sys.stderr)
     # Ctrl-C must stop the flight (exit 130) also when this process started with SIGINT
     # ignored (a background job of a non-interactive shell: `./fly ... &` in a script, a CI
     # step). Neither Python nor rclpy then installs a handler that reaches this private
     # context, and the SIGINT did nothing (tests/test_graph.py hung, the graph flew on).
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.default_int_handler)
-    context = rclpy.context.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node('fly_monitor', context=context)
     status = {'msg': None}
-    subscription(node, topics.SIM_STATUS, lambda m: status.update(msg=m))
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
+    context = node = None
+
+    def monitor():   # this process's own rclpy: after the forks (processes.fork_allowed)
+        nonlocal context, node
+        context = rclpy.context.Context()
+        rclpy.init(context=context, domain_id=domain)
+        node = rclpy.create_node('fly_monitor', context=context)
+        subscription(node, topics.SIM_STATUS, lambda m: status.update(msg=m))
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        return executor
+
+    executor = None if fork else monitor()
     bar = SimProgress(float(flat['duration_s']), progress)
     code, reason = EXIT_OK, ''
     first = None
@@ -148,7 +165,8 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
         # The outage scheduler follows sim time on /clock: the simulator waits for it too.
         observers = hosts.observers() if hosts is not None else 0
         start_graph(group, params_file, bag, timing=flat['timing'], extra_args={
-            'sim': {'sim.wait_observers': observers}} if observers else None)
+            'sim': {'sim.wait_observers': observers}} if observers else None, fork=fork)
+        executor = executor or monitor()
         if hosts is not None:
             hosts.start_extra(group, run_dir, 1.0 / flat['sim.realtime_factor'] if realtime
                               else 1.0)
@@ -231,8 +249,10 @@ def fly(flat: dict, files, overrides, bag: pathlib.Path, progress: bool = True,
         code, reason = EXIT_INTERRUPTED, 'interrupted (Ctrl-C)'
     finally:
         exit_codes = group.stop_all(timeout_s=10.0, last=('recorder',))
-        node.destroy_node()
-        node_runtime.shutdown(context)
+        if node is not None:
+            node.destroy_node()
+        if context is not None:
+            node_runtime.shutdown(context)
         if hosts is not None:
             hosts.leave_monitor()
     bad = {k: v for k, v in exit_codes.items() if v not in (0, None)}

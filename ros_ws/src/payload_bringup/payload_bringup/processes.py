@@ -8,6 +8,14 @@ then SIGKILL), also when the caller fails.
 Executables are resolved exactly as ``ros2 run <package> <executable>`` resolves them: the
 first ``<prefix>/lib/<package>/<executable>`` over the prefixes of ``AMENT_PREFIX_PATH``.
 
+Forked start (:meth:`ProcessGroup.start_node` with ``fork=True``): the four node kinds of
+:data:`FORKABLE` are imported once, in this process, and each node is a ``fork`` of it that
+calls the entry point's ``main`` with the argv ``ros2 run`` would give it (its own session,
+its own log, the environment it would have had, every other file descriptor closed): seven
+processes then pay one import instead of seven (docs/realtime.md, "Start-up"). Only where
+nothing wraps the command (``wrap`` is None: one host), and only from a process that has
+never initialised rclpy (:func:`fork_allowed`).
+
 A ``ROS_DOMAIN_ID`` is claimed with :func:`claim_domain_id`: an exclusive ``flock`` per
 domain, so that two test runs (or a test run and ``./fly``) on one machine never share a
 domain, whatever their process ids (DDS processes on one domain see each other's topics).
@@ -25,6 +33,14 @@ import time
 from dataclasses import dataclass, field
 
 LOOPBACK_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+# (package, executable) -> the module whose main(args) the console script calls (setup.py's
+# console_scripts; tests/test_startup.py holds them equal): the nodes a group may fork.
+FORKABLE = {
+    ('payload_bringup', 'recorder_node'): 'payload_bringup.recorder_node',
+    ('payload_controller', 'payload_controller_node'): 'payload_controller.controller_node',
+    ('drone_agent', 'drone_agent_node'): 'drone_agent.drone_agent_node',
+    ('payload_sim', 'payload_sim_node'): 'payload_sim.sim_node'}
+FORK_ENV = 'PAYLOAD_FORK_NODES'   # 0: start every node as its own executable
 # Domains handed out by claim_domain_id: 0 is everybody's default; above 101 the DDS ports
 # (7400 + 250 x domain + ...) run into Linux's ephemeral port range.
 CLAIMABLE_DOMAINS = range(1, 101)
@@ -153,6 +169,98 @@ def ros_args(params_files=(), overrides: dict | None = None, remaps: dict | None
     return args
 
 
+class ForkedPopen:
+    """What :class:`ProcessGroup` uses of :class:`subprocess.Popen` (``pid``, ``poll``,
+    ``wait``, ``returncode``: negative for a signal), for a child made by ``os.fork``."""
+
+    def __init__(self, pid: int, args: list) -> None:
+        self.pid, self.args, self.returncode, self.stdin = pid, args, None, None
+
+    def poll(self):
+        if self.returncode is None:
+            try:
+                pid, status = os.waitpid(self.pid, os.WNOHANG)
+            except ChildProcessError:   # reaped elsewhere: its code is lost
+                self.returncode = 255
+                return self.returncode
+            if pid == self.pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while self.poll() is None:
+            if deadline is not None and time.monotonic() >= deadline:
+                raise subprocess.TimeoutExpired(self.args, timeout)
+            time.sleep(0.005)
+        return self.returncode
+
+
+def fork_allowed() -> bool:
+    """Whether ``./fly`` forks its nodes (module doc): ``os.fork`` exists and
+    ``PAYLOAD_FORK_NODES`` is not ``0``. Only a process that has never initialised rclpy
+    may fork nodes: rclpy's signal handler and Fast DDS keep threads and singletons that a
+    child would inherit without their threads (``./fly`` forks before its monitor's
+    ``rclpy.init``; a test process that ran rclpy before must not)."""
+    return hasattr(os, 'fork') and os.environ.get(FORK_ENV, '1') != '0'
+
+
+def preload_nodes() -> None:
+    """Import every :data:`FORKABLE` module here (the imports the forked nodes share)."""
+    import importlib
+    for module in FORKABLE.values():
+        importlib.import_module(module)
+
+
+def _forked_child(module: str, argv: list, env: dict, log_fd: int, name: str) -> None:
+    """In the child of ``os.fork``: become the node (never returns)."""
+    code = 1
+    try:
+        os.setsid()
+        null = os.open(os.devnull, os.O_RDONLY)
+        os.dup2(null, 0)
+        os.dup2(log_fd, 1)
+        os.dup2(log_fd, 2)
+        os.closerange(3, os.sysconf('SC_OPEN_MAX'))   # the parent's locks, pipes, logs
+        sys.stdin = open(0, closefd=False)
+        sys.stdout = open(1, 'w', buffering=1, closefd=False)
+        sys.stderr = open(2, 'w', buffering=1, closefd=False)
+        os.environ.clear()
+        os.environ.update(env)
+        for sig in (signal.SIGTERM, signal.SIGCHLD, signal.SIGPIPE):
+            signal.signal(sig, signal.SIG_DFL)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        _set_comm(name)
+        import importlib
+        sys.argv = list(argv)
+        try:
+            importlib.import_module(module).main(list(argv))
+            code = 0
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+            if not isinstance(exc.code, (int, type(None))):
+                print(exc.code, file=sys.stderr)
+    except BaseException:   # noqa: BLE001 - a node's crash: its traceback to its log
+        import traceback
+        traceback.print_exc()
+    finally:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+
+
+def _set_comm(name: str) -> None:
+    """The thread name the kernel shows (``ps -o comm``, ``top``) for a forked node."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(15, name.encode()[:15], 0, 0, 0)   # PR_SET_NAME
+    except (OSError, AttributeError):
+        pass
+
+
 @dataclass
 class ManagedProcess:
     """One started process, its argv and its log file."""
@@ -214,9 +322,30 @@ class ProcessGroup:
         return ManagedProcess(name, list(argv), popen, log_path)
 
     def start_node(self, name: str, package: str, executable: str, args: list,
-                   env: dict | None = None) -> ManagedProcess:
+                   env: dict | None = None, fork: bool = False) -> ManagedProcess:
+        """Start ``ros2 run package executable args`` as ``name``; with ``fork`` (and a
+        :data:`FORKABLE` node, no ``wrap``) as a fork of this process (module doc)."""
         exe = resolve_executable(package, executable, env or self.env)
-        return self.start(name, [exe, *args], env)
+        module = FORKABLE.get((package, executable))
+        if not (fork and module and self.wrap is None):
+            return self.start(name, [exe, *args], env)
+        argv = [str(exe), *[str(a) for a in args]]
+        log_path = self.log_dir / f'{name}.log'
+        env = env or {**self.env, **self.env_by_name.get(name, {})}
+        sys.stdout.flush()
+        sys.stderr.flush()
+        fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        try:
+            pid = os.fork()
+        except OSError:
+            os.close(fd)
+            raise
+        if pid == 0:
+            _forked_child(module, argv, env, fd, name)   # never returns
+        os.close(fd)
+        proc = ManagedProcess(name, [exe, *args], ForkedPopen(pid, argv), log_path)
+        self.procs.append(proc)
+        return proc
 
     def get(self, name: str) -> ManagedProcess:
         """The (current) process named ``name``; KeyError if none."""
