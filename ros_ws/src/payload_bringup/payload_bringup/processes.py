@@ -206,10 +206,13 @@ def fork_allowed() -> bool:
 
 
 def preload_nodes() -> None:
-    """Import every :data:`FORKABLE` module here (the imports the forked nodes share)."""
+    """Import every :data:`FORKABLE` module here and the message type support the nodes
+    load when they create their endpoints (what the forked nodes share)."""
     import importlib
     for module in FORKABLE.values():
         importlib.import_module(module)
+    from payload_common.ros import standby
+    standby.import_type_support()
 
 
 def _forked_child(module: str, argv: list, env: dict, log_fd: int, name: str) -> None:

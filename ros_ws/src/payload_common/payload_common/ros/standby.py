@@ -71,13 +71,27 @@ def load(executable: str | os.PathLike):
     raise ValueError(f'standby: no entry point {group}:{name} in {dist}')
 
 
-def _import_type_support() -> None:
+# What rclpy's Node itself creates: parameter events, rosout, the parameter services.
+NODE_INTERFACES = ('rcl_interfaces.msg.ParameterEvent', 'rcl_interfaces.msg.Log',
+                   'rcl_interfaces.srv.DescribeParameters', 'rcl_interfaces.srv.GetParameters',
+                   'rcl_interfaces.srv.GetParameterTypes', 'rcl_interfaces.srv.ListParameters',
+                   'rcl_interfaces.srv.SetParameters',
+                   'rcl_interfaces.srv.SetParametersAtomically')
+
+
+def import_type_support() -> None:
     """Import every registry message type and its C type support (what create_publisher
-    and create_subscription would import on first use)."""
+    and create_subscription would import on first use), and those of the interfaces rclpy's
+    Node creates itself (:data:`NODE_INTERFACES`)."""
+    import importlib
     from payload_common import topics
     from payload_common.ros.topics import msg_class
     for type_name in sorted({t.type for t in topics.TOPICS.values()}):
         cls = msg_class(type_name)
+        cls.__class__.__import_type_support__()
+    for path in NODE_INTERFACES:
+        module, name = path.rsplit('.', 1)
+        cls = getattr(importlib.import_module(module), name)
         cls.__class__.__import_type_support__()
 
 
@@ -112,7 +126,7 @@ def main(argv: list | None = None) -> int:
     _set_policy(getattr(os, 'SCHED_IDLE', 0))
     try:
         func = load(executable)   # the node module: rclpy and the cores come with it
-        _import_type_support()
+        import_type_support()
     except (ValueError, ImportError) as exc:
         print(f'standby: {exc}', file=sys.stderr, flush=True)
         return 2
