@@ -54,7 +54,11 @@ class Policy:
 
     timeout_s: float              # [s] wait for a step's commands before a re-request
     max_timeouts: int             # consecutive timeouts before giving up
-    settle_s: float = 1.0         # [s] graph ready -> step 0
+    # [s] graph ready -> step 0. The gate is a handshake (payload_common.ros.topics: every
+    # lockstep endpoint matched at both of its ends, docs/test_flakes.md cause 1), so no
+    # time budget is needed for discovery; the gate must only stay open for two of the
+    # driver's 50 ms ticks. Was 1.0 s, kept from the count-based gate: 1 s of every start-up.
+    settle_s: float = 0.1
     status_every: int = 20        # [steps] periodic status
     latency_every: int = 200      # [steps] a periodic status with latency statistics
 

@@ -22,7 +22,10 @@ Environment (process-level settings, so not ROS parameters):
   time ``./fly`` gives the simulator and the vehicles' nodes fixed priorities so that a
   tick or a control step is not preempted by the other nodes (docs/realtime.md, Scheduling);
   without the privilege the node warns and runs with the default policy. Any other value is
-  an error (exit code 2).
+  an error (exit code 2). The policy is applied once the node is constructed (to every
+  thread then; threads started later inherit it): a node built beside a flying graph (a
+  respawned agent, ~0.3 s of CPU) must not hold a core at the flying agents' own FIFO
+  priority, which does not time-slice between equals (docs/realtime.md, Scheduling).
 - ``PAYLOAD_SCHED_MAIN_THREAD`` (same values): the main thread's policy once the node is
   constructed, its DDS threads keeping ``PAYLOAD_SCHED_POLICY``. The recorder in real time:
   its DDS threads must take each sample before the writer's KEEP_LAST 2 history drops it
@@ -106,8 +109,8 @@ def apply_main_thread_policy(value: str | None) -> str | None:
 
 
 def apply_sched_policy(value: str | None) -> str:
-    """Apply ``PAYLOAD_SCHED_POLICY`` (module doc) to every thread of the process, before
-    rclpy starts its own (they inherit it); return the policy in effect (``fifo:N`` that is
+    """Apply ``PAYLOAD_SCHED_POLICY`` (module doc) to every thread of the process (threads
+    started later inherit it); return the policy in effect (``fifo:N`` that is
     not permitted, e.g. without CAP_SYS_NICE or a real-time budget, leaves ``other``: the
     caller logs it)."""
     name, prio = parse_sched_policy(value)
@@ -200,14 +203,11 @@ def run(node_factory, name: str, args=None) -> int:
     """Init, construct, spin and shut down one node; return its exit code (module doc)."""
     asked = os.environ.get(SCHED_POLICY_ENV)
     try:
-        policy = apply_sched_policy(asked)
+        parse_sched_policy(asked)
+        parse_sched_policy(os.environ.get(SCHED_MAIN_ENV))
     except ValueError as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid environment: {exc}')
         return 2
-    if parse_sched_policy(asked)[0] == 'fifo' and policy == 'other':
-        rclpy.logging.get_logger(name).warning(
-            f'{SCHED_POLICY_ENV}={asked}: SCHED_FIFO not permitted here (CAP_SYS_NICE or '
-            f'RLIMIT_RTPRIO), running with the default policy')
     if _placeholder is None:
         rclpy.init(args=args)
     try:
@@ -218,13 +218,16 @@ def run(node_factory, name: str, args=None) -> int:
         shutdown()
         return 2
     _drop_placeholder()
-    try:
-        apply_main_thread_policy(os.environ.get(SCHED_MAIN_ENV))
-    except ValueError as exc:
-        node.get_logger().fatal(f'invalid environment: {exc}')
-        node.destroy_node()
-        shutdown()
-        return 2
+    # The policy once the node is built (every thread that exists then; later ones inherit
+    # it): a node that starts beside a flying graph (a respawn) builds itself, ~0.3 s of
+    # CPU, at the default policy instead of holding a core at the flying agents' own FIFO
+    # priority, which does not time-slice (their commands came 15-25 ms late).
+    policy = apply_sched_policy(asked)
+    if parse_sched_policy(asked)[0] == 'fifo' and policy == 'other':
+        node.get_logger().warning(
+            f'{SCHED_POLICY_ENV}={asked}: SCHED_FIFO not permitted here (CAP_SYS_NICE or '
+            f'RLIMIT_RTPRIO), running with the default policy')
+    apply_main_thread_policy(os.environ.get(SCHED_MAIN_ENV))
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
     profile = _profiler(name)
