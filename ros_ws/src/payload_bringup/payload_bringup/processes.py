@@ -213,6 +213,11 @@ def preload_nodes() -> None:
         importlib.import_module(module)
     from payload_common.ros import standby
     standby.import_type_support()
+    # rclpy's logger finds its caller with inspect.getframeinfo, whose first call maps every
+    # loaded module to its real path (~700 realpath calls, 0.1-0.4 s of CPU): made once
+    # here, the forked nodes inherit the map.
+    import inspect
+    inspect.getframeinfo(sys._getframe())
 
 
 def _forked_child(module: str, argv: list, env: dict, log_fd: int, name: str) -> None:
