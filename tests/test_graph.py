@@ -87,6 +87,21 @@ def test_diverged_flight_stops_both_modes_alike(ros_domain_id, tmp_path, capfd):
     assert err <= 1e-9, f'graph and in-process differ by {err:.3g}'
 
 
+def _equal_to_inprocess(bag, flat: dict, steps: int, what: str) -> None:
+    """The bag's ground truth and commands equal the in-process flight of ``flat`` to 1e-9,
+    ``steps`` steps, no command timeout."""
+    series, info = analyze.load_series(bag)
+    log = inprocess.run(flat)
+    assert log.failure == ''
+    assert info['n_steps'] == log.steps == steps
+    for name, ref in (('pos_world', log.pos), ('pos_drone_world', log.drone_pos),
+                      ('thrust', log.thrust), ('torque_body', log.torque_body),
+                      ('q1_est_world', log.q_hat[:, 0])):
+        err = float(np.max(np.abs(getattr(series, name) - ref)))
+        assert err <= 1e-9, f'{name}: {what} and in-process differ by {err:.3g}'
+    assert info['status']['command_timeouts'] == 0, info['status']
+
+
 def test_fly_command_forks_its_nodes_and_matches_inprocess(ros_domain_id, tmp_path):
     """The ./fly command starts the nodes as forks of itself (processes.FORKABLE: one import
     for seven processes); the graph flies as with executables: the recorded ground truth
@@ -99,15 +114,7 @@ def test_fly_command_forks_its_nodes_and_matches_inprocess(ros_domain_id, tmp_pa
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert 'nodes forked' in proc.stderr
-    series, info = analyze.load_series(bag)
-    log = inprocess.run(flat)
-    assert info['n_steps'] == log.steps == 601
-    for name, ref in (('pos_world', log.pos), ('pos_drone_world', log.drone_pos),
-                      ('thrust', log.thrust), ('torque_body', log.torque_body),
-                      ('q1_est_world', log.q_hat[:, 0])):
-        err = float(np.max(np.abs(getattr(series, name) - ref)))
-        assert err <= 1e-9, f'{name}: forked graph and in-process differ by {err:.3g}'
-    assert info['status']['command_timeouts'] == 0, info['status']
+    _equal_to_inprocess(bag, flat, 601, 'forked graph')
 
 
 # ./fly started with SIGINT ignored, as a background job of a non-interactive shell starts
@@ -211,13 +218,4 @@ def test_baseline_flies_through_the_graph_as_in_process(ros_domain_id, tmp_path)
     flat = _flat(duration_s=3.0, controller='baseline', seed=3)   # rotor model on
     bag = tmp_path / 'bag'
     assert graph.fly(flat, [], {}, bag, progress=False) == 0
-    series, info = analyze.load_series(bag)
-    log = inprocess.run(flat)
-    assert log.failure == ''
-    assert info['n_steps'] == log.steps == 601
-    for name, ref in (('pos_world', log.pos), ('pos_drone_world', log.drone_pos),
-                      ('thrust', log.thrust), ('torque_body', log.torque_body),
-                      ('q1_est_world', log.q_hat[:, 0])):
-        err = float(np.max(np.abs(getattr(series, name) - ref)))
-        assert err <= 1e-9, f'{name}: graph and in-process differ by {err:.3g}'
-    assert info['status']['command_timeouts'] == 0, info['status']
+    _equal_to_inprocess(bag, flat, 601, 'graph')
