@@ -139,3 +139,21 @@ def test_without_fork_the_node_is_its_executable(fake_node):
                                 ['--ros-args', '-p', 'drone_index:=9'], fork=False)
     assert isinstance(proc.popen, subprocess.Popen)
     assert proc.popen.wait(60) != 0   # the real node rejects drone_index 9
+
+
+def test_start_graph_asks_the_group_to_fork_only_when_told(tmp_path):
+    from payload_bringup import graph
+
+    class Group:
+        def __init__(self):
+            self.calls = []
+
+        def start_node(self, name, package, executable, args, **kwargs):
+            self.calls.append((name, kwargs))
+
+    for fork in (False, True):
+        group = Group()
+        graph.start_graph(group, tmp_path / 'params.yaml', tmp_path / 'bag', fork=fork)
+        assert [n for n, _ in group.calls] == ['recorder', 'payload_controller', 'drone_1',
+                                               'drone_2', 'drone_3', 'drone_4', 'payload_sim']
+        assert all(kw == ({'fork': True} if fork else {}) for _, kw in group.calls), group.calls

@@ -78,7 +78,8 @@ def start_graph(group: ProcessGroup, params_file: pathlib.Path, bag: pathlib.Pat
     extra_args = extra_args or {}
     if fork:
         preload_nodes()
-    start_node = functools.partial(group.start_node, fork=fork)
+    # (a group's start_node without the keyword when not forking: stand-ins, older callers)
+    start_node = functools.partial(group.start_node, fork=True) if fork else group.start_node
     recorders = (1 if recorder and bag is not None else 0) + int(observers)
     sim_time = {'use_sim_time': True}
     partner = {**sim_time, 'wait_extra_subscribers': recorders}
