@@ -17,9 +17,11 @@ rosbags' chunks) and ``fast=False`` (rosbags' public ``Writer.write`` per messag
 alternating. With ``--graph``: the whole ``./fly`` (graph mode: five node processes and the
 recorder over loopback DDS, bag, metrics; ``--no-figures``) of this checkout and of a clone of
 it at ``REV`` (``git clone --shared``, set up by its own ``./fly`` on a first 0.5 s warm-up
-flight that is not timed), alternating; the same figures as above, and for each run its
-start-up: from starting ``./fly`` to the simulator's step 0 (its "graph complete" log line),
-warm (the untimed warm-up flight has done the set-up and filled the page cache).
+flight that is not timed), alternating; the same figures as above, and for each run (and
+as medians, with their ratio) :data:`GRAPH_FIGURES`: the start-up, from starting ``./fly``
+to the simulator's step 0 (its "graph complete" log line), warm (the untimed warm-up
+flight has done the set-up and filled the page cache); the flight's real-time factor and
+each node's CPU per step (from ``<bag>_run/summary.yaml``, the mean over the four agents).
 
 ``--set NAME=VALUE`` (repeatable) is passed to the working tree's ``./fly`` only: a feature
 added since ``REV`` (e.g. ``actuators.enabled=false``: the rotor model; ``viz.period_steps=
@@ -39,7 +41,13 @@ import tarfile
 import tempfile
 import time
 
+import yaml
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+# What --graph prints per run and as medians (the issue's graph targets: the real-time
+# factor of the lockstep flight with the recorder, start-up, an agent's CPU per step):
+GRAPH_FIGURES = ('start-up [s]', 'x real time', 'agent CPU [ms/step]',
+                 'controller CPU [ms/step]', 'simulator CPU [ms/step]', 'recorder CPU [ms/step]')
 PACKAGES = ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent',
             'payload_bringup')
 
@@ -108,25 +116,26 @@ def _alternate(fly, trees: dict, tmp: pathlib.Path, args) -> None:
     both = (['--no-figures'] if args.no_figures else []) + (
         ['--controller', args.controller] if args.controller else [])
     walls = {k: [] for k in trees}
-    starts = {k: [] for k in trees}
+    figures = {k: {} for k in trees}   # graph runs: name -> values (GRAPH_FIGURES)
     printed = {}
     for r in range(args.repeats):
         for i, (label, tree) in enumerate(trees.items()):
             extra = both + (work if label == 'working tree' else [])
-            wall, metrics, start = fly(tree, tmp / f'bag_{r}_{i}', args.duration, extra)
+            wall, metrics, figs = fly(tree, tmp / f'bag_{r}_{i}', args.duration, extra)
             walls[label].append(wall)
             printed.setdefault(label, metrics)
             line = f'{label:<28} run {r + 1}: {wall:6.2f} s'
-            if start is not None:
-                starts[label].append(start)
-                line += f'; start-up (./fly to the first step) {start:5.2f} s'
+            for name, value in (figs or {}).items():
+                figures[label].setdefault(name, []).append(value)
+                line += f'; {name} {value:.3g}'
             print(line, flush=True)
     _summary(walls, printed)
-    if all(starts.values()):
-        med = {k: statistics.median(v) for k, v in starts.items()}
-        a, b = med.values()
-        print('start-up medians: ' + ', '.join(f'{k} {v:.2f} s' for k, v in med.items())
-              + f'; ratio working/baseline {a / b:.3f}')
+    for name in GRAPH_FIGURES:
+        if all(name in f for f in figures.values()):
+            med = {k: statistics.median(f[name]) for k, f in figures.items()}
+            a, b = med.values()
+            print(f'{name} medians: ' + ', '.join(f'{k} {v:.3g}' for k, v in med.items())
+                  + f'; ratio working/baseline {a / b:.3f}')
 
 
 def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float, extra: list) -> tuple:
@@ -139,7 +148,17 @@ def _fly_graph(root: pathlib.Path, bag: pathlib.Path, duration: float, extra: li
     wall, metrics = _timed([str(root / 'fly'), '--duration', str(duration), '--seed', '0',
                             '--quiet', '--no-figures', '--bag', str(bag),
                             *[a for a in extra if a != '--no-figures']], env, root)
-    return wall, metrics, first_step_wall(pathlib.Path(str(bag) + '_run')) - t0
+    run = pathlib.Path(str(bag) + '_run')
+    summary = yaml.safe_load((run / 'summary.yaml').read_text())
+    cpu = summary['cpu_ms_per_step']
+    agents = [v for k, v in cpu.items() if k.startswith('drone_')]
+    return wall, metrics, {
+        'start-up [s]': first_step_wall(run) - t0,
+        'x real time': summary['sim_s'] / summary['wall_s'],
+        'agent CPU [ms/step]': statistics.mean(agents),
+        'controller CPU [ms/step]': cpu['payload_controller'],
+        'simulator CPU [ms/step]': cpu['payload_sim'],
+        'recorder CPU [ms/step]': cpu['recorder']}
 
 
 def first_step_wall(run_dir: pathlib.Path) -> float:
