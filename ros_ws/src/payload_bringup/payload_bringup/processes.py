@@ -218,6 +218,10 @@ def preload_nodes() -> None:
     # here, the forked nodes inherit the map.
     import inspect
     inspect.getframeinfo(sys._getframe())
+    # Everything loaded so far is permanent: the children's garbage collector then never
+    # walks (nor writes to, unsharing the copy-on-write pages) what they inherited.
+    import gc
+    gc.freeze()
 
 
 def _forked_child(module: str, argv: list, env: dict, log_fd: int, name: str) -> None:
