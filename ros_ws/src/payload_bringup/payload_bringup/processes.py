@@ -319,6 +319,10 @@ class ProcessGroup:
         self.procs.append(proc)
         return proc
 
+    def _env_of(self, name: str, env: dict | None) -> dict:
+        """``env`` if given, else the group's environment with ``name``'s own on top."""
+        return env or {**self.env, **self.env_by_name.get(name, {})}
+
     def _spawn(self, name: str, argv: list, log_path: pathlib.Path, env: dict | None = None,
                stdin=subprocess.DEVNULL, run: list | None = None) -> ManagedProcess:
         """Popen ``run`` (default ``argv``), wrapped (``wrap``), in its own session, output to
@@ -327,7 +331,7 @@ class ProcessGroup:
         cmd = list(argv if run is None else run)
         cmd = self.wrap(name, cmd) if self.wrap is not None else cmd
         with open(log_path, 'wb') as log:
-            env = env or {**self.env, **self.env_by_name.get(name, {})}
+            env = self._env_of(name, env)
             popen = subprocess.Popen([str(a) for a in cmd], env=env, stdout=log,
                                      stderr=subprocess.STDOUT, stdin=stdin,
                                      start_new_session=True)
@@ -343,7 +347,7 @@ class ProcessGroup:
             return self.start(name, [exe, *args], env)
         argv = [str(exe), *[str(a) for a in args]]
         log_path = self.log_dir / f'{name}.log'
-        env = env or {**self.env, **self.env_by_name.get(name, {})}
+        env = self._env_of(name, env)
         sys.stdout.flush()
         sys.stderr.flush()
         fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)

@@ -203,7 +203,7 @@ def run(node_factory, name: str, args=None) -> int:
     """Init, construct, spin and shut down one node; return its exit code (module doc)."""
     asked = os.environ.get(SCHED_POLICY_ENV)
     try:
-        parse_sched_policy(asked)
+        kind = parse_sched_policy(asked)[0]
         parse_sched_policy(os.environ.get(SCHED_MAIN_ENV))
     except ValueError as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid environment: {exc}')
@@ -223,7 +223,7 @@ def run(node_factory, name: str, args=None) -> int:
     # CPU, at the default policy instead of holding a core at the flying agents' own FIFO
     # priority, which does not time-slice (their commands came 15-25 ms late).
     policy = apply_sched_policy(asked)
-    if parse_sched_policy(asked)[0] == 'fifo' and policy == 'other':
+    if kind == 'fifo' and policy == 'other':
         node.get_logger().warning(
             f'{SCHED_POLICY_ENV}={asked}: SCHED_FIFO not permitted here (CAP_SYS_NICE or '
             f'RLIMIT_RTPRIO), running with the default policy')
