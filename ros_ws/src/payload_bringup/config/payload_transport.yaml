@@ -110,6 +110,10 @@
       substeps: 1
       # the per-step maths of the simulator (eq. 1 and its RK4 step, the sensors, the rotor model): compiled (numba kernels of payload_sim/kernels.py, compiled ahead at set-up) or reference (the readable numpy forms of dynamics.py, sensors.py, actuators.py that the docs cite); the two agree to round-off (1e-12 on every state over a 60 s flight, tested); read-only; read by sim
       backend: 'compiled'
+    control:
+      # the per-step maths of the payload controller and the drone agents (paper, tracking): compiled (numba kernels of payload_controller/control_kernels.py and drone_agent/agent_kernels.py, compiled ahead at set-up) or reference (the readable forms of payload_control.py, pinv.py, agent_control.py, link_kf.py that the docs cite); the two agree to round-off (tested); the baseline has one form; read-only; read by controller,agent
+      backend: 'reference'
+    sim:
       # wall time to wait for the four commands of a step before reporting a timeout [s]; range [0.01, inf]; read by sim
       command_timeout_s: 2.0
       # publish /clock every this many steps (and at the last step); 10 is 20 Hz of sim time at 200 Hz. Lockstep nodes use the stamps of their inputs, so only ROS time (logs, stamps of side topics, bag times) moves in these increments [steps]; range [1, 10000]; read by sim

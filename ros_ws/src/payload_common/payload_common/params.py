@@ -419,6 +419,13 @@ SCHEMA_LIST = [
               'numpy forms of dynamics.py, sensors.py, actuators.py that the docs cite); the '
               'two agree to round-off (1e-12 on every state over a 60 s flight, tested)',
               read_only=True, roles=(SIM,), choices=BACKENDS),
+    ParamSpec('control.backend', 'reference', 'the per-step maths of the payload controller '
+              'and the drone agents (paper, tracking): compiled (numba kernels of '
+              'payload_controller/control_kernels.py and drone_agent/agent_kernels.py, '
+              'compiled ahead at set-up) or reference (the readable forms of '
+              'payload_control.py, pinv.py, agent_control.py, link_kf.py that the docs cite); '
+              'the two agree to round-off (tested); the baseline has one form',
+              read_only=True, roles=(CTRL, AGENT), choices=BACKENDS),
     ParamSpec('sim.command_timeout_s', 2.0, 'wall time to wait for the four commands of a '
               'step before reporting a timeout [s]', 0.01, None, roles=(SIM,)),
     ParamSpec('sim.clock_period_steps', 10, 'publish /clock every this many steps (and at the '
