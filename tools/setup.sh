@@ -88,5 +88,17 @@ if [ "$(cat "$_stamps/kernels" 2>/dev/null)" != "$_kern_hash" ] \
     || _die "compiling the simulator's kernels failed (numba, a C compiler: see above)"
   echo "$_kern_hash" > "$_stamps/kernels"
 fi
+# 5. The drone agent's kernel, the same way (drone_agent/agent_kernel_abi.py ->
+# drone_agent_kernels.*.so): control.backend: compiled flies it without numba.
+_agent_hash=$( (cat "$_stamps/lock"; cd "$_root/ros_ws/src/drone_agent/drone_agent" \
+  && cat agent_kernels.py agent_kernel_abi.py build_agent_kernels.py) | sha256sum | cut -c1-16)
+if [ "$(cat "$_stamps/agent_kernels" 2>/dev/null)" != "$_agent_hash" ] \
+    || ! compgen -G "$_site/drone_agent_kernels.*.so" >/dev/null; then
+  _say "compiling the drone agent's kernel ahead of time (drone_agent.build_agent_kernels)"
+  rm -f "$_site"/drone_agent_kernels.*.so
+  "$_venv/bin/python" -m drone_agent.build_agent_kernels "$_site" >&2 \
+    || _die "compiling the drone agent's kernel failed (numba, a C compiler: see above)"
+  echo "$_agent_hash" > "$_stamps/agent_kernels"
+fi
 unset _root _python _venv _stamps _recipe _lock_hash _src_hash _avail_kb _uv_pin _cert _site \
-  _kern_hash
+  _kern_hash _agent_hash

@@ -181,6 +181,7 @@ from payload_common.validate import check_dt, positive
 
 FF_MODES = ('none', 'analytic', 'levant', 'filtered')
 U_PAR_MODES = ('projected', 'along_link', 'desired')
+BACKENDS = ('compiled', 'reference')   # payload_common.params.BACKENDS (a test holds them)
 THRUST_EPS = 1e-9  # [N] below this |u| the direction of eq. (5) is undefined: Phi_d = 0
 
 
@@ -333,6 +334,10 @@ class AgentConfig:
         This drone's rotors (module doc, step 7); None: ideal actuators.
     weight : WeightConfig or None
         Own-weight feed-forward (module doc, step 8); None: off (the paper).
+    backend : str
+        ``'reference'`` (this module's :func:`step`) or ``'compiled'``
+        (:mod:`drone_agent.agent_compiled`, the same law on a numba kernel, equal to
+        round-off); :func:`drone_agent.config.law` picks the module (``control.backend``).
     amfc4_angle, amfc4_rate : amfc.AmfcConfig
         Derived (not init arguments): the two diagonal halves of ``amfc4``.
     """
@@ -347,6 +352,7 @@ class AgentConfig:
     u_par_mode: str
     rotors: RotorGeometry
     weight: WeightConfig
+    backend: str = 'reference'
     amfc4_angle: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
     amfc4_rate: amfc.AmfcConfig = field(init=False, repr=False, compare=False)
 
@@ -365,6 +371,7 @@ class AgentConfig:
             if name != 'ff3' and val.mode == 'analytic':
                 raise ValueError(f"{name}.mode 'analytic' exists only for ff3")
         validate.one_of('u_par_mode', self.u_par_mode, U_PAR_MODES)
+        validate.one_of('backend', self.backend, BACKENDS)
         if self.rotors is not None and not isinstance(self.rotors, RotorGeometry):
             raise ValueError(f'rotors must be a RotorGeometry or None, got {self.rotors!r}')
         if self.weight is not None and not isinstance(self.weight, WeightConfig):

@@ -54,12 +54,16 @@ def weight_config(flat: dict, gains: dict):
 
 
 def law(cfg):
-    """The core module of a configuration: ``agent_control`` (``paper``, ``tracking``) or
-    ``baseline_agent`` (``baseline``); both have ``initial_state(cfg)`` and
+    """The core module of a configuration: ``agent_control`` (``paper``, ``tracking``;
+    ``agent_compiled`` when ``cfg.backend`` is ``'compiled'``, the same law on a numba
+    kernel) or ``baseline_agent`` (``baseline``); all have ``initial_state(cfg)`` and
     ``step(cfg, state, inputs, dt)`` with the same inputs and outputs."""
     if isinstance(cfg, baseline_agent.BaselineAgentConfig):
         return baseline_agent
     if isinstance(cfg, core.AgentConfig):
+        if cfg.backend == 'compiled':
+            from drone_agent import agent_compiled    # the kernel only where it is used
+            return agent_compiled
         return core
     raise ValueError(f'not a drone agent configuration: {cfg!r}')
 
@@ -87,5 +91,5 @@ def build(flat: dict, index: int) -> tuple:
                            amfc4=amfc_config(gains, 'amfc4', 6), ff3=_ff(gains, 'ff3'),
                            ff4_angle=_ff(gains, 'ff4_angle'), ff4_rate=_ff(gains, 'ff4_rate'),
                            u_par_mode=gains['u_par_mode'], rotors=rotor_geometry(flat, index),
-                           weight=weight_config(flat, gains))
+                           weight=weight_config(flat, gains), backend=flat['control.backend'])
     return cfg, dt

@@ -211,6 +211,8 @@ def filter_only_step(cfg: agent_control.AgentConfig, state: agent_control.AgentS
         ``state`` with the filter advanced; the AMFCs and differentiators unchanged
         (they start from their initial values when the first set-point arrives).
     """
+    if hasattr(type(state), 'to_reference'):   # a compiled state (drone_agent.agent_compiled,
+        state = state.to_reference()           # whose step takes either kind)
     kf_state, _est = link_kf.step(cfg.kf, state.kf, rel_pos_world, rel_acc_world, _LEVEL,
                                   _ZERO3, _ZERO3, dt)
     return replace(state, kf=kf_state)

@@ -50,7 +50,8 @@ def test_build_reads_the_assumed_model_of_its_own_drone():
     other = _cfg(1, **{'drones.mass': [1.5] * 4, 'drones.inertia_scale': [2.0] * 4})
     assert other.mass == 1.0
     np.testing.assert_array_equal(other.inertia, schema.DRONE_INERTIA_NOMINAL)
-    paper, _ = agent_config.build({**schema.defaults(), 'controller': 'paper'}, 1)
+    paper, _ = agent_config.build({**schema.defaults(), 'controller': 'paper',
+                                   'control.backend': 'reference'}, 1)
     assert agent_config.law(paper) is ac
 
 

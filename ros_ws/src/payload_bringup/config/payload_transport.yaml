@@ -112,7 +112,7 @@
       backend: 'compiled'
     control:
       # the per-step maths of the payload controller and the drone agents (paper, tracking): compiled (numba kernels of payload_controller/control_kernels.py and drone_agent/agent_kernels.py, compiled ahead at set-up) or reference (the readable forms of payload_control.py, pinv.py, agent_control.py, link_kf.py that the docs cite); the two agree to round-off (tested); the baseline has one form; read-only; read by controller,agent
-      backend: 'reference'
+      backend: 'compiled'
     sim:
       # wall time to wait for the four commands of a step before reporting a timeout [s]; range [0.01, inf]; read by sim
       command_timeout_s: 2.0

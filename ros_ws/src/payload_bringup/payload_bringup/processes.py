@@ -205,11 +205,16 @@ def fork_allowed() -> bool:
     return hasattr(os, 'fork') and os.environ.get(FORK_ENV, '1') != '0'
 
 
+# The compiled control laws the nodes load on first use (control.backend: compiled), which
+# a forked node then inherits too (each a module that loads its ahead-of-time kernel).
+PRELOAD_CORES = ('drone_agent.agent_compiled',)
+
+
 def preload_nodes() -> None:
     """Import every :data:`FORKABLE` module here and the message type support the nodes
     load when they create their endpoints (what the forked nodes share)."""
     import importlib
-    for module in FORKABLE.values():
+    for module in tuple(FORKABLE.values()) + PRELOAD_CORES:
         importlib.import_module(module)
     from payload_common.ros import standby
     standby.import_type_support()

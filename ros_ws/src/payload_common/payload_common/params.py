@@ -419,7 +419,7 @@ SCHEMA_LIST = [
               'numpy forms of dynamics.py, sensors.py, actuators.py that the docs cite); the '
               'two agree to round-off (1e-12 on every state over a 60 s flight, tested)',
               read_only=True, roles=(SIM,), choices=BACKENDS),
-    ParamSpec('control.backend', 'reference', 'the per-step maths of the payload controller '
+    ParamSpec('control.backend', 'compiled', 'the per-step maths of the payload controller '
               'and the drone agents (paper, tracking): compiled (numba kernels of '
               'payload_controller/control_kernels.py and drone_agent/agent_kernels.py, '
               'compiled ahead at set-up) or reference (the readable forms of '
