@@ -97,12 +97,16 @@ def _cross_or_skew(node) -> bool:
 # only sends a non-finite integration back to the reference step, which raises validate's
 # error (payload_sim/test/test_compiled.py).
 KERNELS = SRC / 'payload_sim' / 'payload_sim' / 'kernels.py'
+# The same for the control laws' kernels (drone_agent/test/test_agent_compiled.py holds the
+# agent kernel's cross product equal to so3's).
+KERNEL_FILES = (KERNELS, SRC / 'drone_agent' / 'drone_agent' / 'agent_kernels.py',
+                SRC / 'payload_controller' / 'payload_controller' / 'control_kernels.py')
 
 
 def test_cross_products_and_skew_matrices_only_in_so3():
     bad = []
     for path, tree in _modules():
-        if path in (SO3, KERNELS):
+        if path == SO3 or path in KERNEL_FILES:
             continue
         bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _cross_or_skew(n)]
     assert not bad, f'cross product / skew matrix written outside so3: {bad}'
@@ -114,6 +118,9 @@ def test_cross_products_and_skew_matrices_only_in_so3():
 # listed here with its reason.
 OPTIONAL_FIELDS = {
     ('AmfcConfig', 'a_hat_max'): 'no A_hat projection unless the schema gives a bound',
+    ('AgentConfig', 'backend'): 'the form of the law, not a gain: config.build sets it from '
+                                'control.backend; a config made by hand flies the reference',
+    ('PayloadControlConfig', 'backend'): 'as AgentConfig.backend',
 }
 
 

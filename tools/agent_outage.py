@@ -84,8 +84,12 @@ def outcome(flat: dict, drone: int, t_kill: float, t_back: float, keep_state: bo
                 continue
             if i == j and k == back_k and not keep_state:
                 fresh = laws[i].initial_state(cores.agent_cfgs[i], joining=not cold)
-                states[i] = dataclasses.replace(
-                    fresh, **{f: getattr(states[i], f) for f in keep})
+                if keep:      # on the reference's AgentState (a compiled step takes it)
+                    if hasattr(type(fresh), 'to_reference'):
+                        fresh = fresh.to_reference()
+                    fresh = dataclasses.replace(
+                        fresh, **{f: getattr(states[i], f) for f in keep})
+                states[i] = fresh
             inputs = inprocess.agent_inputs(meas, ctrl_out.links[i], i)
             if radio_outage is not None:
                 if not out_k[0] <= k < out_k[1]:

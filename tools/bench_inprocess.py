@@ -33,10 +33,11 @@ of the code's structure, not of the new feature. The overrides are printed with 
 on top of ``--set`` (e.g. ``--variant sim.backend=reference``: the simulator's reference
 numpy forms beside its compiled kernels, side by side in one invocation).
 
-The children see the set-up's ahead-of-time kernels (``payload_sim_kernels`` from
-``ros_ws/install``, :func:`kernels_path`) and nothing else of the install tree: the working
-tree's ``payload_sim.compiled`` takes them when they were built from its ``kernels.py``
-(as ``./fly`` does), else numba's cached JIT; older trees do not import them.
+The children see the set-up's ahead-of-time kernels (``payload_sim_kernels``,
+``drone_agent_kernels`` from ``ros_ws/install``, :func:`kernels_path`) and nothing else of
+the install tree: the working tree's ``payload_sim.compiled`` and
+``drone_agent.agent_compiled`` take them when they were built from its sources (as
+``./fly`` does), else numba's cached JIT; older trees do not import them.
 
 Wall clock vs CPU time: the real-time factor is a wall-clock figure, but on a shared
 machine other processes inflate it. So the flight is reported both ways (``wall`` from
@@ -114,6 +115,11 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict)
                (agent_control, 'step', 'agent_step'),
                (simulator, 'advance', 'advance'),
                (inprocess, '_log_step', 'log_step')]
+    try:                      # control.backend: compiled (trees that have it)
+        from drone_agent import agent_compiled
+        patches.append((agent_compiled, 'step', 'agent_step'))
+    except ImportError:
+        pass
     per_rep = {name: [] for name in COMPONENTS}
     for _ in range(repeats):
         buckets = {name: [] for name in COMPONENTS}
@@ -198,17 +204,19 @@ def parse_sets(parser, items: list) -> dict:
 
 
 def kernels_path(tmp: pathlib.Path) -> str:
-    """A folder holding only the install tree's ``payload_sim_kernels`` extension (a
-    symbolic link), for the children's ``PYTHONPATH``; '' if the set-up built none."""
+    """A folder holding only the install tree's kernel extensions (``payload_sim_kernels``,
+    ``drone_agent_kernels``, ...: symbolic links), for the children's ``PYTHONPATH``; '' if
+    the set-up built none."""
     site = ROOT / 'ros_ws' / 'install' / 'lib' / 'python3.11' / 'site-packages'
-    built = sorted(site.glob('payload_sim_kernels.*.so'))
+    built = sorted(site.glob('*_kernels.*.so'))
     if not built:
         return ''
     folder = tmp / 'aot_kernels'
     folder.mkdir(exist_ok=True)
-    link = folder / built[0].name
-    if not link.exists():
-        link.symlink_to(built[0])
+    for so in built:
+        link = folder / so.name
+        if not link.exists():
+            link.symlink_to(so)
     return str(folder)
 
 

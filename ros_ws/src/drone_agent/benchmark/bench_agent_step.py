@@ -6,10 +6,15 @@ Run::
         python ros_ws/src/drone_agent/benchmark/bench_agent_step.py
 
 Reports the best of several repeats of the per-call cost [us] of the pieces and of the whole
-:func:`drone_agent.agent_control.step` (inputs construction included and separately).
+:func:`drone_agent.agent_control.step` (inputs construction included and separately), and
+of the same step on the numba kernel (:func:`drone_agent.agent_compiled.step`,
+``control.backend: compiled``) side by side, with the ratio. The kernel is the set-up's
+ahead-of-time module when ``drone_agent_kernels`` is on the path (``source tools/env.sh``
+puts the install tree there), else numba's just-in-time one (the first run compiles it).
 """
 import time
 
+from drone_agent import agent_compiled as cc
 from drone_agent import agent_control as ac
 from drone_agent import config as agent_config
 from drone_agent import link_kf
@@ -47,8 +52,10 @@ def main() -> None:
                force_des=12.0)
     inputs = ac.AgentInputs(**raw)
     state = ac.initial_state(cfg)
+    comp = cc.initial_state(cfg)
     for _ in range(10):
         state, _ = ac.step(cfg, state, inputs, 0.005)
+        comp, _ = cc.step(cfg, comp, inputs, 0.005)
     n = 20000
     results = {
         'AgentInputs(...)': _time(lambda: ac.AgentInputs(**raw), n),
@@ -64,11 +71,17 @@ def main() -> None:
         'agent_control.step': _time(lambda: ac.step(cfg, state, inputs, 0.005), n),
         'AgentInputs + step': _time(
             lambda: ac.step(cfg, state, ac.AgentInputs(**raw), 0.005), n),
+        f'agent_compiled.step ({cc.KERNELS_FROM})': _time(
+            lambda: cc.step(cfg, comp, inputs, 0.005), n),
+        'AgentInputs + compiled step': _time(
+            lambda: cc.step(cfg, comp, ac.AgentInputs(**raw), 0.005), n),
     }
     width = max(len(k) for k in results)
     for key, val in results.items():
         # a benchmark script reports on stdout by design
         print(f'{key:<{width}}  {val:7.1f} us')  # noqa: T201
+    compiled = results[f'agent_compiled.step ({cc.KERNELS_FROM})']
+    print(f'compiled / reference step: {compiled / results["agent_control.step"]:.3f}')  # noqa
 
 
 if __name__ == '__main__':

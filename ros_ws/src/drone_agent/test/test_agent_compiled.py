@@ -263,6 +263,16 @@ def test_layout_constants_match_the_reference():
     assert cc.pack_state(ac.initial_state(VARIANTS[0][1])).shape == (abi.N_STATE,)
 
 
+def test_kernel_cross_product_is_so3s():
+    """The kernel's scalar cross product (compiled code cannot call so3)."""
+    from drone_agent import agent_kernels
+    from payload_common import so3
+    rng = np.random.default_rng(4)
+    for _ in range(100):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        assert agent_kernels._cross.py_func(*a, *b) == so3.cross_single(a.tolist(), b.tolist())
+
+
 def test_kernel_is_the_ahead_of_time_module():
     """The set-up compiled the kernel of these sources: no flight compiles or imports numba
     (fails when tools/setup.sh did not build drone_agent_kernels, or built other sources)."""
