@@ -14,8 +14,9 @@ much as one at the top):
 - Cores (every module of payload_common, payload_sim, payload_controller and drone_agent
   that is neither a node file nor ROS layer) import only the standard library, the
   numerical libraries (numpy, scipy, filterpy's Kalman predict/update, numba for the
-  simulator's kernels), yaml (the parameter file format of payload_common.params), other
-  cores and the extension modules built from cores (:data:`BUILT_FROM_CORES`).
+  simulator's and the controller's kernels), yaml (the parameter file format of
+  payload_common.params), other cores and the extension modules built from cores
+  (:data:`BUILT_FROM_CORES`).
 - No import cycle among the project's modules (lazy imports included).
 - The code is flake8-clean (99 columns).
 """
@@ -35,8 +36,10 @@ PACKAGES = (COMMON, *NODE_PACKAGES, BRINGUP)
 ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py',
              'rosgraph_msgs', 'tf2_msgs'}
 CORE_THIRD_PARTY = {'numpy', 'scipy', 'filterpy', 'yaml', 'numba'}
-# Extension modules compiled at set-up from a core (payload_sim/build_kernels.py)
-BUILT_FROM_CORES = {'payload_sim_kernels': 'payload_sim.kernels'}
+# Extension modules compiled at set-up from a core (payload_sim/build_kernels.py,
+# payload_controller/build_control_kernels.py)
+BUILT_FROM_CORES = {'payload_sim_kernels': 'payload_sim.kernels',
+                    'payload_controller_kernels': 'payload_controller.control_kernels'}
 ROS_LAYER_PACKAGE = 'payload_common.ros'
 # Bring-up modules that are ROS processes themselves: the launcher watches /sim/status.
 ROS_BRINGUP = {'payload_bringup.graph'}

@@ -46,7 +46,9 @@ PYPI_KEYS = {
     'distributed': 'python3-distributed-pip',
 }
 # Extension modules that a workspace package's set-up builds from its own sources (its key).
-BUILT_MODULES = {'payload_sim_kernels': 'payload_sim'}   # payload_sim/build_kernels.py
+BUILT_MODULES = {'payload_sim_kernels': 'payload_sim',   # payload_sim/build_kernels.py
+                 # payload_controller/build_control_kernels.py
+                 'payload_controller_kernels': 'payload_controller'}
 ROS_NAMES = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'ament_index_python',
              'rosidl_runtime_py'}
 

@@ -88,5 +88,19 @@ if [ "$(cat "$_stamps/kernels" 2>/dev/null)" != "$_kern_hash" ] \
     || _die "compiling the simulator's kernels failed (numba, a C compiler: see above)"
   echo "$_kern_hash" > "$_stamps/kernels"
 fi
+# 5. The payload controller's kernel compiled ahead of time (numba.pycc ->
+# payload_controller_kernels.*.so in the install tree; payload_controller/control_kernel_abi.py),
+# for control.backend: compiled; only when its sources or the lock changed.
+_ctl_hash=$( (cat "$_stamps/lock"; cd "$_root/ros_ws/src/payload_controller/payload_controller" \
+  && cat control_kernels.py control_kernel_abi.py build_control_kernels.py) | sha256sum \
+  | cut -c1-16)
+if [ "$(cat "$_stamps/control_kernels" 2>/dev/null)" != "$_ctl_hash" ] \
+    || ! compgen -G "$_site/payload_controller_kernels.*.so" >/dev/null; then
+  _say "compiling the payload controller's kernel ahead of time (payload_controller.build_control_kernels, ~20 s)"
+  rm -f "$_site"/payload_controller_kernels.*.so
+  "$_venv/bin/python" -m payload_controller.build_control_kernels "$_site" >&2 \
+    || _die "compiling the payload controller's kernel failed (numba, a C compiler: see above)"
+  echo "$_ctl_hash" > "$_stamps/control_kernels"
+fi
 unset _root _python _venv _stamps _recipe _lock_hash _src_hash _avail_kb _uv_pin _cert _site \
-  _kern_hash
+  _kern_hash _ctl_hash
