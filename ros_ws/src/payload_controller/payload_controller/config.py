@@ -51,12 +51,17 @@ def reference_config(flat: dict, gains: dict) -> ReferenceConfig:
 
 
 def law(cfg):
-    """The core module of a configuration: ``payload_control`` (``paper``, ``tracking``) or
-    ``baseline_control`` (``baseline``); both have ``initial_state(cfg)`` and
+    """The core module of a configuration: ``payload_control`` (``paper``, ``tracking``;
+    ``control_compiled``, its numba kernel, with ``backend='compiled'``) or
+    ``baseline_control`` (``baseline``, one form); all have ``initial_state(cfg)`` and
     ``step(cfg, state, measurement, t, dt)`` with the same outputs."""
     if isinstance(cfg, baseline_control.BaselineControlConfig):
         return baseline_control
     if isinstance(cfg, core.PayloadControlConfig):
+        if cfg.backend == 'compiled':
+            # imported here: the reference backend never loads the kernels' module
+            from payload_controller import control_compiled
+            return control_compiled
         return core
     raise ValueError(f'not a payload controller configuration: {cfg!r}')
 
@@ -86,5 +91,6 @@ def build(flat: dict) -> tuple:
         dxd_source=gains['dxd_source'],
         levant=LevantConfig(k1=gains['levant.k1'], k2=gains['levant.k2'],
                             eps=gains['levant.smoothing']),
-        link_rate_ff=gains['link_rate_ff'], link_rate_tau=gains['link_rate_tau'])
+        link_rate_ff=gains['link_rate_ff'], link_rate_tau=gains['link_rate_tau'],
+        backend=flat['control.backend'])
     return cfg, dt

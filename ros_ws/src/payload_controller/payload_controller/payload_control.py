@@ -45,6 +45,7 @@ from payload_common.levant import LevantConfig, LevantState
 from payload_common import reference
 from payload_common import so3
 from payload_common import validate
+from payload_common.params import BACKENDS
 from payload_common.reference import ReferenceConfig, ReferenceSample
 from payload_controller import pinv
 from payload_controller.pinv import PinvConfig, PinvResult
@@ -83,6 +84,11 @@ class PayloadControlConfig:
         Output a finite-difference ``dq_i^d`` (else zeros).
     link_rate_tau : float
         Low-pass time constant of ``dq_i^d`` [s].
+    backend : str
+        ``'reference'`` (this module's :func:`step`, the documented form) or ``'compiled'``
+        (:mod:`payload_controller.control_compiled`, the numba kernel of the same step;
+        equal to round-off); parameter ``control.backend``, chosen by
+        :func:`payload_controller.config.law`.
     """
 
     pinv: PinvConfig
@@ -98,6 +104,7 @@ class PayloadControlConfig:
     levant: LevantConfig
     link_rate_ff: bool
     link_rate_tau: float
+    backend: str = 'reference'
 
     def __post_init__(self):
         for name, cls in (('pinv', PinvConfig), ('reference', ReferenceConfig),
@@ -117,6 +124,7 @@ class PayloadControlConfig:
         validate.one_of('dxd_source', self.dxd_source, ('analytic', 'levant'))
         if not isinstance(self.link_rate_ff, bool):
             raise ValueError(f'link_rate_ff must be a bool, got {self.link_rate_ff!r}')
+        validate.one_of('backend', self.backend, BACKENDS)
 
 
 @dataclass(frozen=True, eq=False)
