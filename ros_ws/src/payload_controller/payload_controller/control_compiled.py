@@ -115,11 +115,19 @@ class ControlState:
     def __repr__(self) -> str:
         return f'ControlState({self.to_reference()!r})'
 
+    def __reduce__(self):           # pickle, copy: the buffer (read-only again on load)
+        return _restored_state, (self.__dict__['buf'],)
+
 
 def _new_state(buf: np.ndarray) -> ControlState:
     st = object.__new__(ControlState)
     st.__dict__['buf'] = buf
     return st
+
+
+def _restored_state(buf: np.ndarray) -> ControlState:
+    buf.setflags(write=False)
+    return _new_state(buf)
 
 
 def _amfc_state(values: np.ndarray) -> amfc.AmfcState:

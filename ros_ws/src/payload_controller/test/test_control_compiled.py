@@ -7,8 +7,10 @@ and constant attitude references, every phase of the reference), chained runs of
 measurements, the reference's errors, the state's interface and the dispatch by
 ``config.law``. Whole flights: tests/test_control_compiled_flight.py.
 """
+import copy
 import dataclasses
 import math
+import pickle
 import zlib
 
 import numpy as np
@@ -411,6 +413,11 @@ def test_control_state_interface():
     nxt, _ = cc.step(cfg, init, random_measurement(rng, cfg, 0.0), 0.0, DT)
     assert nxt.levant is not None and nxt.q_des_prev is not None
     assert 'ControlState' in repr(nxt)
+    for copied in (pickle.loads(pickle.dumps(nxt)), copy.deepcopy(nxt)):
+        assert type(copied) is cc.ControlState
+        np.testing.assert_array_equal(copied.buf, nxt.buf)
+        assert not copied.buf.flags.writeable
+        np.testing.assert_array_equal(copied.dq_des, nxt.dq_des)
 
 
 def test_law_dispatch_and_backend_validation():
