@@ -81,6 +81,7 @@ _EULER, _VEL_DES, _OMEGA_DES = (_span(abi.O_EULER, 3), _span(abi.O_VEL_DES, 3),
 _ACCEL_DES, _MU, _FORCE = _span(abi.O_ACCEL_DES, 6), _span(abi.O_MU, 12), _span(abi.O_FORCE, 4)
 _Q_DQ, _K = _span(abi.O_Q, 24), _span(abi.O_K, 2)   # q^d, dq^d: (2, 4, 3)
 
+_INP_SHAPE = (abi.N_INP,)
 _STATE_FIELDS = ('amfc1', 'amfc2', 'levant', 'q_des_prev', 'dq_des')
 
 
@@ -242,7 +243,9 @@ def step(cfg: PayloadControlConfig, state, inputs: payload_control.PayloadMeasur
     inp = np.concatenate((inputs.pos_world, inputs.vel_world, inputs.quat_world_payload,
                           inputs.omega_body), dtype=float)
     buf = np.empty(abi.N_BUF)
-    if _kernel_step(cf, inp, tf, dt, sbuf, buf) != abi.OK:
+    if inp.shape != _INP_SHAPE or _kernel_step(cf, inp, tf, dt, sbuf, buf) != abi.OK:
+        # misshaped inputs (a measurement made without its checks) or a case the kernel
+        # leaves to the reference (module doc): the reference raises or answers
         return payload_control.step(cfg, state, inputs, t, dt)
     buf.setflags(write=False)
     # the reference's dataclasses without their constructors (frozen: no validation of

@@ -379,6 +379,9 @@ def test_the_references_other_errors():
         cfg.reference, omega=10.0 * cfg.reference.omega))
     assert 'math domain error' in _same_error(fast, st, meas, 1e308)   # sin(inf)
     assert 'dt' in _same_error(cfg, st, meas, 3.0, dt=0.0)
+    bad = object.__new__(pc.PayloadMeasurement)         # a measurement without its checks
+    bad.__dict__.update(meas.__dict__, omega_body=np.zeros(2))
+    _same_error(cfg, st, bad, 3.0)
     exact = dataclasses.replace(cfg, pinv=dataclasses.replace(cfg.pinv, formation_mode='exact'))
     huge = dataclasses.replace(meas, pos_world=np.array([1e160, 0.0, 0.0]))
     _same_error(exact, st, huge, 3.0, error=OverflowError)
