@@ -207,7 +207,7 @@ def fork_allowed() -> bool:
 
 # The compiled control laws the nodes load on first use (control.backend: compiled), which
 # a forked node then inherits too (each a module that loads its ahead-of-time kernel).
-PRELOAD_CORES = ('drone_agent.agent_compiled',)
+PRELOAD_CORES = ('drone_agent.agent_compiled', 'payload_controller.control_compiled')
 
 
 def preload_nodes() -> None:
