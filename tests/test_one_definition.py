@@ -98,7 +98,9 @@ def _cross_or_skew(node) -> bool:
 # error (payload_sim/test/test_compiled.py).
 KERNELS = SRC / 'payload_sim' / 'payload_sim' / 'kernels.py'
 # The same for the control laws' kernels (drone_agent/test/test_agent_compiled.py holds the
-# agent kernel's cross product equal to so3's).
+# agent kernel's cross product equal to so3's; the controller kernel's non-finite checks
+# send the step back to the reference, which raises its error:
+# payload_controller/test/test_control_compiled.py).
 KERNEL_FILES = (KERNELS, SRC / 'drone_agent' / 'drone_agent' / 'agent_kernels.py',
                 SRC / 'payload_controller' / 'payload_controller' / 'control_kernels.py')
 
@@ -181,7 +183,7 @@ def test_finiteness_is_checked_only_in_validate():
     ``payload_common.validate`` (the received-message checks of ``conversions`` too)."""
     bad = []
     for path, tree in _modules():
-        if path in (VALIDATE, KERNELS):
+        if path == VALIDATE or path in KERNEL_FILES:
             continue
         bad += [f'{_rel(path)}:{n.lineno}' for n in ast.walk(tree) if _isfinite_call(n)]
     assert not bad, f'finiteness checked outside payload_common.validate: {bad}'

@@ -4,7 +4,7 @@ Run from the repository root::
 
     .venv/bin/python tools/bench_inprocess.py [--repeats 5] [--baseline REV]
 
-It flies the 20 s paper scenario (``controller=paper``, the bringup YAML) with
+It flies the 20 s paper scenario (``--controller``, default ``paper``; the bringup YAML) with
 :func:`payload_bringup.inprocess.run` and prints
 
 * steps/s and the real-time factor of ``inprocess.run`` (the steps that run: the flight may
@@ -86,7 +86,8 @@ def _timed(fn, bucket: list):
     return wrapper
 
 
-def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict) -> dict:
+def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict,
+            controller: str = 'paper') -> dict:
     """Run the benchmark on the sources under ``src`` with the parameter ``overrides``;
     returns a JSON-able dict."""
     _setup_path(src)
@@ -96,7 +97,7 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict)
     from payload_controller import payload_control
     from payload_sim import simulator
 
-    flat = params.load_files([src / YAML], {'controller': 'paper', 'duration_s': duration_s,
+    flat = params.load_files([src / YAML], {'controller': controller, 'duration_s': duration_s,
                                             **overrides})
     dt = 1.0 / flat['rate_hz']
     inprocess.run(flat, max_steps=50)   # warm-up (imports, caches)
@@ -118,6 +119,8 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict)
     try:                      # control.backend: compiled (trees that have it)
         from drone_agent import agent_compiled
         patches.append((agent_compiled, 'step', 'agent_step'))
+        from payload_controller import control_compiled
+        patches.append((control_compiled, 'step', 'controller_step'))
     except ImportError:
         pass
     per_rep = {name: [] for name in COMPONENTS}
@@ -222,7 +225,8 @@ def kernels_path(tmp: pathlib.Path) -> str:
 
 def _run_child(src: pathlib.Path, args, overrides: dict) -> dict:
     cmd = [sys.executable, __file__, '--child', str(src), '--repeats', '1',
-           '--duration', str(args.duration), '--child-overrides', json.dumps(overrides)]
+           '--duration', str(args.duration), '--controller', args.controller,
+           '--child-overrides', json.dumps(overrides)]
     env = dict(os.environ, PYTHONPATH=args.kernels_path)
     out = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if out.returncode != 0:
@@ -269,6 +273,8 @@ def main() -> None:
                         help='also benchmark the working tree with the OWNED files at REV')
     parser.add_argument('--baseline-tree', metavar='REV',
                         help='also benchmark the whole ros_ws/src at REV')
+    parser.add_argument('--controller', default='paper',
+                        help='the controller every column flies (paper, tracking)')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='parameter override of the working tree only (YAML value)')
     parser.add_argument('--variant', action='append', default=[], metavar='NAME=VALUE',
@@ -278,7 +284,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.child:
         json.dump(measure(pathlib.Path(args.child), args.repeats, args.duration,
-                          json.loads(args.child_overrides)), sys.stdout)
+                          json.loads(args.child_overrides), args.controller), sys.stdout)
         return
     overrides, variant = parse_sets(parser, args.set), parse_sets(parser, args.variant)
     with tempfile.TemporaryDirectory() as tmp:
@@ -302,7 +308,8 @@ def main() -> None:
         res = _merge(parts[label])
         res['label'] = label
         results.append(res)
-    print(f'inprocess.run, paper scenario, {args.duration:g} s, median of {args.repeats}; '
+    print(f'inprocess.run, paper scenario, controller {args.controller}, '
+          f'{args.duration:g} s, median of {args.repeats}; '
           f'{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, '
           f'python {sys.version.split()[0]}')
     if overrides:

@@ -90,6 +90,11 @@ def one_of(name: str, value, choices: tuple):
     return value
 
 
+def is_finite(value: float) -> bool:
+    """Whether the float ``value`` is finite (a test, not a check: nothing raised)."""
+    return math.isfinite(value)
+
+
 def all_finite(arr: np.ndarray) -> bool:
     """True iff every element of the float array ``arr`` is finite.
 

@@ -37,7 +37,6 @@ set-up's install pays a compilation, nor numba's import.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from payload_common import amfc, validate
@@ -238,7 +237,7 @@ def step(cfg: PayloadControlConfig, state, inputs: payload_control.PayloadMeasur
         cf = config_vector(cfg)
     sbuf = state.__dict__['buf'] if type(state) is ControlState else state_buffer(state)
     tf = t if type(t) is float else float(t)
-    if not math.isfinite(tf):
+    if not validate.is_finite(tf):
         return payload_control.step(cfg, state, inputs, t, dt)
     inp = np.concatenate((inputs.pos_world, inputs.vel_world, inputs.quat_world_payload,
                           inputs.omega_body), dtype=float)

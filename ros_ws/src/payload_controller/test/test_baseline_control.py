@@ -33,7 +33,8 @@ def test_build_selects_the_baseline_and_its_gains():
     cfg = _cfg()
     assert isinstance(cfg, bc.BaselineControlConfig)
     assert ctrl_config.law(cfg) is bc
-    paper, _ = ctrl_config.build({**schema.defaults(), 'controller': 'paper'})
+    paper, _ = ctrl_config.build({**schema.defaults(), 'controller': 'paper',
+                                  'control.backend': 'reference'})
     assert ctrl_config.law(paper) is pc
     assert cfg.kp_pos == 2.0 and cfg.kd_pos == 2.0
     np.testing.assert_array_equal(cfg.kp_att, [2.0, 2.0, 6.0])
