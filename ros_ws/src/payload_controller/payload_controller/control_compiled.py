@@ -37,7 +37,6 @@ set-up's install pays a compilation, nor numba's import.
 """
 from __future__ import annotations
 
-
 import numpy as np
 from payload_common import amfc, validate
 from payload_common.levant import LevantState
