@@ -440,10 +440,7 @@ _INPUT_SHAPES = (
     ('omega_payload_frd', (3,)), ('domega_payload_frd', (3,)), ('R_world_drone', (3, 3)),
     ('omega_drone_frd', (3,)), ('q_des_world', (3,)), ('dq_des_world', (3,)),
 )
-_INPUT_NAMES = tuple(name for name, _ in _INPUT_SHAPES)
-_INPUT_SHAPES_ONLY = tuple(shape for _, shape in _INPUT_SHAPES)
-_INPUT_NAMES_ACC = ('acc_payload_world',) + _INPUT_NAMES
-_INPUT_SHAPES_ACC = ((3,),) + _INPUT_SHAPES_ONLY
+_INPUT_SHAPES_ACC = (('acc_payload_world', (3,)),) + _INPUT_SHAPES
 
 
 @dataclass(frozen=True)
@@ -493,15 +490,12 @@ class AgentInputs:
     def __post_init__(self):
         # every array in one validate call (this runs four times per control step); the
         # optional acc_payload_world first, as before (the first error is the same)
-        names = _INPUT_NAMES if self.acc_payload_world is None else _INPUT_NAMES_ACC
-        shapes = _INPUT_SHAPES_ONLY if self.acc_payload_world is None else _INPUT_SHAPES_ACC
-        values = [getattr(self, name) for name in names]
-        checked = validate.finite_arrays(tuple(zip(names, values, shapes)))
-        for name, value, arr in zip(names, values, checked):
-            if arr is not value:
-                object.__setattr__(self, name, arr)
-        object.__setattr__(self, 'force_des', validate.nonnegative('force_des', self.force_des))
-        if not float(self.q_des_world @ self.q_des_world) > 0.0:
+        d = self.__dict__
+        validate.finite_fields(d, _INPUT_SHAPES if d['acc_payload_world'] is None
+                               else _INPUT_SHAPES_ACC)
+        d['force_des'] = validate.nonnegative('force_des', d['force_des'])
+        q0, q1, q2 = d['q_des_world'].tolist()   # |q|^2 > 0 (the sum of squares' sign)
+        if not q0 * q0 + q1 * q1 + q2 * q2 > 0.0:
             raise ValueError('q_des_world must be non-zero')
 
 

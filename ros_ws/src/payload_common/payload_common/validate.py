@@ -9,7 +9,8 @@ ValueError naming the argument, with one wording everywhere:
 - :func:`integer` -- an int ``>= lo`` (bools refused);
 - :func:`one_of` -- a string among the allowed choices;
 - :func:`finite_array` -- a float64 array of a given shape with every element finite
-  (optionally ``> 0`` or read-only); :func:`finite_arrays` -- several of those in one
+  (optionally ``> 0`` or read-only); :func:`finite_arrays` (and :func:`finite_fields`, on a
+  dataclass's fields) -- several of those in one
   call (the per-step inputs of a core); :func:`all_finite` -- the fast element check;
   :func:`finite_mask` -- where an array is finite (missing samples of a series);
 - :func:`unit_quaternion` -- a finite 4-vector of norm 1 (to 1e-6);
@@ -162,6 +163,25 @@ def finite_arrays(items) -> tuple:
         if math.isfinite(total):
             return tuple([item[1] for item in items])
     return tuple([finite_array(name, value, shape) for name, value, shape in items])
+
+
+def finite_fields(fields: dict, items: tuple) -> None:
+    """:func:`finite_arrays` on ``fields[name]`` for each ``(name, shape)`` of ``items``,
+    writing each converted array back into ``fields`` (a frozen dataclass's ``__dict__``,
+    from its ``__post_init__``): the same checks, the same first error, without the
+    intermediate tuples (this runs for every core input, five times per control step).
+    """
+    total = 0.0
+    for name, shape in items:
+        value = fields[name]
+        if type(value) is not np.ndarray or value.dtype is not _F64 or value.shape != shape:
+            break
+        total += sum(value.tolist() if value.ndim == 1 else value.ravel().tolist())
+    else:
+        if math.isfinite(total):
+            return
+    for name, shape in items:
+        fields[name] = finite_array(name, fields[name], shape)
 
 
 def unit_quaternion(name: str, value, tol: float = 1e-6) -> np.ndarray:

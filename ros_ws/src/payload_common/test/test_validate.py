@@ -87,3 +87,15 @@ def test_finite_arrays_equals_finite_array_one_by_one(values):
     else:
         for a, b in zip(many[1], one[1]):
             assert a.dtype == np.float64 and np.array_equal(a, b)
+    fields = dict(zip(names, values), other='kept')
+    in_place = _first_error(lambda: validate.finite_fields(fields, tuple(zip(names, shapes))))
+    assert in_place[0] == one[0]
+    if in_place[0] == 'error':
+        assert in_place[1] == one[1]
+    else:
+        assert fields['other'] == 'kept'
+        for name, b, value in zip(names, one[1], values):
+            a = fields[name]
+            assert a.dtype == np.float64 and np.array_equal(a, b)
+            if type(value) is np.ndarray and value.dtype == np.float64:
+                assert a is value            # checked, not copied

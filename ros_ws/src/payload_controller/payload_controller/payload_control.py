@@ -149,15 +149,11 @@ class PayloadMeasurement:
     omega_body: np.ndarray
 
     def __post_init__(self):
-        values = (self.pos_world, self.vel_world, self.quat_world_payload, self.omega_body)
-        checked = validate.finite_arrays(tuple(zip(_MEAS_NAMES, values, _MEAS_SHAPES)))
-        for name, value, arr in zip(_MEAS_NAMES, values, checked):
-            if arr is not value:
-                object.__setattr__(self, name, arr)
+        validate.finite_fields(self.__dict__, _MEAS_FIELDS)
 
 
-_MEAS_NAMES = ('pos_world', 'vel_world', 'quat_world_payload', 'omega_body')
-_MEAS_SHAPES = ((3,), (3,), (4,), (3,))
+_MEAS_FIELDS = (('pos_world', (3,)), ('vel_world', (3,)), ('quat_world_payload', (4,)),
+                ('omega_body', (3,)))
 
 
 @dataclass(frozen=True, eq=False)
