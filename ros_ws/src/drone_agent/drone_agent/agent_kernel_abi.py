@@ -62,7 +62,9 @@ AOT_SIGNATURES = {
 
 
 def source_stamp() -> int:
-    """A 60-bit stamp of the ``agent_kernels.py`` beside this module and of the signatures."""
+    """A 60-bit stamp of the ``agent_kernels.py`` beside this module, of these layouts and of
+    the signatures (an extension built with other offsets does not match)."""
     text = pathlib.Path(__file__).with_name('agent_kernels.py').read_bytes()
+    text += pathlib.Path(__file__).read_bytes()     # the layouts the kernels were built with
     text += repr(sorted(AOT_SIGNATURES.items())).encode()
     return int(hashlib.sha256(text).hexdigest()[:15], 16)

@@ -279,3 +279,25 @@ def test_kernel_is_the_ahead_of_time_module():
     assert cc.KERNELS_FROM == 'aot'
     import drone_agent_kernels
     assert drone_agent_kernels.source_stamp() == abi.source_stamp()
+
+
+def test_stamp_covers_the_layouts(tmp_path):
+    """An extension built with other offsets must not match: the stamp hashes the layout
+    module too, not only the kernel's source (a stale AOT module would otherwise read the
+    buffers with the old offsets)."""
+    import importlib.util
+    import pathlib
+    here = pathlib.Path(abi.__file__)
+    for name in ('agent_kernels.py', 'agent_kernel_abi.py'):
+        (tmp_path / name).write_bytes((here.parent / name).read_bytes())
+
+    def stamp():
+        spec = importlib.util.spec_from_file_location('abi_copy', tmp_path / 'agent_kernel_abi.py')
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod.source_stamp()
+
+    assert stamp() == abi.source_stamp()
+    text = (tmp_path / 'agent_kernel_abi.py').read_text()
+    (tmp_path / 'agent_kernel_abi.py').write_text(text.replace('N_OUT = 21', 'N_OUT = 22'))
+    assert stamp() != abi.source_stamp()
