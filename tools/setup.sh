@@ -74,45 +74,32 @@ if [ "$(cat "$_stamps/build" 2>/dev/null)" != "$_src_hash" ] || [ ! -d "$_root/r
     >/dev/null || _die "byte-compiling ros_ws/install failed"
   echo "$_src_hash" > "$_stamps/build"
 fi
-# 4. The simulator's kernels compiled ahead of time (numba.pycc -> payload_sim_kernels.*.so in
-# the install tree), so that no flight compiles nor imports numba (payload_sim/kernel_abi.py);
-# only when the kernels' sources or the lock changed.
+# 4-6. The numba kernels compiled ahead of time (numba.pycc, payload_common/aot.py) into
+# extension modules of the install tree, so that no flight compiles nor imports numba: the
+# simulator's (payload_sim/kernel_abi.py), the drone agent's and the payload controller's
+# (control.backend: compiled); each only when its sources, aot.py or the lock changed.
 _site=$_root/ros_ws/install/lib/python3.11/site-packages
-_kern_hash=$( (cat "$_stamps/lock"; cd "$_root/ros_ws/src/payload_sim/payload_sim" \
-  && cat kernels.py kernel_abi.py build_kernels.py) | sha256sum | cut -c1-16)
-if [ "$(cat "$_stamps/kernels" 2>/dev/null)" != "$_kern_hash" ] \
-    || ! compgen -G "$_site/payload_sim_kernels.*.so" >/dev/null; then
-  _say "compiling the simulator's kernels ahead of time (payload_sim.build_kernels, ~30 s)"
-  rm -f "$_site"/payload_sim_kernels.*.so
-  "$_venv/bin/python" -m payload_sim.build_kernels "$_site" >&2 \
-    || _die "compiling the simulator's kernels failed (numba, a C compiler: see above)"
-  echo "$_kern_hash" > "$_stamps/kernels"
-fi
-# 5. The drone agent's kernel, the same way (drone_agent/agent_kernel_abi.py ->
-# drone_agent_kernels.*.so): control.backend: compiled flies it without numba.
-_agent_hash=$( (cat "$_stamps/lock"; cd "$_root/ros_ws/src/drone_agent/drone_agent" \
-  && cat agent_kernels.py agent_kernel_abi.py build_agent_kernels.py) | sha256sum | cut -c1-16)
-if [ "$(cat "$_stamps/agent_kernels" 2>/dev/null)" != "$_agent_hash" ] \
-    || ! compgen -G "$_site/drone_agent_kernels.*.so" >/dev/null; then
-  _say "compiling the drone agent's kernel ahead of time (drone_agent.build_agent_kernels)"
-  rm -f "$_site"/drone_agent_kernels.*.so
-  "$_venv/bin/python" -m drone_agent.build_agent_kernels "$_site" >&2 \
-    || _die "compiling the drone agent's kernel failed (numba, a C compiler: see above)"
-  echo "$_agent_hash" > "$_stamps/agent_kernels"
-fi
-# 6. The payload controller's kernel compiled ahead of time (numba.pycc ->
-# payload_controller_kernels.*.so in the install tree; payload_controller/control_kernel_abi.py),
-# for control.backend: compiled; only when its sources or the lock changed.
-_ctl_hash=$( (cat "$_stamps/lock"; cd "$_root/ros_ws/src/payload_controller/payload_controller" \
-  && cat control_kernels.py control_kernel_abi.py build_control_kernels.py) | sha256sum \
-  | cut -c1-16)
-if [ "$(cat "$_stamps/control_kernels" 2>/dev/null)" != "$_ctl_hash" ] \
-    || ! compgen -G "$_site/payload_controller_kernels.*.so" >/dev/null; then
-  _say "compiling the payload controller's kernel ahead of time (payload_controller.build_control_kernels, ~20 s)"
-  rm -f "$_site"/payload_controller_kernels.*.so
-  "$_venv/bin/python" -m payload_controller.build_control_kernels "$_site" >&2 \
-    || _die "compiling the payload controller's kernel failed (numba, a C compiler: see above)"
-  echo "$_ctl_hash" > "$_stamps/control_kernels"
-fi
-unset _root _python _venv _stamps _recipe _lock_hash _src_hash _avail_kb _uv_pin _cert _site \
-  _kern_hash _agent_hash _ctl_hash
+# _aot_kernels STAMP PACKAGE BUILD_MODULE EXTENSION WHAT FILE...: build one extension.
+_aot_kernels() {
+  local stamp=$1 pkg=$2 build=$3 ext=$4 what=$5 hash
+  shift 5
+  hash=$( (cat "$_stamps/lock" "$_root/ros_ws/src/payload_common/payload_common/aot.py"; \
+    cd "$_root/ros_ws/src/$pkg/$pkg" && cat "$@") | sha256sum | cut -c1-16)
+  if [ "$(cat "$_stamps/$stamp" 2>/dev/null)" != "$hash" ] \
+      || ! compgen -G "$_site/$ext.*.so" >/dev/null; then
+    _say "compiling $what ahead of time ($pkg.$build, 20-40 s)"
+    rm -f "$_site"/"$ext".*.so
+    "$_venv/bin/python" -m "$pkg.$build" "$_site" >&2 \
+      || _die "compiling $what failed (numba, a C compiler: see above)"
+    echo "$hash" > "$_stamps/$stamp"
+  fi
+}
+_aot_kernels kernels payload_sim build_kernels payload_sim_kernels "the simulator's kernels" \
+  kernels.py kernel_abi.py build_kernels.py
+_aot_kernels agent_kernels drone_agent build_agent_kernels drone_agent_kernels \
+  "the drone agent's kernel" agent_kernels.py agent_kernel_abi.py build_agent_kernels.py
+_aot_kernels control_kernels payload_controller build_control_kernels \
+  payload_controller_kernels "the payload controller's kernel" control_kernels.py \
+  control_kernel_abi.py build_control_kernels.py
+unset -f _aot_kernels
+unset _root _python _venv _stamps _recipe _lock_hash _src_hash _avail_kb _uv_pin _cert _site

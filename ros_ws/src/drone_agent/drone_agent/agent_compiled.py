@@ -33,20 +33,13 @@ from drone_agent import agent_control as core
 from drone_agent import agent_kernel_abi as abi
 from drone_agent import link_kf
 import numpy as np
-from payload_common import amfc
+from payload_common import amfc, aot
 from payload_common.validate import check_dt
 
 
 def _load_kernels() -> tuple:
     """``(module, 'aot' | 'jit')``: the ahead-of-time module if it matches the sources."""
-    try:
-        import drone_agent_kernels as aot
-    except ImportError:
-        aot = None
-    if aot is not None and aot.source_stamp() == abi.source_stamp():
-        return aot, 'aot'
-    from drone_agent import agent_kernels as jit
-    return jit, 'jit'
+    return aot.load('drone_agent_kernels', abi.source_stamp(), 'drone_agent.agent_kernels')
 
 
 kernels, KERNELS_FROM = _load_kernels()

@@ -11,34 +11,19 @@ the project's machine). The module exports the kernel of
 :func:`payload_controller.control_kernel_abi.source_stamp` of the sources it was built from.
 Running it needs numba and a C compiler; importing the result needs neither (numpy only).
 As :mod:`payload_sim.build_kernels` for the simulator.
+The build itself is :func:`payload_common.aot.build`.
 """
 import sys
-import warnings
 
-from numba import njit
-from numba.core.errors import NumbaPendingDeprecationWarning
+from payload_common import aot
 
 from payload_controller import control_kernel_abi, control_kernels
 
 
 def build(output_dir: str) -> None:
-    """Compile the exported kernel into ``output_dir``."""
-    with warnings.catch_warnings():
-        warnings.simplefilter('ignore', NumbaPendingDeprecationWarning)
-        from numba.pycc import CC
-    stamp = control_kernel_abi.source_stamp()
-
-    @njit
-    def source_stamp():
-        return stamp
-
-    cc = CC(control_kernel_abi.AOT_MODULE)
-    cc.output_dir = output_dir
-    cc.verbose = False
-    for name, signature in control_kernel_abi.AOT_SIGNATURES.items():
-        cc.export(name, signature)(getattr(control_kernels, name))
-    cc.export('source_stamp', 'i8()')(source_stamp)
-    cc.compile()
+    """Compile the exported kernels into ``output_dir``."""
+    abi = control_kernel_abi
+    aot.build(output_dir, abi.AOT_MODULE, control_kernels, abi.AOT_SIGNATURES, abi.source_stamp())
 
 
 if __name__ == '__main__':

@@ -38,7 +38,7 @@ set-up's install pays a compilation, nor numba's import.
 from __future__ import annotations
 
 import numpy as np
-from payload_common import amfc, validate
+from payload_common import amfc, aot, validate
 from payload_common.levant import LevantState
 from payload_common.reference import ReferenceSample
 
@@ -51,14 +51,8 @@ from payload_controller.pinv import PinvResult
 
 def _load_kernels() -> tuple:
     """``(module, 'aot' | 'jit')``: the ahead-of-time module if it matches the sources."""
-    try:
-        import payload_controller_kernels as aot
-    except ImportError:
-        aot = None
-    if aot is not None and aot.source_stamp() == abi.source_stamp():
-        return aot, 'aot'
-    from payload_controller import control_kernels as jit
-    return jit, 'jit'
+    return aot.load('payload_controller_kernels', abi.source_stamp(),
+                    'payload_controller.control_kernels')
 
 
 kernels, KERNELS_FROM = _load_kernels()

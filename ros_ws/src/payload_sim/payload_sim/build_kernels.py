@@ -9,34 +9,19 @@ project's machine). The module exports the kernels of
 :data:`payload_sim.kernel_abi.AOT_SIGNATURES` and ``source_stamp()``, the
 :func:`payload_sim.kernel_abi.source_stamp` of the sources it was built from. Running it
 needs numba and a C compiler; importing the result needs neither (numpy only).
+The build itself is :func:`payload_common.aot.build`.
 """
 import sys
-import warnings
 
-from numba import njit
-from numba.core.errors import NumbaPendingDeprecationWarning
+from payload_common import aot
 
 from payload_sim import kernel_abi, kernels
 
 
 def build(output_dir: str) -> None:
     """Compile the exported kernels into ``output_dir``."""
-    with warnings.catch_warnings():
-        warnings.simplefilter('ignore', NumbaPendingDeprecationWarning)
-        from numba.pycc import CC
-    stamp = kernel_abi.source_stamp()
-
-    @njit
-    def source_stamp():
-        return stamp
-
-    cc = CC(kernel_abi.AOT_MODULE)
-    cc.output_dir = output_dir
-    cc.verbose = False
-    for name, signature in kernel_abi.AOT_SIGNATURES.items():
-        cc.export(name, signature)(getattr(kernels, name))
-    cc.export('source_stamp', 'i8()')(source_stamp)
-    cc.compile()
+    abi = kernel_abi
+    aot.build(output_dir, abi.AOT_MODULE, kernels, abi.AOT_SIGNATURES, abi.source_stamp())
 
 
 if __name__ == '__main__':

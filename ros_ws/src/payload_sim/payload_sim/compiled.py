@@ -34,7 +34,7 @@ import.
 from __future__ import annotations
 
 import numpy as np
-from payload_common import validate
+from payload_common import aot, validate
 
 from payload_sim import actuators, dynamics, kernel_abi, sensors
 
@@ -43,14 +43,7 @@ N_DRONES = dynamics.N_DRONES
 
 def _load_kernels() -> tuple:
     """``(module, 'aot' | 'jit')``: the ahead-of-time module if it matches the sources."""
-    try:
-        import payload_sim_kernels as aot
-    except ImportError:
-        aot = None
-    if aot is not None and aot.source_stamp() == kernel_abi.source_stamp():
-        return aot, 'aot'
-    from payload_sim import kernels as jit
-    return jit, 'jit'
+    return aot.load('payload_sim_kernels', kernel_abi.source_stamp(), 'payload_sim.kernels')
 
 
 kernels, KERNELS_FROM = _load_kernels()
