@@ -11,7 +11,9 @@ It flies the 20 s paper scenario (``--controller``, default ``paper``; the bring
   stop early while the controller tuning is not finished; ``steps`` says how many ran);
 * a per-component breakdown [us per call] of the same loop: ``simulator.measure``,
   ``controller_inputs`` + ``payload_control.step``, ``agent_inputs`` (x4), ``agent_control.step``
-  (x4), ``simulator.advance``, ``_log_step``, and the rest of the loop (bookkeeping). The
+  (x4) or, on the compiled agents' fast path, ``inprocess.batch_step`` (the four agents in
+  one kernel call, ``agents_batch``; nan: a component the tree does not call),
+  ``simulator.advance``, ``_log_step``, and the rest of the loop (bookkeeping). The
   components are timed by wrapping the module functions that ``run`` calls; the wrappers
   add ~0.1 us per call, the flight figures above are measured without them.
 
@@ -63,7 +65,7 @@ PACKAGES = ('payload_common', 'payload_sim', 'payload_controller', 'drone_agent'
             'payload_bringup')
 YAML = 'payload_bringup/config/payload_transport.yaml'
 COMPONENTS = ('measure', 'controller_inputs', 'controller_step', 'agent_inputs', 'agent_step',
-              'advance', 'log_step', 'other')
+              'agents_batch', 'advance', 'log_step', 'other')
 CALLS_PER_STEP = {'agent_inputs': 4, 'agent_step': 4}
 OWNED = ('payload_common/payload_common/so3.py', 'payload_common/payload_common/amfc.py',
          'payload_sim/payload_sim/dynamics.py', 'payload_sim/payload_sim/sensors.py',
@@ -116,6 +118,8 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict,
                (agent_control, 'step', 'agent_step'),
                (simulator, 'advance', 'advance'),
                (inprocess, '_log_step', 'log_step')]
+    if hasattr(inprocess, 'batch_step'):   # the four agents in one kernel call (session 24)
+        patches.append((inprocess, 'batch_step', 'agents_batch'))
     try:                      # control.backend: compiled (trees that have it)
         from drone_agent import agent_compiled
         patches.append((agent_compiled, 'step', 'agent_step'))
@@ -258,7 +262,8 @@ def _report(results: list) -> None:
         label = f'  {name}' + (f' (x{calls})' if calls > 1 else '')
         row(label, [r['breakdown_us'][name] for r in results], '.1f')
     row('  sum per step (wrapped)',
-        [sum(r['breakdown_us'][n] * CALLS_PER_STEP.get(n, 1) for n in COMPONENTS)
+        [sum(r['breakdown_us'][n] * CALLS_PER_STEP.get(n, 1) for n in COMPONENTS
+             if r['breakdown_us'][n] == r['breakdown_us'][n])    # nan: not called
          for r in results], '.1f')
     for r in results:
         if r['failure']:

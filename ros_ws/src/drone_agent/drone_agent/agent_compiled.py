@@ -45,6 +45,7 @@ def _load_kernels() -> tuple:
 kernels, KERNELS_FROM = _load_kernels()
 _ZERO3 = np.zeros(3)
 _ZERO3.setflags(write=False)
+_F64 = np.dtype(np.float64)
 
 
 def _amfc_block(cfg: amfc.AmfcConfig) -> list:
@@ -212,3 +213,61 @@ def step(cfg: core.AgentConfig, state, inputs: core.AgentInputs, dt: float) -> t
         saturated=tuple(v != 0.0 for v in o[abi.O_SAT:abi.O_SAT + 4]),
         mass_est=o[abi.O_MASS])
     return nxt, res
+
+
+class AgentBatch:
+    """Several agents stepped by one kernel call
+    (:func:`drone_agent.agent_kernels.agents_step`): the in-process flight's fast path
+    (``payload_bringup.inprocess``), where one process holds every drone's inputs as
+    stacked arrays. Row ``i`` is agent ``i``, configured by ``cfgs[i]``.
+
+    :meth:`step` gives what :func:`step` of each agent gives for the same inputs (the same
+    kernel per agent), checking them as :class:`~drone_agent.agent_control.AgentInputs`
+    does; the drones' attitudes come as their IMU quaternions, turned into matrices as the
+    node turns them (``payload_common.so3.quat_to_rot``). ``test/test_agent_compiled.py``
+    holds the two equal.
+    """
+
+    def __init__(self, cfgs, states) -> None:
+        if len(cfgs) != len(states) or not cfgs:
+            raise ValueError(f'AgentBatch needs one state per config, got {len(cfgs)} '
+                             f'configs and {len(states)} states')
+        self.n = len(cfgs)
+        self.cfg = np.ascontiguousarray(np.stack([config_vector(c) for c in cfgs]))
+        self.state = np.stack([s.buf if type(s) is CompiledAgentState else pack_state(s)
+                               for s in states])
+        self._rd = np.empty((self.n, 3, 3))
+
+    def step(self, rel_pos_world, rel_acc_world, quat_world_drone, omega_drone_frd,
+             R_world_payload, omega_payload_frd, domega_payload_frd, q_des_world,
+             dq_des_world, force_des, acc_payload_world, dt: float):
+        """Every agent's step: the outputs as an ``(n, N_OUT)`` array (layout
+        :mod:`drone_agent.agent_kernel_abi`; a new array each step) with the states
+        advanced, or None when some input fails the checks of
+        :class:`~drone_agent.agent_control.AgentInputs` (nothing advanced: the caller
+        builds the reference inputs, which raise the reference's error).
+
+        Per-agent arguments are stacked, ``(n, 3)`` (``quat_world_drone`` ``(n, 4)``,
+        ``force_des`` ``(n,)``); the payload's are shared; ``acc_payload_world`` may be None.
+        """
+        dt = check_dt(dt)
+        n = self.n
+        ns = np.empty((n, abi.N_STATE))
+        out = np.empty((n, abi.N_OUT))
+        has_acc = acc_payload_world is not None
+        acc = acc_payload_world if has_acc else _ZERO3
+        args = (rel_pos_world, rel_acc_world, quat_world_drone, omega_drone_frd,
+                R_world_payload, omega_payload_frd, domega_payload_frd, q_des_world,
+                dq_des_world, force_des, acc)
+        for a in args:   # the kernel's one signature: C-contiguous float64 (of any shape)
+            if type(a) is not np.ndarray or a.dtype is not _F64 or not a.flags.c_contiguous:
+                args = [np.ascontiguousarray(a, dtype=float) for a in args]
+                break
+        if kernels.agents_step(self.cfg, self.state, *args, has_acc, dt, self._rd, ns, out):
+            return None       # refused (the kernel checks the shapes and the values)
+        self.state = ns
+        return out
+
+    def states(self) -> list:
+        """Each agent's state, as :func:`step` returns it (a :class:`CompiledAgentState`)."""
+        return [CompiledAgentState(self.state[i].copy()) for i in range(self.n)]

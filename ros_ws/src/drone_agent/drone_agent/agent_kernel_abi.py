@@ -52,12 +52,15 @@ N_OUT = 21
 THRUST_EPS = 1e-9   # agent_control.THRUST_EPS (a test holds the two equal)
 
 AOT_MODULE = 'drone_agent_kernels'
-_A1, _A2 = 'f8[::1]', 'f8[:, ::1]'
-# The exported kernel and its one signature (numba.pycc); drone_agent.agent_compiled passes
+_A1, _A2, _A3 = 'f8[::1]', 'f8[:, ::1]', 'f8[:, :, ::1]'
+# The exported kernels and their signatures (numba.pycc); drone_agent.agent_compiled passes
 # exactly these types (C-contiguous float64, a bool flag).
 AOT_SIGNATURES = {
     'agent_step': f'void({_A1}, {_A1}, {_A1}, {_A1}, {_A2}, {_A1}, {_A1}, {_A2}, {_A1}, '
                   f'{_A1}, {_A1}, f8, {_A1}, b1, f8, {_A1}, {_A1})',
+    # every drone in one call (rows of the stacked arguments; the in-process flight)
+    'agents_step': f'i8({_A2}, {_A2}, {_A2}, {_A2}, {_A2}, {_A2}, {_A2}, {_A1}, {_A1}, '
+                   f'{_A2}, {_A2}, {_A1}, {_A1}, b1, f8, {_A3}, {_A2}, {_A2})',
 }
 
 

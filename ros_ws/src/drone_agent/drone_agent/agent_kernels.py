@@ -37,9 +37,9 @@ from numba import njit
 from drone_agent.agent_kernel_abi import (
     C_AMFC3, C_AMFC4A, C_AMFC4R, C_FF3, C_FF4A, C_FF4R, C_INPUT_VAR, C_K_Q,
     C_LINK_LENGTH, C_MEAS_VAR, C_P_DD0, C_RHO, C_ROT_FMAX, C_ROT_INV, C_ROT_ON, C_SKEW_RHO,
-    C_UPAR, C_W_G, C_W_INERTIA, C_W_NORM, C_W_ON, C_W_TAU, C_W_TM, C_W_TURN, N_STATE, O_DQ,
-    O_MASS, O_PHI_D, O_Q, O_SAT, O_THRUST, O_TORQUE, O_U, S_AMFC3, S_AMFC4A, S_AMFC4R,
-    S_FF3, S_FF4A, S_FF4R, S_KF, S_W, THRUST_EPS)
+    C_UPAR, C_W_G, C_W_INERTIA, C_W_NORM, C_W_ON, C_W_TAU, C_W_TM, C_W_TURN, N_CFG, N_OUT,
+    N_STATE, O_DQ, O_MASS, O_PHI_D, O_Q, O_SAT, O_THRUST, O_TORQUE, O_U, S_AMFC3, S_AMFC4A,
+    S_AMFC4R, S_FF3, S_FF4A, S_FF4R, S_KF, S_W, THRUST_EPS)
 
 _LAMBDA_TOL = 1e-9          # payload_common.rotors._LAMBDA_TOL
 _TAKE_OVER_MIN_TILT = 0.05  # agent_control.TAKE_OVER_MIN_TILT
@@ -444,3 +444,90 @@ def agent_step(c, s, rel_pos, rel_acc, Ro, wo, dwo, Rd, omega, q_des_in, dq_des,
     out[O_U], out[O_U + 1], out[O_U + 2] = u[0], u[1], u[2]
     out[O_PHI_D], out[O_PHI_D + 1], out[O_PHI_D + 2] = phi_d[0], phi_d[1], phi_d[2]
     out[O_MASS] = ns[S_W + 5]
+
+
+@njit(cache=True)
+def _quat_to_rot(qv, R):
+    """``payload_common.so3.quat_to_rot_single`` of ``qv = [x, y, z, w]`` into ``R`` (the
+    same operations in the same order); False (``R`` untouched) for a zero quaternion,
+    which the reference turns into a NaN matrix."""
+    x, y, z, w = qv[0], qv[1], qv[2], qv[3]
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if norm == 0.0:
+        return False
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    R[0, 0] = 1 - 2 * (y * y + z * z)
+    R[0, 1] = 2 * (x * y - z * w)
+    R[0, 2] = 2 * (x * z + y * w)
+    R[1, 0] = 2 * (x * y + z * w)
+    R[1, 1] = 1 - 2 * (x * x + z * z)
+    R[1, 2] = 2 * (y * z - x * w)
+    R[2, 0] = 2 * (x * z - y * w)
+    R[2, 1] = 2 * (y * z + x * w)
+    R[2, 2] = 1 - 2 * (x * x + y * y)
+    return True
+
+
+@njit(cache=True)
+def _finite1(a):
+    for v in a:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _finite2(a):
+    for i in range(a.shape[0]):
+        if not _finite1(a[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _rows3(a, n):
+    return a.shape[0] == n and a.shape[1] == 3
+
+
+@njit(cache=True)
+def agents_step(c, s, rel_pos, rel_acc, quat_d, omega, Ro, wo, dwo, q_des, dq_des, force_des,
+                acc_o, has_acc, dt, Rd, ns, out):
+    """:func:`agent_step` of every drone ``i`` (row ``i`` of each stacked argument; ``Ro``,
+    ``wo``, ``dwo``, ``acc_o`` shared) in one call, the in-process flight's fast path.
+
+    The drone's attitude comes as its IMU quaternion ``quat_d[i]``, turned into ``Rd[i]``
+    as the reference's ``so3.quat_to_rot`` does. Before any step, every input is checked as
+    ``agent_control.AgentInputs`` checks it (every element finite, ``force_des`` finite and
+    >= 0, ``q_des`` non-zero); returns 0 when all passed and the steps ran, else ``i + 1``
+    for the first drone whose inputs fail (no step ran: the caller builds the reference
+    inputs, which raise the reference's error). Returns -1 (nothing read) where an array
+    does not have its shape: the ahead-of-time module does not check bounds.
+    """
+    n = c.shape[0]
+    if not (c.shape[1] == N_CFG and s.shape[0] == n and s.shape[1] == N_STATE
+            and ns.shape[0] == n and ns.shape[1] == N_STATE and out.shape[0] == n
+            and out.shape[1] == N_OUT and Rd.shape[0] == n and Rd.shape[1] == 3
+            and Rd.shape[2] == 3 and quat_d.shape[0] == n and quat_d.shape[1] == 4
+            and force_des.shape[0] == n and Ro.shape[0] == 3 and Ro.shape[1] == 3
+            and wo.shape[0] == 3 and dwo.shape[0] == 3 and acc_o.shape[0] == 3):
+        return -1
+    if not (_rows3(rel_pos, n) and _rows3(rel_acc, n) and _rows3(omega, n)
+            and _rows3(q_des, n) and _rows3(dq_des, n)):
+        return -1
+    if not (_finite2(Ro) and _finite1(wo) and _finite1(dwo)):
+        return 1
+    if has_acc and not _finite1(acc_o):
+        return 1
+    for i in range(n):
+        if not _quat_to_rot(quat_d[i], Rd[i]):
+            return i + 1
+        f = force_des[i]
+        q0, q1, q2 = q_des[i, 0], q_des[i, 1], q_des[i, 2]
+        if not (_finite1(rel_pos[i]) and _finite1(rel_acc[i]) and _finite2(Rd[i])
+                and _finite1(omega[i]) and _finite1(q_des[i]) and _finite1(dq_des[i])
+                and math.isfinite(f) and f >= 0.0 and q0 * q0 + q1 * q1 + q2 * q2 > 0.0):
+            return i + 1
+    for i in range(n):
+        agent_step(c[i], s[i], rel_pos[i], rel_acc[i], Ro, wo, dwo, Rd[i], omega[i],
+                   q_des[i], dq_des[i], force_des[i], acc_o, has_acc, dt, ns[i], out[i])
+    return 0

@@ -16,7 +16,10 @@ import sys
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from drone_agent import agent_control
+from drone_agent import agent_kernel_abi as abi
 from drone_agent import config as agent_config
 from drone_agent import radio_fallback
 from payload_common import so3
@@ -99,20 +102,66 @@ def agent_inputs(meas, link, i: int, R_world_payload=None) -> agent_control.Agen
         omega_drone_frd=meas.drones.omega_body[i], **radio)
 
 
+def _agent_rows(outs: list) -> tuple:
+    """:func:`_log_step`'s ``agents`` from each agent's
+    :class:`~drone_agent.agent_control.AgentOutputs`."""
+    return ([o.thrust for o in outs], [o.torque_body for o in outs],
+            [o.u_world for o in outs], [o.Phi_d for o in outs], [o.q_hat for o in outs],
+            [o.dq_hat for o in outs], [o.saturated for o in outs])
+
+
+def _batch_rows(out) -> tuple:
+    """:func:`_log_step`'s ``agents`` from the ``(n, N_OUT)`` outputs of
+    :meth:`drone_agent.agent_compiled.AgentBatch.step` (views of its columns)."""
+    return (out[:, abi.O_THRUST].tolist(), out[:, abi.O_TORQUE:abi.O_TORQUE + 3],
+            out[:, abi.O_U:abi.O_U + 3], out[:, abi.O_PHI_D:abi.O_PHI_D + 3],
+            out[:, abi.O_Q:abi.O_Q + 3], out[:, abi.O_DQ:abi.O_DQ + 3],
+            out[:, abi.O_SAT:abi.O_SAT + 4] != 0.0)
+
+
+def agent_batch(cores: Cores):
+    """An :class:`drone_agent.agent_compiled.AgentBatch` of the four agents when each runs
+    the compiled law (``control.backend: compiled``), else None: the flight's fast path,
+    one kernel call for the four agents per step instead of four input constructions and
+    four calls (the same kernel per agent; ``tests/test_inprocess_batch.py`` holds the two
+    paths equal)."""
+    laws = [agent_config.law(c) for c in cores.agent_cfgs]
+    if any(law.__name__ != 'drone_agent.agent_compiled' for law in laws):
+        return None
+    return laws[0].AgentBatch(cores.agent_cfgs, cores.agent_states)
+
+
+def batch_step(batch, meas, links, R_world_payload, dt: float):
+    """:meth:`~drone_agent.agent_compiled.AgentBatch.step` on what the four agents receive
+    at this step (as :func:`agent_inputs` gives each): the outputs, or None where some
+    input fails the agents' checks (the caller takes :func:`agent_inputs`' path, which
+    raises the error)."""
+    p = meas.payload
+    return batch.step(meas.relative.pos_rel_world, meas.relative.acc_rel_world,
+                      meas.drones.quat_world_drone, meas.drones.omega_body,
+                      R_world_payload, p.omega_body, p.domega_body,
+                      np.array([link.q_des_world for link in links]),
+                      np.array([link.dq_des_world for link in links]),
+                      np.array([float(link.force_des) for link in links]), p.acc_world, dt)
+
+
 # Rows of Python scalars (per drone) kept as lists during the flight and written into the
 # log's arrays in one go after it (:func:`_fill_deferred`): a per-step numpy row assignment
 # from a short list costs more than the whole column's conversion at the end.
 DEFERRED = ('thrust', 'force_des', 'cmd_saturated')
 
 
-def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_outs,
+def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agents: tuple,
               deferred: dict) -> None:
     """Fill row ``k`` of ``log`` (truth at step k, the step's setpoints and commands); the
     :data:`DEFERRED` rows are appended to ``deferred`` instead.
 
     Drone kinematics and ``dq = w x q`` come from the simulator's accelerations at this
     state (:func:`payload_sim.simulator.truth`, ``acc.dq_link_world``), which already hold
-    them; a (4, 3) row is assigned from a list of its four (3,) rows in one go.
+    them; a (4, 3) row is assigned from a list of its four (3,) rows in one go. ``agents``:
+    the agents' commands and diagnostics, ``(thrust, torque_body, u_world, Phi_d, q_hat,
+    dq_hat, saturated)``, each a sequence over the drones (:func:`_agent_rows`,
+    :func:`_batch_rows`).
     """
     a = log.arrays
     run = cores.sim
@@ -138,13 +187,14 @@ def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agent_out
     a['q_des'][k] = [link.q_des_world for link in links]
     a['dq_des'][k] = [link.dq_des_world for link in links]
     deferred['force_des'].append([link.force_des for link in links])
-    deferred['thrust'].append([out.thrust for out in agent_outs])
-    a['torque_body'][k] = [out.torque_body for out in agent_outs]
-    a['u_world'][k] = [out.u_world for out in agent_outs]
-    a['attitude_des'][k] = [out.Phi_d for out in agent_outs]
-    a['q_hat'][k] = [out.q_hat for out in agent_outs]
-    a['dq_hat'][k] = [out.dq_hat for out in agent_outs]
-    deferred['cmd_saturated'].append([out.saturated for out in agent_outs])
+    thrust, torque, u_world, phi_d, q_hat, dq_hat, saturated = agents
+    deferred['thrust'].append(thrust)
+    a['torque_body'][k] = torque
+    a['u_world'][k] = u_world
+    a['attitude_des'][k] = phi_d
+    a['q_hat'][k] = q_hat
+    a['dq_hat'][k] = dq_hat
+    deferred['cmd_saturated'].append(saturated)
     p = meas.payload    # what the payload transmitted (the radio's payload part)
     a['tx_pos'][k], a['tx_quat'][k], a['tx_vel'][k] = p.pos_world, p.quat_world_payload, \
         p.vel_world
@@ -196,6 +246,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     actions = server.start(start)
     ctrl_step = ctrl_config.law(cores.ctrl_cfg).step
     agent_steps = [agent_config.law(c).step for c in cores.agent_cfgs]
+    batch = agent_batch(cores)   # None: each agent through its law's step
     ideal_rows = []  # rows integrated with ideal actuators (filled after the flight)
     deferred = {name: [] for name in DEFERRED}
     while True:
@@ -209,18 +260,27 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
             try:
                 cores.ctrl_state, ctrl_out = ctrl_step(
                     cores.ctrl_cfg, cores.ctrl_state, controller_inputs(meas), t, cores.dt)
-                outs = []
                 r_o = so3.quat_to_rot(meas.payload.quat_world_payload)
                 r_o.setflags(write=False)    # shared by the four agents' inputs
-                for i in range(N_DRONES):
-                    cores.agent_states[i], out = agent_steps[i](
-                        cores.agent_cfgs[i], cores.agent_states[i],
-                        agent_inputs(meas, ctrl_out.links[i], i, r_o), cores.dt)
-                    outs.append(out)
+                out = None
+                if batch is not None:
+                    out = batch_step(batch, meas, ctrl_out.links, r_o, cores.dt)
+                    if out is None:   # a bad input: the agents' own path raises its error
+                        cores.agent_states, batch = batch.states(), None
+                if out is not None:
+                    agents = _batch_rows(out)
+                else:
+                    outs = []
+                    for i in range(N_DRONES):
+                        cores.agent_states[i], out = agent_steps[i](
+                            cores.agent_cfgs[i], cores.agent_states[i],
+                            agent_inputs(meas, ctrl_out.links[i], i, r_o), cores.dt)
+                        outs.append(out)
+                    agents = _agent_rows(outs)
             except ValueError as exc:
                 log.failure = f'step {k} (t = {t:.3f} s): {exc}'
                 break
-            _log_step(log, k, cores, meas, ctrl_out, outs, deferred)
+            _log_step(log, k, cores, meas, ctrl_out, agents, deferred)
             log.steps = k + 1
         elif server.finished is None:
             raise RuntimeError(f'lockstep server neither stepped nor finished: {actions}')
@@ -229,8 +289,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
                 log.failure = server.finished.reason
             break
         now = time.perf_counter()
-        thrust = [o.thrust for o in outs]
-        torque = [o.torque_body for o in outs]
+        thrust, torque = agents[0], agents[1]
         for i in range(N_DRONES):
             actions = server.on_command(i + 1, ns, thrust[i], torque[i], now)
         if server.run.k == k + 1:  # integrated (a simulator error leaves the run at k)
@@ -240,6 +299,8 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
                 _log_applied(log, k, server.run.applied)
         bar.update(t)
     cores.sim = server.run
+    if batch is not None:
+        cores.agent_states = batch.states()
     _fill_deferred(log, deferred)   # before the ideal rows, which copy ``thrust``
     _log_ideal_applied(log, ideal_rows)
     bar.close()
