@@ -116,8 +116,11 @@ def measure(src: pathlib.Path, repeats: int, duration_s: float, overrides: dict,
                (payload_control, 'step', 'controller_step'),
                (inprocess, 'agent_inputs', 'agent_inputs'),
                (agent_control, 'step', 'agent_step'),
-               (simulator, 'advance', 'advance'),
-               (inprocess, '_log_step', 'log_step')]
+               (simulator, 'advance', 'advance')]
+    if hasattr(inprocess, 'StepLog'):       # session 24: the log's rows as one object
+        patches.append((inprocess.StepLog, 'step', 'log_step'))
+    else:
+        patches.append((inprocess, '_log_step', 'log_step'))
     if hasattr(inprocess, 'batch_step'):   # the four agents in one kernel call (session 24)
         patches.append((inprocess, 'batch_step', 'agents_batch'))
     try:                      # control.backend: compiled (trees that have it)

@@ -102,21 +102,22 @@ def agent_inputs(meas, link, i: int, R_world_payload=None) -> agent_control.Agen
         omega_drone_frd=meas.drones.omega_body[i], **radio)
 
 
-def _agent_rows(outs: list) -> tuple:
-    """:func:`_log_step`'s ``agents`` from each agent's
-    :class:`~drone_agent.agent_control.AgentOutputs`."""
-    return ([o.thrust for o in outs], [o.torque_body for o in outs],
-            [o.u_world for o in outs], [o.Phi_d for o in outs], [o.q_hat for o in outs],
-            [o.dq_hat for o in outs], [o.saturated for o in outs])
-
-
-def _batch_rows(out) -> tuple:
-    """:func:`_log_step`'s ``agents`` from the ``(n, N_OUT)`` outputs of
-    :meth:`drone_agent.agent_compiled.AgentBatch.step` (views of its columns)."""
-    return (out[:, abi.O_THRUST].tolist(), out[:, abi.O_TORQUE:abi.O_TORQUE + 3],
-            out[:, abi.O_U:abi.O_U + 3], out[:, abi.O_PHI_D:abi.O_PHI_D + 3],
-            out[:, abi.O_Q:abi.O_Q + 3], out[:, abi.O_DQ:abi.O_DQ + 3],
-            out[:, abi.O_SAT:abi.O_SAT + 4] != 0.0)
+def pack_outputs(outs: list) -> np.ndarray:
+    """Each agent's :class:`~drone_agent.agent_control.AgentOutputs` as one ``(4, N_OUT)``
+    array, the layout of the compiled agents' outputs (:mod:`drone_agent.agent_kernel_abi`;
+    ``mass_est`` 0 where the law has none): the log keeps one such row per step."""
+    out = np.zeros((len(outs), abi.N_OUT))
+    for i, o in enumerate(outs):
+        row = out[i]
+        row[abi.O_THRUST] = o.thrust
+        row[abi.O_TORQUE:abi.O_TORQUE + 3] = o.torque_body
+        row[abi.O_Q:abi.O_Q + 3] = o.q_hat
+        row[abi.O_DQ:abi.O_DQ + 3] = o.dq_hat
+        row[abi.O_U:abi.O_U + 3] = o.u_world
+        row[abi.O_PHI_D:abi.O_PHI_D + 3] = o.Phi_d
+        row[abi.O_SAT:abi.O_SAT + 4] = o.saturated
+        row[abi.O_MASS] = getattr(o, 'mass_est', None) or 0.0
+    return out
 
 
 def agent_batch(cores: Cores):
@@ -145,69 +146,89 @@ def batch_step(batch, meas, links, R_world_payload, dt: float):
                       np.array([float(link.force_des) for link in links]), p.acc_world, dt)
 
 
-# Rows of Python scalars (per drone) kept as lists during the flight and written into the
-# log's arrays in one go after it (:func:`_fill_deferred`): a per-step numpy row assignment
-# from a short list costs more than the whole column's conversion at the end.
-DEFERRED = ('thrust', 'force_des', 'cmd_saturated')
+class StepLog:
+    """The flight log as the loop fills it: a :class:`FlightBuffer` and, for the signals
+    that are cheaper to convert once after the flight than at every step, their raw rows:
 
+    - ``agents`` (capacity, 4, N_OUT): the agents' outputs (:func:`pack_outputs`), split
+      into ``thrust``, ``torque_body``, ``u_world``, ``attitude_des``, ``q_hat``,
+      ``dq_hat`` and ``cmd_saturated`` by :meth:`finish`;
+    - ``R_payload`` (capacity, 3, 3) and ``R_drone`` (capacity, 4, 3, 3): the true
+      attitudes, turned into ``quat`` and ``drone_quat`` by ``so3.rot_to_quat_many`` (the
+      per-matrix ``so3.rot_to_quat``, bit for bit);
+    - ``force_des``: a list of the steps' Python floats.
 
-def _log_step(log: FlightBuffer, k: int, cores: Cores, meas, ctrl_out, agents: tuple,
-              deferred: dict) -> None:
-    """Fill row ``k`` of ``log`` (truth at step k, the step's setpoints and commands); the
-    :data:`DEFERRED` rows are appended to ``deferred`` instead.
-
-    Drone kinematics and ``dq = w x q`` come from the simulator's accelerations at this
-    state (:func:`payload_sim.simulator.truth`, ``acc.dq_link_world``), which already hold
-    them; a (4, 3) row is assigned from a list of its four (3,) rows in one go. ``agents``:
-    the agents' commands and diagnostics, ``(thrust, torque_body, u_world, Phi_d, q_hat,
-    dq_hat, saturated)``, each a sequence over the drones (:func:`_agent_rows`,
-    :func:`_batch_rows`).
+    The reference's quaternion ``ref_quat`` is converted only when its Euler angles change
+    (held otherwise: the same input gives the same quaternion).
     """
-    a = log.arrays
-    run = cores.sim
-    st = run.state
-    kin = simulator.truth(cores.sim_cfg, run)
-    rot_to_quat = so3.rot_to_quat
-    a['t_ns'][k] = run.t_ns(cores.sim_cfg)
-    a['pos'][k] = st.pos_world
-    a['vel'][k] = st.vel_world
-    a['quat'][k] = rot_to_quat(st.R_world_payload)
-    a['omega_body'][k] = st.omega_payload
-    a['drone_pos'][k] = kin.pos_world
-    a['drone_vel'][k] = kin.vel_world
-    r_d = st.R_world_drone
-    a['drone_quat'][k] = [rot_to_quat(r_d[0]), rot_to_quat(r_d[1]), rot_to_quat(r_d[2]),
-                          rot_to_quat(r_d[3])]
-    a['drone_omega_body'][k] = st.omega_drone
-    a['q'][k] = st.q_link_world
-    a['dq'][k] = run.acc.dq_link_world
-    a['ref_pos'][k] = ctrl_out.ref.pos_world
-    a['ref_quat'][k] = rot_to_quat(so3.euler_zyx_to_rot(ctrl_out.ref.euler_des))
-    links = ctrl_out.links
-    a['q_des'][k] = [link.q_des_world for link in links]
-    a['dq_des'][k] = [link.dq_des_world for link in links]
-    deferred['force_des'].append([link.force_des for link in links])
-    thrust, torque, u_world, phi_d, q_hat, dq_hat, saturated = agents
-    deferred['thrust'].append(thrust)
-    a['torque_body'][k] = torque
-    a['u_world'][k] = u_world
-    a['attitude_des'][k] = phi_d
-    a['q_hat'][k] = q_hat
-    a['dq_hat'][k] = dq_hat
-    deferred['cmd_saturated'].append(saturated)
-    p = meas.payload    # what the payload transmitted (the radio's payload part)
-    a['tx_pos'][k], a['tx_quat'][k], a['tx_vel'][k] = p.pos_world, p.quat_world_payload, \
-        p.vel_world
-    a['tx_acc'][k], a['tx_omega_body'][k], a['tx_domega_body'][k] = p.acc_world, \
-        p.omega_body, p.domega_body
 
+    def __init__(self, capacity: int) -> None:
+        self.buffer = FlightBuffer(capacity)
+        self.agents = np.zeros((capacity, N_DRONES, abi.N_OUT))
+        self.R_payload = np.zeros((capacity, 3, 3))
+        self.R_drone = np.zeros((capacity, N_DRONES, 3, 3))
+        self.force_des = []
+        self._euler = None
+        self._ref_quat = None
 
-def _fill_deferred(log: FlightBuffer, deferred: dict) -> None:
-    """Rows ``0 .. len - 1`` of each :data:`DEFERRED` signal from its list (one per step
-    logged, in order)."""
-    for name, rows in deferred.items():
-        if rows:
-            log.arrays[name][:len(rows)] = rows
+    def step(self, k: int, cores: Cores, meas, ctrl_out, agents: np.ndarray) -> None:
+        """Row ``k``: truth at step k, the step's set-points, the agents' outputs
+        ``agents`` ``(4, N_OUT)`` (:func:`pack_outputs`).
+
+        Drone kinematics and ``dq = w x q`` come from the simulator's accelerations at this
+        state (:func:`payload_sim.simulator.truth`, ``acc.dq_link_world``), which already
+        hold them; a (4, 3) row is assigned from a list of its four (3,) rows in one go.
+        """
+        a = self.buffer.arrays
+        run = cores.sim
+        st = run.state
+        kin = simulator.truth(cores.sim_cfg, run)
+        a['t_ns'][k] = run.t_ns(cores.sim_cfg)
+        a['pos'][k] = st.pos_world
+        a['vel'][k] = st.vel_world
+        self.R_payload[k] = st.R_world_payload
+        a['omega_body'][k] = st.omega_payload
+        a['drone_pos'][k] = kin.pos_world
+        a['drone_vel'][k] = kin.vel_world
+        self.R_drone[k] = st.R_world_drone
+        a['drone_omega_body'][k] = st.omega_drone
+        a['q'][k] = st.q_link_world
+        a['dq'][k] = run.acc.dq_link_world
+        ref = ctrl_out.ref
+        a['ref_pos'][k] = ref.pos_world
+        euler = ref.euler_des.tolist()
+        if euler != self._euler:
+            self._euler = euler
+            self._ref_quat = so3.rot_to_quat(so3.euler_zyx_to_rot(ref.euler_des))
+        a['ref_quat'][k] = self._ref_quat
+        links = ctrl_out.links
+        a['q_des'][k] = [link.q_des_world for link in links]
+        a['dq_des'][k] = [link.dq_des_world for link in links]
+        self.force_des.append([link.force_des for link in links])
+        self.agents[k] = agents
+        p = meas.payload    # what the payload transmitted (the radio's payload part)
+        a['tx_pos'][k], a['tx_quat'][k], a['tx_vel'][k] = p.pos_world, \
+            p.quat_world_payload, p.vel_world
+        a['tx_acc'][k], a['tx_omega_body'][k], a['tx_domega_body'][k] = p.acc_world, \
+            p.omega_body, p.domega_body
+
+    def finish(self) -> FlightBuffer:
+        """Rows ``0 .. steps - 1`` of the raw signals converted into the buffer's."""
+        log = self.buffer
+        a, n = log.arrays, log.steps
+        if n:
+            out = self.agents[:n]
+            a['thrust'][:n] = out[:, :, abi.O_THRUST]
+            a['torque_body'][:n] = out[:, :, abi.O_TORQUE:abi.O_TORQUE + 3]
+            a['u_world'][:n] = out[:, :, abi.O_U:abi.O_U + 3]
+            a['attitude_des'][:n] = out[:, :, abi.O_PHI_D:abi.O_PHI_D + 3]
+            a['q_hat'][:n] = out[:, :, abi.O_Q:abi.O_Q + 3]
+            a['dq_hat'][:n] = out[:, :, abi.O_DQ:abi.O_DQ + 3]
+            a['cmd_saturated'][:n] = out[:, :, abi.O_SAT:abi.O_SAT + 4] != 0.0
+            a['force_des'][:n] = self.force_des[:n]
+            a['quat'][:n] = so3.rot_to_quat_many(self.R_payload[:n])
+            a['drone_quat'][:n] = so3.rot_to_quat_many(self.R_drone[:n])
+        return log
 
 
 def _log_applied(log: FlightBuffer, k: int, applied) -> None:
@@ -220,7 +241,7 @@ def _log_applied(log: FlightBuffer, k: int, applied) -> None:
 
 def _log_ideal_applied(log: FlightBuffer, rows: list) -> None:
     """Rows ``rows`` with ideal actuators: delivered = commanded (the ``thrust`` and
-    ``torque_body`` rows :func:`_log_step` filled from the same commands), never saturated;
+    ``torque_body`` rows :meth:`StepLog.finish` filled from the same commands), never saturated;
     in one go after the flight instead of three row assignments per step."""
     a = log.arrays
     a['thrust_applied'][rows] = a['thrust'][rows]
@@ -240,7 +261,8 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     sim_cfg = cores.sim_cfg
     server = lockstep_server.LockstepServer(
         sim_cfg, lockstep_server.Policy.from_params(flat), n_steps=max_steps)
-    log = FlightBuffer(server.n_steps + 1)
+    steplog = StepLog(server.n_steps + 1)
+    log = steplog.buffer
     start = time.perf_counter()
     bar = SimProgress(server.n_steps * cores.dt, progress)
     actions = server.start(start)
@@ -248,7 +270,6 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     agent_steps = [agent_config.law(c).step for c in cores.agent_cfgs]
     batch = agent_batch(cores)   # None: each agent through its law's step
     ideal_rows = []  # rows integrated with ideal actuators (filled after the flight)
-    deferred = {name: [] for name in DEFERRED}
     while True:
         if any(type(a) is lockstep_server.Publish for a in actions):
             cores.sim = server.run
@@ -267,20 +288,18 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
                     out = batch_step(batch, meas, ctrl_out.links, r_o, cores.dt)
                     if out is None:   # a bad input: the agents' own path raises its error
                         cores.agent_states, batch = batch.states(), None
-                if out is not None:
-                    agents = _batch_rows(out)
-                else:
+                if out is None:
                     outs = []
                     for i in range(N_DRONES):
-                        cores.agent_states[i], out = agent_steps[i](
+                        cores.agent_states[i], o = agent_steps[i](
                             cores.agent_cfgs[i], cores.agent_states[i],
                             agent_inputs(meas, ctrl_out.links[i], i, r_o), cores.dt)
-                        outs.append(out)
-                    agents = _agent_rows(outs)
+                        outs.append(o)
+                    out = pack_outputs(outs)
             except ValueError as exc:
                 log.failure = f'step {k} (t = {t:.3f} s): {exc}'
                 break
-            _log_step(log, k, cores, meas, ctrl_out, agents, deferred)
+            steplog.step(k, cores, meas, ctrl_out, out)
             log.steps = k + 1
         elif server.finished is None:
             raise RuntimeError(f'lockstep server neither stepped nor finished: {actions}')
@@ -289,7 +308,8 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
                 log.failure = server.finished.reason
             break
         now = time.perf_counter()
-        thrust, torque = agents[0], agents[1]
+        thrust = out[:, abi.O_THRUST].tolist()
+        torque = out[:, abi.O_TORQUE:abi.O_TORQUE + 3]
         for i in range(N_DRONES):
             actions = server.on_command(i + 1, ns, thrust[i], torque[i], now)
         if server.run.k == k + 1:  # integrated (a simulator error leaves the run at k)
@@ -301,7 +321,7 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     cores.sim = server.run
     if batch is not None:
         cores.agent_states = batch.states()
-    _fill_deferred(log, deferred)   # before the ideal rows, which copy ``thrust``
+    steplog.finish()   # before the ideal rows, which copy ``thrust``
     _log_ideal_applied(log, ideal_rows)
     bar.close()
     log.wall_s = time.perf_counter() - start

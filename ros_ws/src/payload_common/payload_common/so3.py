@@ -176,6 +176,44 @@ def rot_to_quat(r: np.ndarray) -> np.ndarray:
     return np.array([x / norm, y / norm, z / norm, w / norm])
 
 
+def rot_to_quat_many(r: np.ndarray) -> np.ndarray:
+    """:func:`rot_to_quat` of each matrix of a stack ``r`` (..., 3, 3) -> (..., 4), bit for
+    bit: the same branch per matrix and the same operations in the same order (IEEE
+    arithmetic and correctly rounded square roots, element-wise); a matrix with a NaN takes
+    the last branch, as there. For logs converted after a flight instead of per step."""
+    r = np.asarray(r, dtype=float)
+    flat = r.reshape(-1, 9)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = flat.T
+    tr = r00 + r11 + r22
+    b0 = tr > 0.0
+    b1 = ~b0 & (r00 > r11) & (r00 > r22)
+    b2 = ~b0 & ~b1 & (r11 > r22)
+    b3 = ~(b0 | b1 | b2)
+    q = np.empty((flat.shape[0], 4))
+    with np.errstate(invalid='ignore', divide='ignore'):
+        m = b0
+        s = np.sqrt(tr[m] + 1.0) * 2.0
+        q[m] = np.stack(((r21[m] - r12[m]) / s, (r02[m] - r20[m]) / s,
+                         (r10[m] - r01[m]) / s, 0.25 * s), axis=-1)
+        m = b1
+        s = np.sqrt(1.0 + r00[m] - r11[m] - r22[m]) * 2.0
+        q[m] = np.stack((0.25 * s, (r01[m] + r10[m]) / s, (r02[m] + r20[m]) / s,
+                         (r21[m] - r12[m]) / s), axis=-1)
+        m = b2
+        s = np.sqrt(1.0 + r11[m] - r00[m] - r22[m]) * 2.0
+        q[m] = np.stack(((r01[m] + r10[m]) / s, 0.25 * s, (r12[m] + r21[m]) / s,
+                         (r02[m] - r20[m]) / s), axis=-1)
+        m = b3
+        s = np.sqrt(1.0 + r22[m] - r00[m] - r11[m]) * 2.0
+        q[m] = np.stack(((r02[m] + r20[m]) / s, (r12[m] + r21[m]) / s, 0.25 * s,
+                         (r10[m] - r01[m]) / s), axis=-1)
+        x, y, z, w = q.T
+        norm = np.sqrt(x * x + y * y + z * z + w * w)
+        norm = np.where(w < 0.0, -norm, norm)
+        q /= norm[:, None]
+    return q.reshape(r.shape[:-2] + (4,))
+
+
 def euler_zyx_to_rot(euler: np.ndarray) -> np.ndarray:
     """``R_world_body`` from ``[phi, theta, psi]`` [rad] (Z-Y-X, ``Rz(psi) Ry(theta) Rx(phi)``)."""
     phi, theta, psi = (euler.tolist() if type(euler) is np.ndarray

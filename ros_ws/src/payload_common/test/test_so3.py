@@ -63,6 +63,30 @@ def test_rot_to_quat_round_trip_all_branches(quats):
         np.testing.assert_allclose(out, q, rtol=0.0, atol=1e-12)
 
 
+def test_rot_to_quat_many_is_rot_to_quat_bit_for_bit():
+    """Every branch (random rotations; near pi about each axis: trace < 0), non-orthogonal
+    matrices, a NaN, stacks of any leading shape."""
+    rng = np.random.default_rng(3)
+    mats = [so3.exp_so3(v) for v in rng.normal(size=(400, 3)) * 1.5]
+    for axis in np.eye(3):
+        mats += [so3.exp_so3(np.pi * axis + 1e-3 * rng.normal(size=3)) for _ in range(40)]
+    mats += list(rng.normal(size=(40, 3, 3)))
+    nan = np.eye(3)
+    nan[1, 1] = np.nan
+    mats.append(nan)
+    stack = np.array(mats)
+    branches = {(float(r[0, 0] + r[1, 1] + r[2, 2]) > 0.0, int(np.argmax(np.diag(r))))
+                for r in stack[:-1]}
+    assert {(False, 0), (False, 1), (False, 2), (True, 0)} <= branches
+    many = so3.rot_to_quat_many(stack)
+    for r, q in zip(stack, many):
+        assert np.array_equal(so3.rot_to_quat(r), q, equal_nan=True)
+    assert np.isnan(many[-1]).all()
+    np.testing.assert_array_equal(so3.rot_to_quat_many(stack[:12].reshape(2, 2, 3, 3, 3)),
+                                  many[:12].reshape(2, 2, 3, 4))
+    assert so3.rot_to_quat_many(np.zeros((0, 3, 3))).shape == (0, 4)
+
+
 def test_skew_single_matches_batched():
     a = np.random.default_rng(1).normal(size=(N, 3))
     batched = so3.skew(a)
