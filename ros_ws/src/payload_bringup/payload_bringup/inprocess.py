@@ -308,10 +308,8 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
                 log.failure = server.finished.reason
             break
         now = time.perf_counter()
-        thrust = out[:, abi.O_THRUST].tolist()
-        torque = out[:, abi.O_TORQUE:abi.O_TORQUE + 3]
-        for i in range(N_DRONES):
-            actions = server.on_command(i + 1, ns, thrust[i], torque[i], now)
+        actions = server.on_commands(ns, out[:, abi.O_THRUST],
+                                     out[:, abi.O_TORQUE:abi.O_TORQUE + 3], now)
         if server.run.k == k + 1:  # integrated (a simulator error leaves the run at k)
             if server.run.applied is None:
                 ideal_rows.append(k)

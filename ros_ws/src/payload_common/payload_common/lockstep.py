@@ -53,6 +53,17 @@ class StepCollector:
         self.last_completed_ns = ns
         return NEW, entry
 
+    def add_all(self, ns: int) -> bool:
+        """Every slot of step ``ns`` at once (a driver that holds all the inputs): True and
+        the state the last of their :meth:`add` calls would leave, when no step is pending
+        and ``ns`` is newer than the last completed; else False and nothing changed (add
+        them one by one)."""
+        last = self.last_completed_ns
+        if self._pending or (last is not None and ns <= last):
+            return False
+        self.last_completed_ns = ns
+        return True
+
     def missing(self) -> dict:
         """``{ns: sorted missing slots}`` of the steps still incomplete."""
         return {ns: sorted(self._slots - set(v)) for ns, v in sorted(self._pending.items())}

@@ -201,13 +201,29 @@ class LockstepServer:
         _status, cmds = self._sync.add(index, ns, (thrust, torque_body))
         if cmds is None:
             return []
+        return self._integrate([cmds[i][0] for i in range(1, N_DRONES + 1)],
+                               [cmds[i][1] for i in range(1, N_DRONES + 1)], now)
+
+    def on_commands(self, ns: int, thrust, torque_body, now: float) -> list:
+        """Every drone's command of one step at once (the in-process driver): ``thrust``
+        (N_DRONES,) [N] and ``torque_body`` (N_DRONES, 3) [N m] of drones 1..N_DRONES, all
+        stamped ``ns``. The same run and actions as :meth:`on_command` for drones 1..N_DRONES
+        in turn (the actions of the last call)."""
+        if (self.finished is not None or not self.started or ns != self.run.k * self.cfg.dt_ns
+                or not self._sync.add_all(ns)):
+            actions = []
+            for i in range(N_DRONES):
+                actions = self.on_command(i + 1, ns, thrust[i], torque_body[i], now)
+            return actions
+        return self._integrate(thrust, torque_body, now)
+
+    def _integrate(self, thrust, torque_body, now: float) -> list:
+        """The current step's commands are complete: integrate to the next step."""
         self.consecutive = 0
         self.latency_s.append(now - self._sent_at)
         k = self.run.k
         try:
-            self.run = simulator.advance(self.cfg, self.run,
-                                         [cmds[i][0] for i in range(1, N_DRONES + 1)],
-                                         [cmds[i][1] for i in range(1, N_DRONES + 1)])
+            self.run = simulator.advance(self.cfg, self.run, thrust, torque_body)
         except ValueError as exc:
             return [self._finish(now, f'simulation failed at step {k}: {exc}', 1)]
         why = divergence(self.run)

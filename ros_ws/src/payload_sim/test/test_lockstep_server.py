@@ -228,3 +228,70 @@ def test_rotor_model_saturates_the_absurd_torque():
         for i in range(1, 5):
             s.on_command(i, s.run.t_ns(s.cfg), float(hover.thrust[i - 1]), torque[i - 1], 0.0)
     assert s.finished is None and s.run.k == 100
+
+
+def _same_run(a, b):
+    assert a.run.k == b.run.k
+    np.testing.assert_array_equal(a.run.state._packed, b.run.state._packed)
+    assert a.latency_s == b.latency_s and a.consecutive == b.consecutive
+    assert a._sync.last_completed_ns == b._sync.last_completed_ns
+    assert a.missing() == b.missing()
+
+
+def test_on_commands_is_on_command_for_each_drone_in_turn():
+    """Two servers, one driven drone by drone and one with the step's commands at once,
+    through: not started, steps with varying commands, a step one drone had already sent,
+    a repeat of a completed step, a stale stamp, a non-finite command (the simulator's
+    failure) and the end of the flight."""
+    one, batch = _server(n_steps=6), _server(n_steps=6)
+    hover = one.hover
+    rng = np.random.default_rng(2)
+
+    def both(ns, thrust, torque, now):
+        acts = []
+        for i in range(4):
+            acts = one.on_command(i + 1, ns, float(thrust[i]), torque[i], now)
+        return acts, batch.on_commands(ns, np.asarray(thrust), np.asarray(torque), now)
+
+    t = 0.0
+    a, b = both(0, hover.thrust, hover.torque_body, t)     # not started: ignored
+    assert a == b == []
+    assert _kinds(one.start(t)) == _kinds(batch.start(t))
+    for k in range(4):
+        t += 0.01
+        thrust = hover.thrust + 0.1 * rng.standard_normal(4)
+        torque = hover.torque_body + 0.01 * rng.standard_normal((4, 3))
+        if k == 2:   # drone 3's command of this step came alone first (both servers)
+            ns = one.run.t_ns(one.cfg)
+            assert one.on_command(3, ns, float(thrust[2]), torque[2], t) == []
+            assert batch.on_command(3, ns, float(thrust[2]), torque[2], t) == []
+        a, b = both(one.run.t_ns(one.cfg), thrust, torque, t)
+        assert _kinds(a) == _kinds(b) and _kinds(a)[0] == 'Publish'
+        _same_run(one, batch)
+    done = one.run.t_ns(one.cfg) - one.cfg.dt_ns
+    for ns in (done, done - one.cfg.dt_ns):                 # a repeat; a stale stamp
+        a, b = both(ns, hover.thrust, hover.torque_body, t)
+        assert a == b == []
+        _same_run(one, batch)
+    bad = hover.thrust.copy()
+    bad[1] = np.nan
+    a, b = both(one.run.t_ns(one.cfg), bad, hover.torque_body, t)
+    assert _kinds(a) == _kinds(b) == ['Finish']
+    assert a[0].reason == b[0].reason and 'simulation failed' in a[0].reason
+    _same_run(one, batch)
+    a, b = both(one.run.t_ns(one.cfg), hover.thrust, hover.torque_body, t)   # finished
+    assert a == b == []
+
+
+def test_on_commands_reaches_the_end_of_the_flight_as_on_command():
+    one, batch = _server(n_steps=3), _server(n_steps=3)
+    one.start(0.0)
+    batch.start(0.0)
+    for _ in range(3):
+        a = _command_all(one, 0.0)[-1]
+        b = batch.on_commands(batch.run.t_ns(batch.cfg), batch.hover.thrust,
+                              batch.hover.torque_body, 0.0)
+        assert _kinds(a) == _kinds(b)
+    assert one.finished is not None and batch.finished is not None
+    assert one.finished.reason == batch.finished.reason and one.finished.exit_code == 0
+    _same_run(one, batch)
