@@ -47,6 +47,10 @@ def _load_kernels() -> tuple:
 
 
 kernels, KERNELS_FROM = _load_kernels()
+# Frozen dataclasses of what the kernels computed are made without their __init__ (which
+# sets each field through object.__setattr__): object.__new__, then the fields into
+# __dict__ in one update. They have no __post_init__ checks to skip.
+_new = object.__new__
 
 
 def _system_constants(params: dynamics.SystemParams) -> tuple:
@@ -65,12 +69,18 @@ def accelerations_from_buffer(buf: np.ndarray) -> dynamics.Accelerations:
     """:class:`dynamics.Accelerations` as read-only views of a kernel buffer (N_ACC,)."""
     buf.flags.writeable = False
     dy, ex = buf[:90], buf[90:]
-    acc = dynamics.Accelerations(
-        dy[3:6], dy[75:78], dy[18:30].reshape(N_DRONES, 3), dy[78:90].reshape(N_DRONES, 3),
-        dy[6:18].reshape(N_DRONES, 3), ex[0:12].reshape(N_DRONES, 3),
-        ex[12:24].reshape(N_DRONES, 3), ex[24:36].reshape(N_DRONES, 3),
-        ex[36:48].reshape(N_DRONES, 3), ex[48:60].reshape(N_DRONES, 3), ex[60:64])
-    acc.__dict__['_buffer'] = buf
+    acc = _new(dynamics.Accelerations)   # the frozen dataclass, its fields in one go
+    acc.__dict__.update(
+        acc_payload_world=dy[3:6], domega_payload=dy[75:78],
+        dw_link_world=dy[18:30].reshape(N_DRONES, 3),
+        domega_drone=dy[78:90].reshape(N_DRONES, 3),
+        dq_link_world=dy[6:18].reshape(N_DRONES, 3),
+        ddq_link_world=ex[0:12].reshape(N_DRONES, 3),
+        pos_drone_world=ex[12:24].reshape(N_DRONES, 3),
+        vel_drone_world=ex[24:36].reshape(N_DRONES, 3),
+        acc_drone_world=ex[36:48].reshape(N_DRONES, 3),
+        force_drone_world=ex[48:60].reshape(N_DRONES, 3), tension_link=ex[60:64],
+        _buffer=buf)
     return acc
 
 
@@ -202,13 +212,18 @@ def measure(config: sensors.SensorConfig, params: dynamics.SystemParams,
     z = rng.standard_normal(sensors.N_NOISE)
     out = np.empty(kernel_abi.N_SENSOR_OUT)
     kernels.sensor_maths(state._packed, _acc_buffer(acc), z, _sigmas(config), out)
-    payload = sensors.PayloadSensorReport(
+    payload = _new(sensors.PayloadSensorReport)
+    payload.__dict__.update(
         pos_world=out[24:27], vel_world=out[27:30], quat_world_payload=out[30:34],
         R_world_payload=out[34:43].reshape(3, 3), acc_world=out[43:46],
         omega_body=out[46:49], domega_body=out[49:52])
-    drones = sensors.DroneImu(quat_world_drone=out[52:68].reshape(N_DRONES, 4),
-                              R_world_drone=out[68:104].reshape(N_DRONES, 3, 3),
-                              omega_body=out[104:116].reshape(N_DRONES, 3))
-    return sensors.Measurements(
-        sensors.RelativeMeasurement(out[0:12].reshape(N_DRONES, 3),
-                                    out[12:24].reshape(N_DRONES, 3)), payload, drones)
+    drones = _new(sensors.DroneImu)
+    drones.__dict__.update(quat_world_drone=out[52:68].reshape(N_DRONES, 4),
+                           R_world_drone=out[68:104].reshape(N_DRONES, 3, 3),
+                           omega_body=out[104:116].reshape(N_DRONES, 3))
+    relative = _new(sensors.RelativeMeasurement)
+    relative.__dict__.update(pos_rel_world=out[0:12].reshape(N_DRONES, 3),
+                             acc_rel_world=out[12:24].reshape(N_DRONES, 3))
+    meas = _new(sensors.Measurements)
+    meas.__dict__.update(relative=relative, payload=payload, drones=drones)
+    return meas

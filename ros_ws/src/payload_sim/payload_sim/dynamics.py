@@ -240,9 +240,11 @@ class SystemState:
 
 def _bind_packed(state: SystemState, packed: np.ndarray) -> None:
     packed.flags.writeable = False
-    object.__setattr__(state, '_packed', packed)
-    for name, sl, shape in _STATE_FIELDS:
-        object.__setattr__(state, name, packed[sl].reshape(shape))
+    # the frozen dataclass's fields written in one go (what object.__setattr__ per field
+    # does, for a class without __slots__ or properties; this runs every step)
+    fields = {name: packed[sl].reshape(shape) for name, sl, shape in _STATE_FIELDS}
+    fields['_packed'] = packed
+    state.__dict__.update(fields)
 
 
 def _state_from_packed(packed: np.ndarray) -> SystemState:

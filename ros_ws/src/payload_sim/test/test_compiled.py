@@ -237,3 +237,28 @@ def test_advance_falls_back_to_the_reference_error():
         simulator.advance(cfg, run, np.full(4, 1e300), np.zeros((4, 3)))
     with pytest.raises(ValueError, match='torque_body'):
         simulator.advance(cfg, run, np.full(4, 10.0), np.full((4, 3), math.inf))
+
+
+def test_objects_made_without_their_constructors_have_every_field():
+    """compiled.measure, compiled.advance and dynamics._state_from_packed fill frozen
+    dataclasses' __dict__ directly: each object has exactly its class's fields (a field
+    added to a class and not to its fast constructor fails here), each the same value the
+    constructor would hold, and the objects stay frozen."""
+    import dataclasses
+    cfg = _config(**{'noise.rel_position_std': 0.01})
+    run = simulator.start(cfg)
+    hover = dynamics.hover_inputs(cfg.system, run.state)
+    nxt = simulator.advance(cfg, run, hover.thrust, hover.torque_body)
+    meas = simulator.measure(cfg, nxt)
+    extra = {'_buffer'}          # the kernel buffer behind Accelerations' views
+    for obj in (nxt.state, nxt.acc, meas, meas.relative, meas.payload, meas.drones):
+        names = {f.name for f in dataclasses.fields(obj)}
+        assert set(vars(obj)) - extra == names, type(obj).__name__
+        clone = dataclasses.replace(obj) if type(obj) is not dynamics.SystemState else None
+        for name in names - {'_packed'}:
+            value = getattr(obj, name)
+            if clone is not None and isinstance(value, np.ndarray):
+                np.testing.assert_array_equal(getattr(clone, name), value)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, next(iter(names - {'_packed'})), None)
+    np.testing.assert_array_equal(nxt.state.pos_world, nxt.state._packed[0:3])
