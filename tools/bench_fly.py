@@ -9,7 +9,9 @@ Run from the repository root (under the shared lock: it measures speed)::
 Without ``--bag-write``: the whole command (flight, bag, metrics and figures) of the
 working tree's ``ros_ws/src`` and of ``ros_ws/src`` at git revision ``REV`` (``git
 archive``), each run as ``python -m payload_bringup.fly --mode inprocess --seed 0 --quiet``
-in a fresh process with that tree first on ``PYTHONPATH``, alternating A/B; prints the wall
+in a fresh process with that tree first on ``PYTHONPATH`` (and the ahead-of-time kernel
+modules built for it where the install's were built from other sources: no timed run
+compiles a kernel), alternating A/B; prints the wall
 time of every run, the medians, their ratio, and whether both trees printed the same
 metrics. With ``--bag-write``: one in-process flight of ``--duration`` s, then
 :func:`payload_bringup.bagwrite.write_flight` of it with ``fast=True`` (records appended to
@@ -76,8 +78,48 @@ def _share_shim(src: pathlib.Path, where: pathlib.Path) -> pathlib.Path:
     return prefix
 
 
+# (the module that loads a kernel extension, the module that builds it): a tree whose
+# sources differ from the install's extension would compile it just in time in the timed
+# run; _own_kernels builds it ahead of time for that tree first (not timed).
+KERNEL_MODULES = (('payload_sim.compiled', 'payload_sim.build_kernels'),
+                  ('drone_agent.agent_compiled', 'drone_agent.build_agent_kernels'),
+                  ('payload_controller.control_compiled',
+                   'payload_controller.build_control_kernels'))
+
+
+_KERNEL_DIRS = {}    # tree -> the folder of the extensions built for it (_own_kernels)
+
+
+def _tree_path(src: pathlib.Path) -> list:
+    kernels = _KERNEL_DIRS.get(src)
+    return ([str(kernels)] if kernels else []) + [str(src / p) for p in PACKAGES]
+
+
+def _own_kernels(src: pathlib.Path, out: pathlib.Path) -> None:
+    """Build the ahead-of-time kernel modules of tree ``src`` that the install's do not
+    match (into ``out``, then first on that tree's path), as its own set-up would: both
+    trees then fly on ahead-of-time kernels, none pays a compilation in a timed run."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        _tree_path(src) + [os.environ.get('PYTHONPATH', '')]))
+    for loader, builder in KERNEL_MODULES:
+        if not (src / loader.split('.')[0] / (builder.replace('.', '/') + '.py')).is_file():
+            continue          # a tree from before this kernel
+        probe = subprocess.run([sys.executable, '-c', f'import {loader} as m; '
+                                'print(m.KERNELS_FROM)'], env=env, capture_output=True,
+                               text=True)
+        if probe.stdout.strip() == 'aot':
+            continue
+        out.mkdir(exist_ok=True)
+        _KERNEL_DIRS[src] = out
+        print(f'bench_fly: building {builder} of {src} ahead of time (not timed)', flush=True)
+        subprocess.run([sys.executable, '-m', builder, str(out)], env=env, check=True,
+                       capture_output=True)
+        env['PYTHONPATH'] = os.pathsep.join(_tree_path(src)
+                                            + [os.environ.get('PYTHONPATH', '')])
+
+
 def _fly(src: pathlib.Path, bag: pathlib.Path, duration: float, extra: list) -> tuple:
-    paths = [str(src / p) for p in PACKAGES] + [os.environ.get('PYTHONPATH', '')]
+    paths = _tree_path(src) + [os.environ.get('PYTHONPATH', '')]
     ament = [str(_share_shim(src, bag.parent)), os.environ.get('AMENT_PREFIX_PATH', '')]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in paths if p),
                AMENT_PREFIX_PATH=os.pathsep.join(p for p in ament if p))
@@ -106,6 +148,8 @@ def bench_fly(args) -> None:
         trees = {'working tree': _tree_at('HEAD', tmp / 'work') if args.committed else
                  ROOT / 'ros_ws' / 'src',
                  f'baseline {args.baseline}': _tree_at(args.baseline, tmp)}
+        for i, src in enumerate(trees.values()):
+            _own_kernels(src, tmp / f'aot_kernels_{i}')
         _alternate(_fly, trees, tmp, args)
 
 
