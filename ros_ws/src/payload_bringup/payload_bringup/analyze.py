@@ -148,11 +148,51 @@ def load_series(bag) -> tuple:
     except Exception as exc:  # noqa: BLE001 - a bad timing message must not stop the report
         info['timing'] = None
         warnings.append(f'timing topics unreadable ({type(exc).__name__}: {exc}): ignored')
+    return series_from_topics(dec, info, truncated)
+
+
+def log_series(log, flat: dict, bag) -> tuple:
+    """``(FlightSeries, info)`` of an in-process flight ``log`` without reading its bag.
+
+    What :func:`load_series` returns for the bag that
+    ``payload_bringup.bagwrite.write_flight(bag, log, flat)`` writes: the topics' fields are
+    the values that the writer encodes (:func:`payload_bringup.bagwrite.topic_fields`), the
+    parameters are read back from the same /sim/params text, and the rest is
+    :func:`series_from_topics`, the analysis of a bag (a test checks that the two agree on
+    every field). ``info['reader']`` is ``'flight log'``.
+    """
+    from payload_bringup import bagwrite
+    warnings: list = []
+    dec = {}
+    for t in bagcontract.step_topics():
+        fields = bagwrite.topic_fields(log, t)
+        if t.name != bagcontract.CLOCK and fields['t_ns'].size:
+            dec[t.name] = _unique_stamps(t.name, fields, warnings)
+    info = {'bag': str(bag), 'reader': 'flight log', 'warnings': warnings,
+            'topics': bagwrite.message_counts(log, flat),
+            'params': parse_params(pparams.params_file_text(flat)), 'params_from_bag': True,
+            'missing': [t for t in bagcontract.analysed_topics()
+                        if t not in dec and t not in bagcontract.LEGACY_TOPICS]}
+    info['timing'] = timing_report.from_bag({}, None, {
+        i: dec[drone_cmd(i)]['t_ns'] for i in range(1, N_DRONES + 1) if drone_cmd(i) in dec})
+    return series_from_topics(dec, info, [])
+
+
+def series_from_topics(dec: dict, info: dict, truncated: list) -> tuple:
+    """``(FlightSeries, info)`` from the decoded topics ``dec`` (``{topic: {'t_ns': (n,),
+    field: (n, ...)}}``, as :func:`payload_bringup.bagread.decode_topic`) and ``info`` with
+    ``bag``, ``params``, ``missing`` and ``warnings`` (appended to); ``truncated``: the
+    recovery records of the incomplete MCAP files (their warnings). The one analysis of
+    :func:`load_series` and :func:`log_series`.
+    """
+    bag = info['bag']
+    flat = info['params']
+    warnings = info['warnings']
     if PAYLOAD_ODOM not in dec:
         note = (f'; truncated bag, {sum(r["messages"] for r in truncated)} messages '
                 'recovered' if truncated else '')
         raise BagError(f'{bag}: no {PAYLOAD_ODOM} messages: no payload ground truth to '
-                       f'analyse (topics: {", ".join(sorted(raw)) or "none"}{note})')
+                       f'analyse (topics: {", ".join(sorted(info["topics"])) or "none"}{note})')
 
     truth = [PAYLOAD_ODOM, REFERENCE] + [drone_odom(i) for i in range(1, N_DRONES + 1)]
     truth = [t for t in truth if t in dec]
@@ -163,7 +203,7 @@ def load_series(bag) -> tuple:
         raise BagError(f'{bag}: no step is present in all of {", ".join(truth)}')
     for rec in truncated:
         warnings.append(
-            f'truncated bag ({rinfo["first_error"] or "no MCAP summary"}): recovered '
+            f'truncated bag ({info["first_error"] or "no MCAP summary"}): recovered '
             f'{rec["messages"]} messages in {rec["chunks"]} complete chunks of '
             f'{pathlib.Path(rec["file"]).name} ({rec["file_size"]} bytes), sim time up to '
             f't = {t_common[-1] * 1e-9:.3f} s; the rest is lost ({rec["error"] or "no footer"})')

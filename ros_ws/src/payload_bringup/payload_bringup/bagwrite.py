@@ -29,6 +29,7 @@ from payload_common import frames, params, validate
 from payload_bringup import bagcontract, bagio, kinematics, mcap_append, scene_bag
 
 N_DRONES = bagcontract.N_DRONES
+_APPLIED = frozenset(t.name for t in bagcontract.applied_topics())
 BLOCK_STEPS = 1000         # steps encoded at once (bounds the memory)
 
 
@@ -69,6 +70,27 @@ def step_values(log, topic: bagcontract.StepTopic) -> dict:
                           attitude_des_euler=log.attitude_des[:, j],
                           q_hat_world=log.q_hat[:, j], dq_hat_world=log.dq_hat[:, j])
     return values
+
+
+def topic_fields(log, topic: bagcontract.StepTopic) -> dict:
+    """The numeric arrays of ``topic`` as the bag holds them (:func:`step_values` of the
+    rows written, without the constants): what :func:`payload_bringup.bagread.decode_topic`
+    reads back from the bag, to round-off (the in-process report, analyze.log_series)."""
+    n = _integrated_steps(log) if topic.name in _APPLIED else int(log.steps)
+    return {k: np.asarray(v)[:n] for k, v in step_values(log, topic).items()
+            if k not in topic.constants}
+
+
+def message_counts(log, flat: dict, clock: bool = True, scene: bool = True) -> dict:
+    """``{topic: message count}`` of the bag :func:`write_flight` writes (its return value)."""
+    n = int(log.steps)
+    counts = {bagcontract.PARAMS: 1, bagcontract.TF_STATIC: 1}
+    counts.update({t.name: (_integrated_steps(log) if t.name in _APPLIED else n)
+                   for t in bagcontract.step_topics() if clock or t.name != bagcontract.CLOCK})
+    if scene and n:
+        s = len(scene_bag.scene_steps(n, flat))
+        counts.update({scene_bag.TF: s, scene_bag.SCENE: 2 * s})
+    return counts
 
 
 def tf_static_msg(store):
@@ -147,11 +169,7 @@ def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = Tru
                 j += 1
     finally:
         writer.close()
-    counts = {bagcontract.PARAMS: 1, bagcontract.TF_STATIC: 1}
-    counts.update({t.name: (n_applied if t.name in applied else n) for t in topics})
-    for name, _t, _d in viz:
-        counts[name] = counts.get(name, 0) + 1
-    return counts
+    return message_counts(log, flat, clock, scene)
 
 
 def _integrated_steps(log) -> int:

@@ -256,8 +256,9 @@ def main(argv=None) -> int:
     bag.parent.mkdir(parents=True, exist_ok=True)
     if args.mode == 'inprocess':
         from payload_bringup import inprocess
-        code = inprocess.fly(flat, bag, progress=not args.quiet)
-    elif hosts is None:
+        return inprocess.fly(flat, bag, progress=not args.quiet, report=True,
+                             figures=not args.no_figures)
+    if hosts is None:
         from payload_bringup import graph
         from payload_bringup.processes import fork_allowed
         code = graph.fly(flat, files, overrides, bag, progress=not args.quiet, kills=kills,

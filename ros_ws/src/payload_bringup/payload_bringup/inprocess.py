@@ -247,11 +247,38 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     return log.finish()
 
 
-def fly(flat: dict, bag, progress: bool = True) -> int:
-    """Run, write the bag, return 0 (flew the whole duration) or 1 (stopped early)."""
+def fly(flat: dict, bag, progress: bool = True, report: bool = False,
+        figures: bool = True) -> int:
+    """Run, write the bag and, with ``report``, the report (with ``figures``); return 0 (flew
+    the whole duration), 1 (stopped early, or the bag could not be written) or 130 (Ctrl-C
+    after the flight: the bag is closed and readable).
+
+    The bag is written in a forked child (:class:`payload_bringup.forked.Forked`, ``wait``:
+    it is never cut short) while this process prints the flight's figures and makes the
+    report from the log in memory (:func:`payload_bringup.report.report_log`: the series
+    the bag's reader would give, a test checks every field), so the two use both cores.
+    """
     from payload_bringup import bagwrite
+    from payload_bringup.forked import Forked
     log = run(flat, progress=progress)
-    bagwrite.write_flight(bag, log, flat)
+    try:
+        with Forked(bagwrite.write_flight, bag, log, flat, wait=True) as writer:
+            _print_flight(flat, log)
+            if report:
+                from payload_bringup import report as report_mod
+                report_mod.report_log(log, flat, bag, figures=figures)
+            _counts, error = writer.result()
+    except KeyboardInterrupt:
+        print('fly: interrupted (the bag is closed)', file=sys.stderr)
+        return 130
+    if error:
+        print(f'fly: error: writing the bag {bag} failed: {error}', file=sys.stderr)
+        return 1
+    return 1 if log.failure else 0
+
+
+def _print_flight(flat: dict, log) -> None:
+    """The flight's speed, with the rotor model its saturation, and its failure (stderr)."""
     sim_s = log.steps * flat['rate_hz'] ** -1 if log.steps else 0.0
     print(f'fly: in-process flight: {log.steps} steps, {sim_s:.1f} s sim in {log.wall_s:.1f} s '
           f'wall ({sim_s / max(log.wall_s, 1e-9):.1f}x real time)', file=sys.stderr)
@@ -268,5 +295,3 @@ def fly(flat: dict, bag, progress: bool = True) -> int:
               file=sys.stderr)
     if log.failure:
         print(f'fly: flight failed: {log.failure}', file=sys.stderr)
-        return 1
-    return 0

@@ -15,6 +15,7 @@ import sys
 from payload_bringup import analyze, metrics, timing_report
 from payload_bringup.analyze import BagError
 from payload_bringup.bagcontract import PARAMS
+from payload_bringup.forked import Forked
 
 
 def report_dir(bag) -> pathlib.Path:
@@ -91,8 +92,20 @@ def report(bag, figures: bool = True, out_dir=None):
     Output goes to ``out_dir`` (default :func:`report_dir`). Returns None (after a message on
     stderr) when the bag has no usable ground truth. Never raises for a bad bag.
     """
+    return report_series(lambda: analyze.load_series(bag), bag, figures, out_dir)
+
+
+def report_log(log, flat: dict, bag, figures: bool = True, out_dir=None):
+    """:func:`report` of the bag that ``bagwrite.write_flight(bag, log, flat)`` writes, from
+    the flight log in memory (:func:`payload_bringup.analyze.log_series`: the same series
+    and info); ``./fly --mode inprocess`` while the bag is being written."""
+    return report_series(lambda: analyze.log_series(log, flat, bag), bag, figures, out_dir)
+
+
+def report_series(load, bag, figures: bool = True, out_dir=None):
+    """:func:`report` with the ``(series, info)`` of ``load()`` (which may raise BagError)."""
     try:
-        series, info = analyze.load_series(bag)
+        series, info = load()
     except (BagError, OSError) as exc:
         _err(f'error: {exc}')
         return None
@@ -157,65 +170,19 @@ def _write_3d(series, info: dict, out) -> list:
     return animation.write_all(series, info, out)
 
 
-class FigureWorker:
+class FigureWorker(Forked):
     """``fn(*args)`` (a list of paths) in a forked child while the caller draws the other
-    figures: matplotlib holds the GIL, so two figure sets on two cores need two processes.
-    On the project's 2-core machine the 3D figures (the GIF: ~11 s for a 60 s flight) and the
-    2D ones (~7 s) then take the longer of the two instead of their sum. Where ``fork`` is
-    not available the work runs in this process, in :meth:`result`.
+    figures (:class:`payload_bringup.forked.Forked`): the 3D figures and the 2D ones then
+    take the longer of the two instead of their sum on two cores.
 
     ``with FigureWorker(fn, *args) as w: ...; paths, error = w.result()``: ``error`` is None
     or the text of the child's exception (or of its death); leaving the block early (an
     exception, Ctrl-C) ends the child.
     """
 
-    def __init__(self, fn, *args) -> None:
-        self._fn, self._args, self._proc, self._conn = fn, args, None, None
-
-    def __enter__(self) -> 'FigureWorker':
-        import multiprocessing
-        if 'fork' in multiprocessing.get_all_start_methods():
-            ctx = multiprocessing.get_context('fork')
-            self._conn, child = ctx.Pipe(duplex=False)
-            sys.stdout.flush()
-            sys.stderr.flush()
-            self._proc = ctx.Process(target=_figure_child, args=(child, self._fn, self._args),
-                                     daemon=True)
-            self._proc.start()
-            child.close()
-        return self
-
     def result(self) -> tuple:
-        """``(paths, error)`` once the work is done (waits for the child)."""
-        if self._proc is None:
-            try:
-                return self._fn(*self._args), None
-            except Exception as exc:  # noqa: BLE001 - reported as the figures' warning
-                return [], f'{type(exc).__name__}: {exc}'
-        try:
-            paths, error = self._conn.recv()
-        except EOFError:
-            paths, error = [], None
-        self._proc.join()
-        if error is None and self._proc.exitcode != 0:
-            error = f'the figure process ended with exit code {self._proc.exitcode}'
-        return [pathlib.Path(p) for p in paths], error
-
-    def __exit__(self, *exc) -> None:
-        if self._proc is not None and self._proc.is_alive():
-            self._proc.terminate()
-            self._proc.join(5.0)
-        if self._conn is not None:
-            self._conn.close()
-
-
-def _figure_child(conn, fn, args) -> None:
-    try:
-        result = ([str(p) for p in fn(*args)], None)
-    except Exception as exc:  # noqa: BLE001 - sent to the parent, which warns
-        result = ([], f'{type(exc).__name__}: {exc}')
-    conn.send(result)
-    conn.close()
+        paths, error = super().result()
+        return [pathlib.Path(p) for p in paths or ()], error
 
 
 def plots_write(series, out_dir, r_x: float, r_y: float) -> list:

@@ -26,14 +26,19 @@ TF, SCENE = topics.TF, topics.SCENE
 TYPES = {name: topics.topic(name).type for name in (TF, SCENE)}
 
 
+def scene_steps(n: int, flat: dict) -> list:
+    """The scene steps among steps ``0 .. n-1`` (``k % viz.period_steps == 0``)."""
+    cfg = scene.SceneConfig.from_params(flat)
+    return [k for k in range(int(n)) if cfg.is_scene_step(k)]
+
+
 def scene_messages(log, flat: dict) -> list:
     """``[(topic, t_ns, cdr bytes)]`` of the flight's scene steps, in time order."""
     cfg = scene.SceneConfig.from_params(flat)
     ref_cfg = ctrl_config.build(flat)[0].reference
     dt_ns = dt_ns_from_rate(flat['rate_hz'])
-    n = int(log.steps)
-    steps = [k for k in range(n) if cfg.is_scene_step(k)]
-    positions = np.asarray(log.pos[:n])[steps]
+    steps = scene_steps(log.steps, flat)
+    positions = np.asarray(log.pos)[steps]
     window = scene.ReferenceWindow(lambda t: reference.sample(ref_cfg, t).pos_world, dt_ns,
                                    cfg)
     out = []

@@ -1,0 +1,86 @@
+"""``fn(*args)`` in a forked child while the caller goes on (the work after a flight on two
+cores: matplotlib and the bag encoder hold the GIL, so parallel work needs processes).
+
+``with Forked(fn, *args) as w: ...; value, error = w.result()``: ``value`` is what ``fn``
+returned (pickled back), ``error`` None or the text of the child's exception (or of its
+death). The child shares the caller's memory as it was at the fork (copy on write), so
+large inputs cost nothing to pass. Where ``fork`` is not available the work runs in this
+process, in :meth:`Forked.result`.
+
+Leaving the block early (an exception, Ctrl-C) ends the child, or with ``wait=True`` waits
+for it: the bag writer's child closes its bag on the SIGINT that Ctrl-C sends it too (and
+finishes the bag when only the parent was interrupted), so the bag is always left closed.
+"""
+from __future__ import annotations
+
+import sys
+
+
+class Forked:
+    """One call in a forked child (module doc)."""
+
+    def __init__(self, fn, *args, wait: bool = False) -> None:
+        self._fn, self._args, self._wait = fn, args, wait
+        self._proc = self._conn = None
+
+    def __enter__(self) -> 'Forked':
+        import multiprocessing
+        if 'fork' in multiprocessing.get_all_start_methods():
+            ctx = multiprocessing.get_context('fork')
+            self._conn, child = ctx.Pipe(duplex=False)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            self._proc = ctx.Process(target=_child, args=(child, self._fn, self._args),
+                                     daemon=True)
+            self._proc.start()
+            child.close()
+        return self
+
+    def result(self) -> tuple:
+        """``(value, error)`` once the work is done (waits for the child)."""
+        if self._proc is None:
+            try:
+                return self._fn(*self._args), None
+            except Exception as exc:  # noqa: BLE001 - reported to the caller as text
+                return None, f'{type(exc).__name__}: {exc}'
+        try:
+            value, error = self._conn.recv()
+        except EOFError:
+            value, error = None, None
+        self._proc.join()
+        if error is None and self._proc.exitcode != 0:
+            error = f'the child process ended with exit code {self._proc.exitcode}'
+        return value, error
+
+    def __exit__(self, *exc) -> None:
+        if self._proc is not None and self._proc.is_alive():
+            if self._wait:
+                _join_through_interrupts(self._proc)
+            else:
+                self._proc.terminate()
+                self._proc.join(5.0)
+        if self._conn is not None:
+            self._conn.close()
+
+
+def _join_through_interrupts(proc) -> None:
+    """Wait for ``proc`` even if Ctrl-C is pressed again meanwhile."""
+    while proc.is_alive():
+        try:
+            proc.join()
+        except KeyboardInterrupt:
+            continue
+
+
+def _child(conn, fn, args) -> None:
+    try:
+        result = (fn(*args), None)
+    except KeyboardInterrupt:
+        result = (None, 'interrupted')
+    except Exception as exc:  # noqa: BLE001 - sent to the parent, which reports it
+        result = (None, f'{type(exc).__name__}: {exc}')
+    try:
+        conn.send(result)
+    except (BrokenPipeError, OSError):   # the parent is gone or stopped listening
+        pass
+    conn.close()
