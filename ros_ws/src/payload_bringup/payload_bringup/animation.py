@@ -8,21 +8,22 @@ bag's ground truth, link set-points and reference, with the geometry of
 - ``flight.gif``: the formation seen from a fixed 3D viewpoint that follows the payload
   (a cube of ``GIF_VIEW_MARGIN_M`` around the formation), a time-lapse of the whole
   flight (``GIF_FRAMES`` frames at ``GIF_FPS``, 6 s), ``GIF_SIZE_PX`` pixels, an adaptive
-  palette of ``GIF_COLOURS`` colours (about 1 MB): the payload box, its joints, the actual
-  links (black) and the desired ones (orange, dashed; ``joint - l q_i^d``), each drone in
-  its colour with its rotor discs, the payload's trail (blue, last ``viz.trail_s``) and
-  the reference path (orange). A GIF plays in any Markdown viewer and browser.
+  palette of ``GIF_COLOURS`` colours (about 0.5 MB): the payload box, its joints, the
+  actual links (black) and the desired ones (orange, dashed; ``joint - l q_i^d``), each
+  drone in its colour with its rotor discs, the payload's trail (blue, last ``viz.trail_s``)
+  and the reference path (orange), over the cube's back panes with a metre grid and
+  labelled ticks. Drawn with PIL from the projected points (:func:`write_gif`; matplotlib
+  took 5 s for the 60 frames, PIL under 1 s). A GIF plays in any Markdown viewer and
+  browser.
 - ``overview3d.png``: the whole flight in 3D: reference and payload paths, the drones'
   paths (thin, one colour each), and the formation drawn every ``OVERVIEW_SNAPSHOTS``-th
-  of the flight.
+  of the flight (matplotlib, imported only here).
 """
 from __future__ import annotations
 
 import math
 import pathlib
 
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 import numpy as np
 from payload_common import frames, scene, so3, validate
 
@@ -30,7 +31,6 @@ GIF_FRAMES = 60
 GIF_FPS = 10
 GIF_SIZE_PX = (560, 420)
 GIF_COLOURS = 64
-GIF_DPI = 80
 OVERVIEW_SNAPSHOTS = 6
 GIF_VIEW_MARGIN_M = 1.0     # [m] beyond the drones' largest distance from the payload
 VIEW = (22.0, -60.0)        # matplotlib elevation, azimuth [deg]
@@ -158,31 +158,45 @@ class _Artists:
         p = _enu(pts) if len(pts) else np.zeros((0, 3))
         artist.set_data_3d(p[:, 0], p[:, 1], p[:, 2])
 
-    @staticmethod
-    def _broken(segments) -> np.ndarray:
-        """Segments (m, 2, 3) as one polyline with NaN breaks."""
-        seg = np.asarray(segments, dtype=float).reshape(-1, 2, 3)
-        nan = np.full((seg.shape[0], 1, 3), np.nan)
-        return np.concatenate([seg, nan], axis=1).reshape(-1, 3)
-
     def update(self, k: int) -> None:
-        fs = self.fs
-        ms = fs.markers(k)
-        corners = fs.box_corners(k)
-        self._set(self.box, self._broken([[corners[a], corners[b]] for a, b in _BOX_EDGES]))
-        self._set(self.links, self._broken(ms[('links', 0)].points))
-        self._set(self.joints, ms[('payload_joints', 0)].points)
-        desired = ms.get(('links_desired', 0))
-        self._set(self.desired, self._broken(desired.points) if desired is not None else [])
-        arms = ms[('drone_arms', 0)].points.reshape(N_DRONES, 4, 3)
+        lines = formation(self.fs, k, self.ring)
+        for name in ('box', 'links', 'joints', 'desired'):
+            self._set(getattr(self, name), lines[name])
         for i in range(N_DRONES):
-            parts = [self._broken(arms[i])]
-            for j in range(4):
-                rotor = ms[('rotors', 4 * i + j + 1)]
-                ring = rotor.position + self.ring @ so3.quat_to_rot(rotor.orientation).T
-                parts += [ring, np.full((1, 3), np.nan)]
-            self._set(self.drones[i], np.concatenate(parts))
-            self._set(self.bodies[i], ms[('drones', i + 1)].position[None])
+            self._set(self.drones[i], lines['drones'][i])
+            self._set(self.bodies[i], lines['bodies'][i])
+
+
+def _broken(segments) -> np.ndarray:
+    """Segments (m, 2, 3) as one polyline with NaN breaks."""
+    seg = np.asarray(segments, dtype=float).reshape(-1, 2, 3)
+    nan = np.full((seg.shape[0], 1, 3), np.nan)
+    return np.concatenate([seg, nan], axis=1).reshape(-1, 3)
+
+
+def formation(fs: FlightScene, k: int, ring: np.ndarray) -> dict:
+    """What is drawn of the formation at step k, as world_ned polylines (NaN: a break)
+    and point lists: ``box``, ``links``, ``desired`` (empty without set-points), ``joints``
+    (points), ``drones`` (per drone: arms and rotor discs of ``ring``, :func:`_rotor_ring`)
+    and ``bodies`` (per drone: its position, (1, 3)). Both renderers draw these."""
+    ms = fs.markers(k)
+    corners = fs.box_corners(k)
+    desired = ms.get(('links_desired', 0))
+    out = {'box': _broken([[corners[a], corners[b]] for a, b in _BOX_EDGES]),
+           'links': _broken(ms[('links', 0)].points),
+           'joints': np.asarray(ms[('payload_joints', 0)].points, dtype=float),
+           'desired': _broken(desired.points) if desired is not None else np.zeros((0, 3)),
+           'drones': [], 'bodies': []}
+    arms = ms[('drone_arms', 0)].points.reshape(N_DRONES, 4, 3)
+    for i in range(N_DRONES):
+        parts = [_broken(arms[i])]
+        for j in range(4):
+            rotor = ms[('rotors', 4 * i + j + 1)]
+            parts += [rotor.position + ring @ so3.quat_to_rot(rotor.orientation).T,
+                      np.full((1, 3), np.nan)]
+        out['drones'].append(np.concatenate(parts))
+        out['bodies'].append(np.asarray(ms[('drones', i + 1)].position, dtype=float)[None])
+    return out
 
 
 def _frame_steps(fs: FlightScene, n_frames: int) -> np.ndarray:
@@ -190,45 +204,214 @@ def _frame_steps(fs: FlightScene, n_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, min(n_frames, n)).round().astype(int))
 
 
-def write_gif(fs: FlightScene, path, n_frames: int = GIF_FRAMES, fps: int = GIF_FPS,
-              size_px: tuple = GIF_SIZE_PX) -> pathlib.Path:
-    """Write the time-lapse GIF (module doc); returns its path."""
-    from PIL import Image
-    path = pathlib.Path(path)
-    fig = Figure(figsize=(size_px[0] / GIF_DPI, size_px[1] / GIF_DPI), dpi=GIF_DPI)
-    canvas = FigureCanvasAgg(fig)
-    ax = _axes(fig, fs, '')
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.93)
-    if np.any(validate.finite_mask(fs.ref)):
-        r = _enu(fs.ref)
-        ax.plot(r[:, 0], r[:, 1], r[:, 2], color=_rgb(scene.DESIRED_PATH), linewidth=1.0,
-                alpha=0.8, label='reference')
-    trail = ax.plot([], [], [], color=_rgb(scene.ACTUAL_TRAIL), linewidth=1.4,
-                    label='payload trail')[0]
-    art = _Artists(ax, fs)
-    art.desired.set_label('desired links')
-    art.links.set_label('links')
-    ax.legend(loc='upper left', fontsize='x-small', frameon=False)
-    title = fig.suptitle('', fontsize='small')
-    dt = float(np.median(np.diff(fs.t))) if fs.t.size > 1 else 1.0
-    n_trail = max(1, int(round(fs.cfg.trail_s / dt)))
+def _shade(colour, alpha: float = None) -> tuple:
+    """An RGB colour of :mod:`payload_common.scene` (0..1, with its alpha, or ``alpha``)
+    blended over white, as 0..255 integers (the GIF is opaque)."""
+    a = float(colour[3] if alpha is None else alpha) if len(colour) > 3 or alpha else 1.0
+    return tuple(int(round(255 * (1.0 - a + a * float(c)))) for c in colour[:3])
+
+
+def _nice_step(span: float, most: int = 7) -> float:
+    """A 1-2-5 tick step giving at most ``most`` ticks over ``span``."""
+    raw = span / most
+    mag = 10.0 ** math.floor(math.log10(raw))
+    return next(m * mag for m in (1.0, 2.0, 5.0, 10.0) if m * mag >= raw)
+
+
+class _View:
+    """Orthographic projection of the cube ``centre +- half`` (ENU) seen from ``VIEW``
+    (elevation, azimuth as matplotlib's) onto ``size_px`` pixels, y down."""
+
+    def __init__(self, size_px: tuple, view=VIEW) -> None:
+        el, az = (math.radians(v) for v in view)
+        self.right = np.array([-math.sin(az), math.cos(az), 0.0])
+        self.up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az),
+                            math.cos(el)])
+        self.eye = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
+                             math.sin(el)])
+        w, h = size_px
+        reach_x = float(np.abs(self.right).sum())
+        reach_y = float(np.abs(self.up).sum())
+        self.scale = min((w - 120) / (2 * reach_x), (h - 100) / (2 * reach_y))
+        self.origin = np.array([0.5 * w - 10, 0.5 * h + 2])
+        self.centre, self.half = np.zeros(3), 1.0
+
+    def unit(self, s) -> np.ndarray:
+        """Pixels (..., 2) of cube coordinates ``s`` (..., 3) in [-1, 1]."""
+        s = np.asarray(s, dtype=float)
+        return self.origin + self.scale * np.stack([s @ self.right, -(s @ self.up)], axis=-1)
+
+    def pixels(self, enu) -> np.ndarray:
+        """Pixels (..., 2) of ENU points; NaN for points outside the cube (clipped)."""
+        s = (np.asarray(enu, dtype=float) - self.centre) / self.half
+        s = np.where(np.all(np.abs(s) <= 1.0, axis=-1, keepdims=True), s, np.nan)
+        return self.unit(s)
+
+
+def _runs(px: np.ndarray) -> list:
+    """The NaN-free runs of a polyline of pixels (n, 2), each a flat [x0, y0, x1, ...]."""
+    ok = np.concatenate(([False], np.all(np.isfinite(px), axis=1), [False]))
+    edges = np.flatnonzero(ok[1:] != ok[:-1]).reshape(-1, 2)
+    return [px[a:b].ravel().tolist() for a, b in edges.tolist()]
+
+
+def _polyline(draw, px, fill, width: int = 1, dash: float = 0.0) -> None:
+    for run in _runs(px):
+        if dash and len(run) > 2:
+            for j in range(0, len(run) - 2, 2):
+                _dashed(draw, run[j:j + 2], run[j + 2:j + 4], fill, width, dash)
+        elif len(run) > 2:
+            draw.line(run, fill=fill, width=width, joint='curve' if width > 1 else None)
+
+
+def _dashed(draw, a, b, fill, width: int, dash: float) -> None:
+    length = math.hypot(b[0] - a[0], b[1] - a[1])
+    for f0 in np.arange(0.0, length, 2 * dash) / max(length, 1e-9):
+        f1 = min(f0 + dash / max(length, 1e-9), 1.0)
+        draw.line([(a[0] + f0 * (b[0] - a[0]), a[1] + f0 * (b[1] - a[1])),
+                   (a[0] + f1 * (b[0] - a[0]), a[1] + f1 * (b[1] - a[1]))],
+                  fill=fill, width=width)
+
+
+def _dots(draw, px, fill, radius: float, square: bool = False) -> None:
+    for x, y in px[np.all(np.isfinite(px), axis=1)].tolist():
+        box = [x - radius, y - radius, x + radius, y + radius]
+        (draw.rectangle if square else draw.ellipse)(box, fill=fill)
+
+
+class _Axes:
+    """The cube's three back panes with grid lines and labelled ticks every
+    :func:`_nice_step` metres, and the axis names (what matplotlib's 3D axes show). The
+    panes are one image (the cube's projection does not move); the grid and the labels
+    follow the view's centre; label bitmaps are rendered once each."""
+
+    GREY, GRID, INK = (236, 236, 236), (205, 205, 205), (40, 40, 40)
+    NAMES = ('east [m]', 'north [m]', 'up [m]')
+
+    def __init__(self, view: _View, size_px: tuple, font) -> None:
+        from PIL import Image, ImageDraw
+        self.view, self.font, self.masks = view, font, {}
+        self.back = -np.sign(view.eye)                 # the far side of each axis
+        self.base = Image.new('RGB', size_px, (255, 255, 255))
+        draw = ImageDraw.Draw(self.base)
+        for axis in range(3):                          # the pane perpendicular to ``axis``
+            j, k = [i for i in range(3) if i != axis]
+            quad = np.zeros((4, 3))
+            quad[:, axis] = self.back[axis]
+            quad[:, j], quad[:, k] = [-1, 1, 1, -1], [-1, -1, 1, 1]
+            draw.polygon(view.unit(quad).ravel().tolist(), fill=self.GREY, outline=self.GRID)
+        # tick labels on the near-bottom edges (east, north) and the right vertical edge (up)
+        self.edges = {0: (1, -self.back[1], 2, self.back[2]),
+                      1: (0, -self.back[0], 2, self.back[2]),
+                      2: (0, -self.back[0], 1, self.back[1])}
+
+    def _ticks(self, axis: int) -> np.ndarray:
+        v = self.view
+        step = _nice_step(2 * v.half)
+        lo = v.centre[axis] - v.half
+        return np.arange(math.ceil(lo / step) * step, lo + 2 * v.half, step)
+
+    def _text(self, im, xy, text: str) -> None:
+        if text not in self.masks:
+            self.masks[text] = self.font.getmask(text)
+        mask = self.masks[text]
+        w, h = mask.size
+        x, y = int(round(xy[0] - w / 2)), int(round(xy[1] - h / 2))
+        im.im.paste(self.INK, (x, y, x + w, y + h), mask)
+
+    def draw(self):
+        """A new frame (RGB image) with the axes of the view's current centre."""
+        v = self.view
+        im = self.base.copy()
+        segs = []
+        for axis in range(3):
+            for along in (i for i in range(3) if i != axis):
+                other = 3 - axis - along
+                ticks = (self._ticks(along) - v.centre[along]) / v.half
+                seg = np.zeros((ticks.size, 2, 3))
+                seg[:, :, axis] = self.back[axis]
+                seg[:, :, along] = ticks[:, None]
+                seg[:, :, other] = [-1.0, 1.0]
+                segs.append(seg)
+        from PIL import ImageDraw
+        draw = ImageDraw.Draw(im)
+        for line in v.unit(np.concatenate(segs)).reshape(-1, 4).tolist():
+            draw.line(line, fill=self.GRID)
+        for axis, (j1, v1, j2, v2) in self.edges.items():
+            edge = np.zeros(3)
+            edge[j1], edge[j2] = v1, v2
+            push = v.unit(edge * 1.18) - v.unit(edge)
+            ticks = self._ticks(axis)
+            pts = np.repeat(edge[None], ticks.size, axis=0)
+            pts[:, axis] = (ticks - v.centre[axis]) / v.half
+            for text, xy in zip((f'{t:g}' for t in ticks), (v.unit(pts) + push).tolist()):
+                self._text(im, xy, text)
+            self._text(im, v.unit(edge) + 2.1 * push, self.NAMES[axis])
+        return im, draw
+
+
+def gif_view(fs: FlightScene, size_px: tuple = GIF_SIZE_PX) -> _View:
+    """The GIF's view: a cube of half the drones' largest distance from the payload plus
+    ``GIF_VIEW_MARGIN_M`` (its ``centre`` is set per frame: the payload's position)."""
+    view = _View(size_px)
     spread = np.linalg.norm(fs.drone_pos - fs.pos[:, None], axis=2)
     seen = np.any(validate.finite_mask(spread))
-    half = float(np.nanmax(spread)) + GIF_VIEW_MARGIN_M if seen else 5.0
+    view.half = float(np.nanmax(spread)) + GIF_VIEW_MARGIN_M if seen else 5.0
+    return view
+
+
+def write_gif(fs: FlightScene, path, n_frames: int = GIF_FRAMES, fps: int = GIF_FPS,
+              size_px: tuple = GIF_SIZE_PX) -> pathlib.Path:
+    """Write the time-lapse GIF (module doc); returns its path.
+
+    Drawn with PIL's ImageDraw from the projected points (:class:`_View`, orthographic,
+    the matplotlib view angles of :data:`VIEW`), not with matplotlib: the same objects,
+    colours and axes (panes, 1-2-5 grid, ticks) in ~5 ms a frame instead of ~80 ms.
+    Colours with an alpha are blended over white; the palette is that of the first frame
+    (every frame has the same colours), so the frames need no quantization of their own.
+    """
+    from PIL import Image, ImageFont
+    path = pathlib.Path(path)
+    font = ImageFont.load_default(size=11)
+    view = gif_view(fs, size_px)
+    ring = _rotor_ring(fs.cfg)
+    ref = _enu(fs.ref) if np.any(validate.finite_mask(fs.ref)) else None
+    dt = float(np.median(np.diff(fs.t))) if fs.t.size > 1 else 1.0
+    n_trail = max(1, int(round(fs.cfg.trail_s / dt)))
+    axes = _Axes(view, size_px, font)
+    c_ref, c_trail = _shade(scene.DESIRED_PATH, 0.8), _shade(scene.ACTUAL_TRAIL)
+    c_box, c_link = _shade(scene.ACTUAL_PAYLOAD, 1.0), _shade(scene.ACTUAL_LINK)
+    c_des, c_joint = _shade(scene.DESIRED, 1.0), _shade(scene.ACTUAL_JOINT)
+    c_drone = [_shade(c) for c in scene.DRONE_COLOURS]
+    legend = [('reference', c_ref), ('payload trail', c_trail), ('links', c_link),
+              ('desired links', c_des)]
     images = []
     for k in _frame_steps(fs, n_frames):
-        art.update(k)
-        c = _enu(fs.pos[k])
-        ax.set_xlim(c[0] - half, c[0] + half)
-        ax.set_ylim(c[1] - half, c[1] + half)
-        ax.set_zlim(c[2] - half, c[2] + half)
-        tr = _enu(fs.pos[max(0, k - n_trail):k + 1])
-        trail.set_data_3d(tr[:, 0], tr[:, 1], tr[:, 2])
-        title.set_text(f't = {fs.t[k]:5.1f} s')
-        canvas.draw()
-        rgba = np.asarray(canvas.buffer_rgba())
-        images.append(Image.fromarray(rgba[:, :, :3].copy()))
-    palette = images[len(images) // 2].quantize(colors=GIF_COLOURS, method=Image.MEDIANCUT)
+        view.centre = _enu(fs.pos[k])
+        im, draw = axes.draw()
+        if ref is not None:
+            _polyline(draw, view.pixels(ref), c_ref)
+        _polyline(draw, view.pixels(_enu(fs.pos[max(0, k - n_trail):k + 1])), c_trail, 2)
+        lines = formation(fs, k, ring)
+        _polyline(draw, view.pixels(_enu(lines['box'])), c_box)
+        _polyline(draw, view.pixels(_enu(lines['links'])), c_link, 2)
+        if len(lines['desired']):
+            _polyline(draw, view.pixels(_enu(lines['desired'])), c_des, 2, dash=5.0)
+        _dots(draw, view.pixels(_enu(lines['joints'])), c_joint, 2.0)
+        for i in range(N_DRONES):
+            _polyline(draw, view.pixels(_enu(lines['drones'][i])), c_drone[i])
+            _dots(draw, view.pixels(_enu(lines['bodies'][i])), c_drone[i], 3.0, square=True)
+        for j, (label, colour) in enumerate(legend):
+            y = 14 + 13 * j
+            if label == 'desired links':
+                _dashed(draw, (8, y), (30, y), colour, 2, 4.0)
+            else:
+                draw.line([(8, y), (30, y)], fill=colour, width=2)
+            draw.text((36, y), label, fill=(40, 40, 40), font=font, anchor='lm')
+        draw.text((size_px[0] // 2, 10), f't = {fs.t[k]:5.1f} s', fill=(0, 0, 0), font=font,
+                  anchor='mm')
+        images.append(im)
+    palette = images[0].quantize(colors=GIF_COLOURS, method=Image.Quantize.MEDIANCUT)
     frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
     frames_p[0].save(path, save_all=True, append_images=frames_p[1:],
                      duration=int(round(1000 / fps)), loop=0, optimize=True)
@@ -238,6 +421,8 @@ def write_gif(fs: FlightScene, path, n_frames: int = GIF_FRAMES, fps: int = GIF_
 def write_overview(fs: FlightScene, path, snapshots: int = OVERVIEW_SNAPSHOTS) -> pathlib.Path:
     """Write the whole-flight 3D overview PNG (module doc); returns its path."""
     path = pathlib.Path(path)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg   # late: matplotlib is slow
+    from matplotlib.figure import Figure
     fig = Figure(figsize=(8.0, 7.0), dpi=110)
     FigureCanvasAgg(fig)
     ax = _axes(fig, fs, f'Whole flight in 3D (world, ENU), t = {fs.t[0]:.1f} .. '
