@@ -30,34 +30,106 @@ _AXES = ('x', 'y', 'z')
 _DPI = 110
 
 
-def _new_figure(n_rows: int, title: str) -> Figure:
-    fig = Figure(figsize=(8.0, 2.3 * n_rows + 0.6), dpi=_DPI)
-    FigureCanvasAgg(fig)
-    fig.suptitle(title)
-    return fig
+class _Page:
+    """One figure of ``n_rows`` axes over a shared time axis, drawn again for every figure
+    of that shape: its axes, ticks and texts are made once (most of matplotlib's cost), the
+    curves, labels, title and legend are replaced per figure (a test checks that a figure
+    drawn on a used page equals it drawn on a new one, pixel for pixel). Fixed margins
+    (what ``tight_layout`` gave for these labels, without its extra draw of the figure)."""
+
+    def __init__(self, n_rows: int) -> None:
+        self.fig = Figure(figsize=(8.0, 2.3 * n_rows + 0.6), dpi=_DPI)
+        FigureCanvasAgg(self.fig)
+        self.title = self.fig.suptitle('')
+        self.axes = list(self.fig.subplots(n_rows, 1, sharex=True, squeeze=False)[:, 0])
+        for ax in self.axes:
+            ax.grid(True, alpha=0.3)
+        self.axes[-1].set_xlabel('time [s]')
+        height = self.fig.get_figheight()
+        self.fig.subplots_adjust(left=0.105, right=0.985, bottom=0.5 / height,
+                                 top=1.0 - 0.45 / height,
+                                 hspace=0.28 / (height / n_rows - 0.3))
+
+    def draw(self, path: pathlib.Path, t: np.ndarray, title: str, rows: list) -> pathlib.Path:
+        """``rows``: per axes ``(ylabel, [(y (N,), style, label, linewidth)])``; one legend
+        (the first axes': every axes of a figure has the same curves); the PNG at zlib
+        level 1 (a third of the encoding time, files ~1.1x)."""
+        for ax, (ylabel, curves) in zip(self.axes, rows):
+            for line in list(ax.lines):
+                line.remove()
+            if ax.get_legend() is not None:
+                ax.get_legend().remove()
+            for y, style, label, width in curves:
+                ax.plot(t, y, style, label=label, linewidth=width)
+            ax.set_ylabel(ylabel)
+            ax.relim()
+            ax.autoscale_view()
+        if self.axes[0].get_legend_handles_labels()[0]:
+            self.axes[0].legend(loc='upper right', fontsize='small')
+        self.title.set_text(title)
+        self.fig.savefig(path, pil_kwargs={'compress_level': 1})
+        return path
 
 
-def _finish(fig: Figure, axes, path: pathlib.Path) -> pathlib.Path:
-    axes[-1].set_xlabel('time [s]')
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc='upper right', fontsize='small')
-    fig.tight_layout()
-    fig.savefig(path)
-    return path
+def _components(title, curves, ylabels) -> tuple:
+    """A figure of one axes per component; ``curves`` = [(label, (N, 3) array or None,
+    style)]."""
+    rows = [(ylabels[k], [(data[:, k], style, label, 1.2) for label, data, style in curves
+                          if data is not None]) for k in range(3)]
+    return title, rows
 
 
-def _components(series: FlightSeries, path, title, curves, ylabels):
-    """One subplot per component; ``curves`` = [(label, (N, 3) array or None, style)]."""
-    fig = _new_figure(3, title)
-    axes = fig.subplots(3, 1, sharex=True)
-    for k, ax in enumerate(axes):
-        for label, data, style in curves:
-            if data is not None:
-                ax.plot(series.t, data[:, k], style, label=label, linewidth=1.2)
-        ax.set_ylabel(ylabels[k])
-    return _finish(fig, axes, path)
+def figures(series: FlightSeries, r_x: float = None, r_y: float = None) -> list:
+    """``[(file name, title, rows)]`` of the figures of ``series`` (:meth:`_Page.draw`
+    rows; one axes per row), in figure order; a figure whose series are missing is left
+    out."""
+    out = [('fig04_payload_position.png', *_components(
+        'Payload position (world_ned)',
+        [('reference', series.pos_ref_world, 'k--'), ('actual', series.pos_world, 'C0-')],
+        [f'{a}_o [m]' for a in _AXES]))]
+    euler = so3.rot_to_euler_zyx(series.rot_world_payload())
+    out.append(('fig05_payload_euler.png', *_components(
+        'Payload orientation (Z-Y-X Euler angles)', [('payload', euler, 'C0-')],
+        ['phi [rad]', 'theta [rad]', 'psi [rad]'])))
+    if series.q1_world is not None:
+        out.append(('fig06_q1.png', *_components(
+            'Link 1 unit vector q_1 (world_ned)',
+            [('desired', series.q1_des_world, 'k--'), ('actual', series.q1_world, 'C0-'),
+             ('estimated', series.q1_est_world, 'C1:')],
+            [f'q_1({k + 1}) [-]' for k in range(3)])))
+    if series.dq1_world is not None:
+        out.append(('fig07_dq1.png', *_components(
+            'Link 1 rate dq_1 (world_ned)',
+            [('actual', series.dq1_world, 'C0-'), ('estimated', series.dq1_est_world, 'C1:')],
+            [f'dq_1({k + 1}) [1/s]' for k in range(3)])))
+    if series.torque_body is not None:
+        rows = []
+        for k in range(3):
+            curves = []
+            for i in range(4):
+                curves.append((series.torque_body[:, i, k], f'C{i}-',
+                               f'drone {i + 1} commanded', 1.0))
+                if series.torque_applied is not None:
+                    curves.append((series.torque_applied[:, i, k], f'C{i}--',
+                                   f'drone {i + 1} applied', 0.8))
+            rows.append((f'tau_{_AXES[k]} [N m]', curves))
+        out.append(('fig08_torques.png', 'Drone torques (each drone body FRD)', rows))
+    d12, d34 = relative_positions_payload(series)
+    for name, title, label, data, axis, target in (
+            ('fig09_rel_pos_12.png', 'Drone 1 w.r.t. drone 2 (payload_frd)', 'p_1 - p_2',
+             d12, 0, r_x),
+            ('fig10_rel_pos_34.png', 'Drone 3 w.r.t. drone 4 (payload_frd)', 'p_3 - p_4',
+             d34, 1, r_y)):
+        curves = [(label, data, 'C0-')]
+        if target is not None:
+            ref = np.zeros_like(data)
+            ref[:, axis] = float(target)
+            curves.insert(0, ('target', ref, 'k--'))
+        out.append((name, *_components(title, curves, [f'{a}_B [m]' for a in _AXES])))
+    if series.thrust is not None:
+        out.append(('thrust.png', 'Drone thrusts', [('T_i [N]', [
+            (series.thrust[:, i], f'C{i}-', f'drone {i + 1}', 1.0) for i in range(4)])]))
+    return out
 
 
 def write_figures(series: Union[FlightSeries, Mapping], out_dir, r_x: float = None,
@@ -82,64 +154,9 @@ def write_figures(series: Union[FlightSeries, Mapping], out_dir, r_x: float = No
         series = FlightSeries.from_mapping(series)
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    pages: dict = {}
     paths = []
-
-    paths.append(_components(
-        series, out / 'fig04_payload_position.png', 'Payload position (world_ned)',
-        [('reference', series.pos_ref_world, 'k--'), ('actual', series.pos_world, 'C0-')],
-        [f'{a}_o [m]' for a in _AXES]))
-
-    euler = so3.rot_to_euler_zyx(series.rot_world_payload())
-    paths.append(_components(
-        series, out / 'fig05_payload_euler.png', 'Payload orientation (Z-Y-X Euler angles)',
-        [('payload', euler, 'C0-')], ['phi [rad]', 'theta [rad]', 'psi [rad]']))
-
-    if series.q1_world is not None:
-        paths.append(_components(
-            series, out / 'fig06_q1.png', 'Link 1 unit vector q_1 (world_ned)',
-            [('desired', series.q1_des_world, 'k--'), ('actual', series.q1_world, 'C0-'),
-             ('estimated', series.q1_est_world, 'C1:')],
-            [f'q_1({k + 1}) [-]' for k in range(3)]))
-
-    if series.dq1_world is not None:
-        paths.append(_components(
-            series, out / 'fig07_dq1.png', 'Link 1 rate dq_1 (world_ned)',
-            [('actual', series.dq1_world, 'C0-'), ('estimated', series.dq1_est_world, 'C1:')],
-            [f'dq_1({k + 1}) [1/s]' for k in range(3)]))
-
-    if series.torque_body is not None:
-        fig = _new_figure(3, 'Drone torques (each drone body FRD)')
-        axes = fig.subplots(3, 1, sharex=True)
-        for k, ax in enumerate(axes):
-            for i in range(4):
-                ax.plot(series.t, series.torque_body[:, i, k], f'C{i}-', linewidth=1.0,
-                        label=f'drone {i + 1} commanded')
-                if series.torque_applied is not None:
-                    ax.plot(series.t, series.torque_applied[:, i, k], f'C{i}--',
-                            linewidth=0.8, label=f'drone {i + 1} applied')
-            ax.set_ylabel(f'tau_{_AXES[k]} [N m]')
-        paths.append(_finish(fig, axes, out / 'fig08_torques.png'))
-
-    d12, d34 = relative_positions_payload(series)
-    for name, title, label, data, axis, target in (
-            ('fig09_rel_pos_12.png', 'Drone 1 w.r.t. drone 2 (payload_frd)', 'p_1 - p_2',
-             d12, 0, r_x),
-            ('fig10_rel_pos_34.png', 'Drone 3 w.r.t. drone 4 (payload_frd)', 'p_3 - p_4',
-             d34, 1, r_y)):
-        curves = [(label, data, 'C0-')]
-        if target is not None:
-            ref = np.zeros_like(data)
-            ref[:, axis] = float(target)
-            curves.insert(0, ('target', ref, 'k--'))
-        paths.append(_components(series, out / name, title, curves,
-                                 [f'{a}_B [m]' for a in _AXES]))
-
-    if series.thrust is not None:
-        fig = _new_figure(1, 'Drone thrusts')
-        ax = fig.subplots(1, 1)
-        for i in range(4):
-            ax.plot(series.t, series.thrust[:, i], f'C{i}-', linewidth=1.0,
-                    label=f'drone {i + 1}')
-        ax.set_ylabel('T_i [N]')
-        paths.append(_finish(fig, [ax], out / 'thrust.png'))
+    for name, title, rows in figures(series, r_x, r_y):
+        page = pages.get(len(rows)) or pages.setdefault(len(rows), _Page(len(rows)))
+        paths.append(page.draw(out / name, series.t, title, rows))
     return paths

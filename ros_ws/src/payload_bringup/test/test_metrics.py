@@ -187,3 +187,25 @@ def test_markdown_rows_keep_three_columns():
     text = metrics.format_markdown(metrics.compute_metrics(series))
     for line in text.splitlines():
         assert line.replace('\\|', '').count('|') == 4, line
+
+
+def test_a_figure_on_a_used_page_equals_it_on_a_new_one(tmp_path):
+    """plots._Page is drawn again for each figure of its shape: nothing of the figures
+    before (curves, limits, legend, labels, title) is left in the next one."""
+    pytest.importorskip('matplotlib')
+    from payload_bringup import plots
+    from PIL import Image
+    data, _ = synthetic(n=401)
+    data['q1_des_world'] = data['q1_world']
+    series = metrics.FlightSeries.from_mapping(data)
+    paths = plots.write_figures(series, tmp_path / 'all', r_x=3.0, r_y=3.0)
+    specs = plots.figures(series, r_x=3.0, r_y=3.0)
+    assert [p.name for p in paths] == [name for name, _t, _r in specs]
+    for name, title, rows in specs[1:]:
+        alone = plots._Page(len(rows)).draw(tmp_path / name, series.t, title, rows)
+        a = np.asarray(Image.open(alone))
+        b = np.asarray(Image.open(tmp_path / 'all' / name))
+        assert np.array_equal(a, b), name
+    first = np.asarray(Image.open(tmp_path / 'all' / specs[0][0]))
+    second = np.asarray(Image.open(tmp_path / 'all' / specs[1][0]))
+    assert first.shape == second.shape and not np.array_equal(first, second)
