@@ -1,5 +1,6 @@
 """The scene core (payload_common.scene) and its CDR encoding (payload_common.scene_cdr):
 geometry from the parameters, and bytes equal to rclpy's serializer / readable by rosbags."""
+import dataclasses
 import math
 
 import numpy as np
@@ -138,6 +139,46 @@ def _scene_bytes():
             scene_cdr.encode_marker_array(markers, t_ns),
             scene_cdr.encode_tf_message(scene.truth_transforms(pos, quat, drones, dquat),
                                         t_ns))
+
+
+def _marker_array_field_by_field(markers, t_ns: int) -> bytes:
+    """The MarkerArray CDR written one field at a time (scene_cdr._Writer): the reference
+    for the one-pack-per-marker encoder."""
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    w = scene_cdr._Writer()
+    w.u32(len(markers))
+    for m in markers:
+        w.header(sec, nsec, m.frame_id)
+        w.string(m.ns)
+        w.pack(4, 'iii', int(m.id), int(m.type), scene_cdr.ADD)
+        w.f64_array(np.concatenate([np.asarray(m.position, dtype=float).reshape(3),
+                                    np.asarray(m.orientation, dtype=float).reshape(4),
+                                    np.asarray(m.scale, dtype=float).reshape(3)]))
+        w.pack(4, 'ffff', *(float(c) for c in m.color))
+        w.pack(4, 'iI', 0, 0)
+        w.pack(1, 'B', 0)
+        points = np.asarray(m.points, dtype=float).reshape(-1, 3)
+        w.u32(points.shape[0])
+        if points.shape[0]:
+            w.f64_array(points)
+        w.u32(0)
+        w.buf += scene_cdr._TAIL
+    return bytes(w.buf)
+
+
+@pytest.mark.parametrize('n_trail', [0, 1, 2, 5])
+def test_marker_array_bytes_equal_the_field_by_field_writing(n_trail):
+    """Every start offset modulo 8 and point count: strings of odd lengths shift them."""
+    cfg = _cfg()
+    pos, quat, drones, dquat = _pose()
+    trail = np.arange(3.0 * n_trail).reshape(-1, 3)
+    markers = scene.actual_markers(cfg, pos, quat, drones, dquat, trail) + \
+        scene.desired_markers(cfg, pos, quat, np.eye(3)[[2, 2, 2, 2]], pos, trail)
+    odd = [dataclasses.replace(m, ns=m.ns + 'x' * j, frame_id='f' * (j + 1))
+           for j, m in enumerate(markers)]
+    for ms in (markers, odd, odd[::-1], odd[1:]):
+        t_ns = 3_000_000_007 + len(ms)
+        assert scene_cdr.encode_marker_array(ms, t_ns) == _marker_array_field_by_field(ms, t_ns)
 
 
 def test_cdr_reads_back_with_rosbags():

@@ -89,27 +89,61 @@ def _tf_codec(n: int) -> wire.Codec:
 
 def encode_marker_array(markers, t_ns: int) -> bytes:
     """MarkerArray of :class:`payload_common.scene.Marker` s (action ADD, lifetime 0),
-    every header stamped ``t_ns``."""
+    every header stamped ``t_ns``.
+
+    Each marker is one ``struct.pack`` of its layout (:func:`_marker_struct`, cached: the
+    fields and alignment padding for its strings, point count and start offset modulo 8),
+    then the constant :data:`_TAIL`; the same bytes as writing every field in turn with
+    :class:`_Writer` (``tests/test_scene.py`` checks both and rclpy's reading).
+    """
     sec, nsec = _stamp(t_ns)
-    w = _Writer()
-    w.u32(len(markers))
+    parts = [ENCAPSULATION, _U32.pack(len(markers))]
+    offset = 4                       # relative to the first byte after the encapsulation
     for m in markers:
-        w.header(sec, nsec, m.frame_id)
-        w.string(m.ns)
-        w.pack(4, 'iii', int(m.id), int(m.type), ADD)
-        w.f64_array(np.concatenate([np.asarray(m.position, dtype=float).reshape(3),
-                                    np.asarray(m.orientation, dtype=float).reshape(4),
-                                    np.asarray(m.scale, dtype=float).reshape(3)]))
-        w.pack(4, 'ffff', *(float(c) for c in m.color))
-        w.pack(4, 'iI', 0, 0)           # lifetime 0: until replaced
-        w.pack(1, 'B', 0)               # frame_locked
-        points = np.asarray(m.points, dtype=float).reshape(-1, 3)
-        w.u32(points.shape[0])
-        if points.shape[0]:
-            w.f64_array(points)
-        w.u32(0)                        # colors; then the constant rest (_tail)
-        w.buf += _TAIL
-    return bytes(w.buf)
+        n = len(m.points)
+        layout, strings, size = _marker_struct(m.frame_id, m.ns, n, offset % 8)
+        parts.append(layout.pack(
+            sec, nsec, *strings, int(m.id), int(m.type), ADD,
+            *np.asarray(m.position, dtype=float).reshape(3).tolist(),
+            *np.asarray(m.orientation, dtype=float).reshape(4).tolist(),
+            *np.asarray(m.scale, dtype=float).reshape(3).tolist(),
+            *(float(c) for c in m.color), n,
+            *np.asarray(m.points, dtype=float).reshape(-1).tolist()))
+        parts.append(_TAIL)
+        offset += size
+    return b''.join(parts)
+
+
+@functools.lru_cache(maxsize=4096)
+def _marker_struct(frame_id: str, ns: str, n_points: int, start: int) -> tuple:
+    """``(struct.Struct, string arguments, size)`` of a Marker starting at offset ``start``
+    (mod 8) past the encapsulation: header (stamp, frame_id), ns, id, type, action, pose and
+    scale (10 float64), color (4 float32), lifetime 0, frame_locked 0, the point count and
+    ``n_points`` points (float64), the empty ``colors``; ``size``: its bytes with
+    :data:`_TAIL`."""
+    fmt, off = ['<'], start
+
+    def put(align: int, code: str, size: int) -> None:
+        nonlocal off
+        pad = (-off) % align
+        fmt.append(f'{pad}x' if pad else '')
+        fmt.append(code)
+        off += pad + size
+
+    strings = []
+    put(4, 'iI', 8)
+    for text in (frame_id, ns):
+        data = text.encode() + b'\x00'
+        put(4, f'I{len(data)}s', 4 + len(data))
+        strings += [len(data), data]
+    put(4, 'iii', 12)
+    put(8, '10d', 80)
+    put(4, '4f8xx', 25)                       # color, lifetime 0, frame_locked 0
+    put(4, 'I', 4)
+    if n_points:
+        put(8, f'{3 * n_points}d', 24 * n_points)
+    put(4, '4x', 4)                           # colors: empty
+    return struct.Struct(''.join(fmt)), tuple(strings), off - start + len(_TAIL)
 
 
 def _tail() -> bytes:
