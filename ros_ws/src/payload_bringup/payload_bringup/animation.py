@@ -448,8 +448,13 @@ def write_overview(fs: FlightScene, path, snapshots: int = OVERVIEW_SNAPSHOTS) -
     return path
 
 
-def write_all(series, info: dict, out_dir) -> list:
-    """``flight.gif`` and ``overview3d.png`` in ``out_dir``; returns their paths."""
-    fs = from_series(series, info)
-    out = pathlib.Path(out_dir)
-    return [write_gif(fs, out / 'flight.gif'), write_overview(fs, out / 'overview3d.png')]
+def warm_overview() -> None:
+    """Import matplotlib's 3D axes and draw an empty one (what :func:`write_overview` pays
+    on its first use; a forked worker does it before the flight's figures are ready)."""
+    import io
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(2.0, 2.0), dpi=50)
+    FigureCanvasAgg(fig)
+    fig.add_subplot(1, 1, 1, projection='3d').plot([0, 1], [0, 1], [0, 1])
+    fig.savefig(io.BytesIO(), format='png')

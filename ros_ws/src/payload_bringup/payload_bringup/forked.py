@@ -1,15 +1,21 @@
-"""``fn(*args)`` in a forked child while the caller goes on (the work after a flight on two
+"""One call in a forked child while the caller goes on (the work after a flight on two
 cores: matplotlib and the bag encoder hold the GIL, so parallel work needs processes).
 
 ``with Forked(fn, *args) as w: ...; value, error = w.result()``: ``value`` is what ``fn``
 returned (pickled back), ``error`` None or the text of the child's exception (or of its
-death). The child shares the caller's memory as it was at the fork (copy on write), so
-large inputs cost nothing to pass. Where ``fork`` is not available the work runs in this
-process, in :meth:`Forked.result`.
+death). The child shares the caller's memory as it was at the fork (copy on write).
 
-Leaving the block early (an exception, Ctrl-C) ends the child, or with ``wait=True`` waits
-for it: the bag writer's child closes its bag on the SIGINT that Ctrl-C sends it too (and
-finishes the bag when only the parent was interrupted), so the bag is always left closed.
+A worker forked early: ``with Forked(warm=fn0) as w: ...; w.submit(fn, *args); ...;
+w.result()``: the child runs ``fn0()`` at once (imports, caches: ``./fly --mode inprocess``
+forks its workers before the flight, whose loop leaves the second core idle) and then the
+one call that :meth:`Forked.submit` sends it (its arguments pickled through a pipe: a 60 s
+flight log is ~10 MB, ~20 ms). A worker never given a call ends when the block is left.
+Where ``fork`` is not available the call runs in this process, in :meth:`Forked.result`.
+
+Leaving the block early (an exception, Ctrl-C) ends the child, or with ``wait=True``
+waits for a child that has its call: the bag writer closes its bag on the SIGINT that
+Ctrl-C sends it too (and finishes it when only the parent was interrupted), so the bag is
+always left closed.
 """
 from __future__ import annotations
 
@@ -19,28 +25,38 @@ import sys
 class Forked:
     """One call in a forked child (module doc)."""
 
-    def __init__(self, fn, *args, wait: bool = False) -> None:
-        self._fn, self._args, self._wait = fn, args, wait
+    def __init__(self, fn=None, *args, wait: bool = False, warm=None) -> None:
+        self._job = None if fn is None else (fn, args)
+        self._wait, self._warm = wait, warm
         self._proc = self._conn = None
 
     def __enter__(self) -> 'Forked':
         import multiprocessing
         if 'fork' in multiprocessing.get_all_start_methods():
             ctx = multiprocessing.get_context('fork')
-            self._conn, child = ctx.Pipe(duplex=False)
+            self._conn, child = ctx.Pipe()
             sys.stdout.flush()
             sys.stderr.flush()
-            self._proc = ctx.Process(target=_child, args=(child, self._fn, self._args),
+            self._proc = ctx.Process(target=_child, args=(child, self._job, self._warm),
                                      daemon=True)
             self._proc.start()
             child.close()
         return self
 
+    def submit(self, fn, *args) -> None:
+        """Give the worker its call (once; not with a call given at construction)."""
+        if self._job is not None:
+            raise RuntimeError('Forked: the call was given already')
+        if self._proc is not None:
+            self._conn.send((fn, args))
+        self._job = (fn, args)
+
     def result(self) -> tuple:
-        """``(value, error)`` once the work is done (waits for the child)."""
+        """``(value, error)`` once the call is done (waits for the child)."""
         if self._proc is None:
+            fn, args = self._job
             try:
-                return self._fn(*self._args), None
+                return fn(*args), None
             except Exception as exc:  # noqa: BLE001 - reported to the caller as text
                 return None, f'{type(exc).__name__}: {exc}'
         try:
@@ -54,7 +70,7 @@ class Forked:
 
     def __exit__(self, *exc) -> None:
         if self._proc is not None and self._proc.is_alive():
-            if self._wait:
+            if self._wait and self._job is not None:
                 _join_through_interrupts(self._proc)
             else:
                 self._proc.terminate()
@@ -72,9 +88,17 @@ def _join_through_interrupts(proc) -> None:
             continue
 
 
-def _child(conn, fn, args) -> None:
+def _child(conn, job, warm) -> None:
     try:
+        if warm is not None:
+            try:
+                warm()
+            except Exception:  # noqa: BLE001 - warming is an optimisation only
+                pass
+        fn, args = conn.recv() if job is None else job
         result = (fn(*args), None)
+    except EOFError:         # never given a call
+        return
     except KeyboardInterrupt:
         result = (None, 'interrupted')
     except Exception as exc:  # noqa: BLE001 - sent to the parent, which reports it

@@ -253,28 +253,45 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
     the whole duration), 1 (stopped early, or the bag could not be written) or 130 (Ctrl-C
     after the flight: the bag is closed and readable).
 
-    The bag is written in a forked child (:class:`payload_bringup.forked.Forked`, ``wait``:
-    it is never cut short) while this process prints the flight's figures and makes the
-    report from the log in memory (:func:`payload_bringup.report.report_log`: the series
-    the bag's reader would give, a test checks every field), so the two use both cores.
+    Two workers are forked before the flight (:class:`payload_bringup.forked.Forked`): they
+    import and warm up (rosbags and the scene; matplotlib and the figures) on the core the
+    flight leaves idle. After it one writes the bag (``wait``: never cut short) while this
+    process prints the flight's figures and makes the report from the log in memory
+    (:func:`payload_bringup.report.report_log`: the series the bag's reader would give, a
+    test checks every field), drawing the GIF while the other worker draws the matplotlib
+    figures.
     """
-    from payload_bringup import bagwrite
+    import contextlib
     from payload_bringup.forked import Forked
-    log = run(flat, progress=progress)
-    try:
-        with Forked(bagwrite.write_flight, bag, log, flat, wait=True) as writer:
+    from payload_bringup import report as report_mod
+    figs = Forked(warm=report_mod.warm_figures) if report and figures else \
+        contextlib.nullcontext()
+    with Forked(warm=_warm_bag, wait=True) as writer, figs as worker:
+        log = run(flat, progress=progress)
+        try:
+            from payload_bringup import bagwrite
+            writer.submit(bagwrite.write_flight, bag, log, flat)
             _print_flight(flat, log)
             if report:
-                from payload_bringup import report as report_mod
-                report_mod.report_log(log, flat, bag, figures=figures)
+                report_mod.report_log(log, flat, bag, figures=figures, worker=worker)
             _counts, error = writer.result()
-    except KeyboardInterrupt:
+        except KeyboardInterrupt:
+            print('fly: interrupted (the bag is closed)', file=sys.stderr)
+            return 130
+    if error == 'interrupted':     # the bag writer's Ctrl-C: it closed the bag
         print('fly: interrupted (the bag is closed)', file=sys.stderr)
         return 130
     if error:
         print(f'fly: error: writing the bag {bag} failed: {error}', file=sys.stderr)
         return 1
     return 1 if log.failure else 0
+
+
+def _warm_bag() -> None:
+    """What the bag writer's first call pays: rosbags, the type store, the scene's
+    modules (a worker does it during the flight)."""
+    from payload_bringup import bagio, bagwrite   # noqa: F401 - imported to warm
+    bagio.typestore()
 
 
 def _print_flight(flat: dict, log) -> None:

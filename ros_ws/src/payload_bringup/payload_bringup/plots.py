@@ -154,9 +154,25 @@ def write_figures(series: Union[FlightSeries, Mapping], out_dir, r_x: float = No
         series = FlightSeries.from_mapping(series)
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    pages: dict = {}
-    paths = []
-    for name, title, rows in figures(series, r_x, r_y):
-        page = pages.get(len(rows)) or pages.setdefault(len(rows), _Page(len(rows)))
-        paths.append(page.draw(out / name, series.t, title, rows))
-    return paths
+    return [_page(len(rows)).draw(out / name, series.t, title, rows)
+            for name, title, rows in figures(series, r_x, r_y)]
+
+
+_PAGES: dict = {}
+
+
+def _page(n_rows: int) -> _Page:
+    """The :class:`_Page` of ``n_rows`` axes of this process (made on first use)."""
+    if n_rows not in _PAGES:
+        _PAGES[n_rows] = _Page(n_rows)
+    return _PAGES[n_rows]
+
+
+def warm() -> None:
+    """Make and draw once the pages of the figures (3 axes and 1): fonts, tick labels and
+    the PNG encoder loaded, so that the first real figure costs what the others do."""
+    import io
+    t = np.linspace(0.0, 60.0, 50)
+    for n_rows in (3, 1):
+        rows = [('warm', [(np.sin(t), 'C0-', 'warm', 1.0)])] * n_rows
+        _page(n_rows).draw(io.BytesIO(), t, 'warm', rows)

@@ -95,15 +95,19 @@ def report(bag, figures: bool = True, out_dir=None):
     return report_series(lambda: analyze.load_series(bag), bag, figures, out_dir)
 
 
-def report_log(log, flat: dict, bag, figures: bool = True, out_dir=None):
+def report_log(log, flat: dict, bag, figures: bool = True, out_dir=None, worker=None):
     """:func:`report` of the bag that ``bagwrite.write_flight(bag, log, flat)`` writes, from
     the flight log in memory (:func:`payload_bringup.analyze.log_series`: the same series
-    and info); ``./fly --mode inprocess`` while the bag is being written."""
-    return report_series(lambda: analyze.log_series(log, flat, bag), bag, figures, out_dir)
+    and info); ``./fly --mode inprocess`` while the bag is being written. ``worker``: see
+    :func:`report_series`."""
+    return report_series(lambda: analyze.log_series(log, flat, bag), bag, figures, out_dir,
+                         worker)
 
 
-def report_series(load, bag, figures: bool = True, out_dir=None):
-    """:func:`report` with the ``(series, info)`` of ``load()`` (which may raise BagError)."""
+def report_series(load, bag, figures: bool = True, out_dir=None, worker=None):
+    """:func:`report` with the ``(series, info)`` of ``load()`` (which may raise BagError);
+    ``worker``: a :class:`payload_bringup.forked.Forked` warmed by :func:`warm_figures`
+    that is given the matplotlib figures (:func:`_figures`)."""
     try:
         series, info = load()
     except (BagError, OSError) as exc:
@@ -126,21 +130,7 @@ def report_series(load, bag, figures: bool = True, out_dir=None):
     except OSError as exc:
         _err(f'error: cannot create {out}: {exc}')
         return m
-    written = []
-    if figures:
-        flat = info['params']
-        with FigureWorker(_write_3d, series, info, out) as worker:   # the 3D figures beside
-            try:
-                written = plots_write(series, out, float(flat['formation.r_x']),
-                                      float(flat['formation.r_y']))
-            except Exception as exc:  # noqa: BLE001 - a plot failure must not lose the report
-                info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
-                _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
-            paths, error = worker.result()
-        written += paths
-        if error:
-            info['warnings'].append(f'3D figures failed: {error}')
-            _err(f'warning: 3D figures failed: {error}')
+    written = _figures(series, info, out, worker) if figures else []
     try:   # the Timing section and the outage figure (payload_bringup.timing_report)
         flat = info['params']
         info['timing_lines'], fig = timing_report.section(
@@ -165,9 +155,59 @@ def _append_radio(path: pathlib.Path, bag) -> None:
             f.write('\n' + '\n'.join(faults.report_lines(json.loads(radio.read_text()))))
 
 
-def _write_3d(series, info: dict, out) -> list:
+def _figures(series, info: dict, out, worker=None) -> list:
+    """The figures on two cores, their paths: the matplotlib ones (:func:`_write_mpl`, the
+    2D plots and the 3D overview) in ``worker`` (a warm forked child, ``./fly --mode
+    inprocess``) or here, and ``flight.gif`` (PIL, :func:`_write_gif`) here or in a forked
+    child (:class:`FigureWorker`). A failure of either is a warning, never the report's
+    loss."""
+    if worker is not None:
+        _value, send_error = _call(worker.submit, _write_mpl, series, info, out)
+        worker = None if send_error else worker     # then both here and in a child
+    if worker is not None:
+        gif, gif_error = _call(_write_gif, series, info, out)
+        mpl, mpl_error = worker.result()
+    else:
+        with FigureWorker(_write_gif, series, info, out) as child:
+            mpl, mpl_error = _call(_write_mpl, series, info, out)
+            gif, gif_error = child.result()
+    for what, error in (('figures', mpl_error), ('flight.gif', gif_error)):
+        if error:
+            info['warnings'].append(f'{what} failed: {error}')
+            _err(f'warning: {what} failed: {error}')
+    return [pathlib.Path(p) for p in (mpl or []) + (gif or [])]
+
+
+def _call(fn, *args) -> tuple:
+    try:
+        return fn(*args), None
+    except Exception as exc:  # noqa: BLE001 - a figure failure must not lose the report
+        return None, f'{type(exc).__name__}: {exc}'
+
+
+def _write_mpl(series, info: dict, out) -> list:
+    """The matplotlib figures: :func:`plots_write` and ``overview3d.png``."""
     from payload_bringup import animation
-    return animation.write_all(series, info, out)
+    flat = info['params']
+    paths = plots_write(series, out, float(flat['formation.r_x']),
+                        float(flat['formation.r_y']))
+    return paths + [animation.write_overview(animation.from_series(series, info),
+                                             pathlib.Path(out) / 'overview3d.png')]
+
+
+def _write_gif(series, info: dict, out) -> list:
+    from payload_bringup import animation
+    return [animation.write_gif(animation.from_series(series, info),
+                                pathlib.Path(out) / 'flight.gif')]
+
+
+def warm_figures() -> None:
+    """Import matplotlib and draw once what :func:`_write_mpl` draws (fonts, the reused
+    figures of :mod:`payload_bringup.plots`, the 3D axes): the work a forked worker does
+    before it is given the figures of a flight."""
+    from payload_bringup import animation, plots
+    plots.warm()
+    animation.warm_overview()
 
 
 class FigureWorker(Forked):

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from payload_bringup import report
+from payload_bringup import forked, report
 
 
 def _paths(out, *names):
@@ -65,3 +65,66 @@ def test_without_fork_the_work_runs_here(tmp_path, monkeypatch):
     with report.FigureWorker(_paths, tmp_path, 'c.png') as worker:
         paths, error = worker.result()
     assert error is None and paths[0].read_text() == f'written by pid {os.getpid()}'
+
+
+def _mark(out, text):
+    path = pathlib.Path(out) / 'warm.txt'
+    path.write_text(text)
+
+
+def _read_warm(out):
+    return (pathlib.Path(out) / 'warm.txt').read_text(), os.getpid()
+
+
+def _slow_file(out):
+    time.sleep(0.5)
+    (pathlib.Path(out) / 'late.txt').write_text('done')
+    return 'done'
+
+
+def test_a_worker_warms_first_then_runs_the_call_it_is_given(tmp_path):
+    with forked.Forked(warm=lambda: _mark(tmp_path, 'warmed')) as worker:
+        worker.submit(_read_warm, tmp_path)
+        (text, pid), error = worker.result()
+    assert error is None and text == 'warmed' and pid != os.getpid()
+    with pytest.raises(RuntimeError, match='given already'):
+        worker.submit(_read_warm, tmp_path)
+
+
+def test_a_worker_never_given_a_call_ends_with_the_block(tmp_path):
+    with forked.Forked(warm=lambda: None, wait=True) as worker:
+        proc = worker._proc
+    assert not proc.is_alive()
+
+
+def test_wait_lets_the_child_finish_when_the_block_is_left_early(tmp_path):
+    with pytest.raises(KeyboardInterrupt):
+        with forked.Forked(_slow_file, tmp_path, wait=True):
+            raise KeyboardInterrupt
+    assert (tmp_path / 'late.txt').read_text() == 'done'
+
+
+def _fail(*_args):
+    raise RuntimeError('no figures today')
+
+
+@pytest.mark.parametrize('use_worker', [False, True])
+def test_failing_figures_do_not_lose_the_report(tmp_path, monkeypatch, use_worker):
+    import synthetic_flight
+    from payload_common import params
+    monkeypatch.setattr(report, '_write_mpl', _fail)
+    monkeypatch.setattr(report, '_write_gif', _fail)
+    log = synthetic_flight.synthetic_log(200)
+    worker = forked.Forked() if use_worker else None
+    if worker is not None:
+        worker.__enter__()
+    try:
+        m = report.report_log(log, params.defaults(), tmp_path / 'bag', figures=True,
+                              out_dir=tmp_path / 'rep', worker=worker)
+    finally:
+        if worker is not None:
+            worker.__exit__(None, None, None)
+    text = (tmp_path / 'rep' / 'report.md').read_text()
+    assert m is not None and '| payload position error RMS |' in text
+    assert 'figures failed: RuntimeError: no figures today' in text
+    assert 'flight.gif failed: RuntimeError: no figures today' in text
