@@ -253,27 +253,28 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
     the whole duration), 1 (stopped early, or the bag could not be written) or 130 (Ctrl-C
     after the flight: the bag is closed and readable).
 
-    Two workers are forked before the flight (:class:`payload_bringup.forked.Forked`): they
+    Workers are forked before the flight (:class:`payload_bringup.forked.Forked`) and
     import and warm up (rosbags and the scene; matplotlib and the figures) on the core the
     flight leaves idle. After it one writes the bag (``wait``: never cut short) while this
     process prints the flight's figures and makes the report from the log in memory
     (:func:`payload_bringup.report.report_log`: the series the bag's reader would give, a
-    test checks every field), drawing the GIF while the other worker draws the matplotlib
-    figures.
+    test checks every field), drawing the GIF while two workers draw the matplotlib
+    figures (one part of ``report.MPL_PARTS`` each).
     """
     import contextlib
-    from payload_bringup.forked import Forked
     from payload_bringup import report as report_mod
-    figs = Forked(warm=report_mod.warm_figures) if report and figures else \
-        contextlib.nullcontext()
-    with Forked(warm=_warm_bag, wait=True) as writer, figs as worker:
+    from payload_bringup.forked import Forked
+    with contextlib.ExitStack() as stack:
+        writer = stack.enter_context(Forked(warm=_warm_bag, wait=True))
+        workers = [stack.enter_context(Forked(warm=report_mod.warm_figures))
+                   for _part in report_mod.MPL_PARTS] if report and figures else []
         log = run(flat, progress=progress)
         try:
             from payload_bringup import bagwrite
             writer.submit(bagwrite.write_flight, bag, log, flat)
             _print_flight(flat, log)
             if report:
-                report_mod.report_log(log, flat, bag, figures=figures, worker=worker)
+                report_mod.report_log(log, flat, bag, figures=figures, workers=workers)
             _counts, error = writer.result()
         except KeyboardInterrupt:
             print('fly: interrupted (the bag is closed)', file=sys.stderr)

@@ -6,8 +6,11 @@ of steps into one array; this module appends them to the chunk that rosbags' MCA
 is filling (``storage.chunk.bio``), in slices that close a chunk exactly where
 ``McapWriter.write`` would (after the record that takes the chunk beyond 1 MiB), and fills
 the chunk's message index, the channel statistics and the writer's counts and time range,
-so ``Writer.close`` writes the summary, the indexes and metadata.yaml as usual. The bag is
-byte-identical to one written with ``Writer.write`` per message (a test compares them).
+so ``Writer.close`` writes the summary, the indexes and metadata.yaml as usual; the
+storage's ``close_chunk`` is replaced by :func:`_close_chunk`, rosbags' own with the
+message index (two uint64 per message, written one at a time: 0.2 s of a 60 s flight's
+bag) encoded by numpy. The bag is byte-identical to one written with ``Writer.write`` per
+message and rosbags' ``close_chunk`` (a test compares them).
 
 What it buys: measured side by side (docs/results.md, "Bags"). Its cost: it relies on
 rosbags' internals, so :meth:`ChunkAppender.for_writer` uses it only with the rosbags
@@ -70,8 +73,10 @@ class ChunkAppender:
     """Appends records to the open rosbags ``Writer``'s pending MCAP chunk (module doc)."""
 
     def __init__(self, writer) -> None:
+        import types
         self._writer = writer
         self._storage = writer.storage
+        self._storage.close_chunk = types.MethodType(_close_chunk, self._storage)
 
     @classmethod
     def for_writer(cls, writer):
@@ -127,3 +132,47 @@ class ChunkAppender:
             chunk.msgs[cid].extend(zip(t[sel].tolist(), rec_start[sel].tolist()))
             st.channel_stats[cid] += count
             self._writer.counts[cid] += count
+
+
+def _close_chunk(self) -> None:
+    """rosbags 0.11.9 ``McapWriter.close_chunk`` (``self``: the storage), its message index
+    records encoded with numpy: the same bytes."""
+    from io import BytesIO
+    from rosbags.rosbag2.storage_mcap import (PendingChunk, write_record, write_string,
+                                              write_uint16, write_uint32, write_uint64)
+    from collections import defaultdict
+    rec = BytesIO()
+    write_uint64(rec, self.chunk.message_start_time)
+    write_uint64(rec, self.chunk.message_end_time)
+    write_uint64(rec, self.chunk.bio.tell())
+    write_uint32(rec, 0)
+    compressed = self.compressor(self.chunk.bio.getvalue())
+    write_string(rec, self.compression)
+    write_uint64(rec, len(compressed))
+    rec.write(compressed)
+    chunk_start = self.bio.tell()
+    write_record(self.bio, 0x06, rec)
+    chunk_end = self.bio.tell()
+    offsets = []
+    for cid, msgs in self.chunk.msgs.items():
+        offsets.append((cid, self.bio.tell()))
+        rec = BytesIO()
+        write_uint16(rec, cid)
+        write_uint32(rec, len(msgs) * 16)
+        rec.write(np.asarray(msgs, dtype='<u8').reshape(-1).tobytes())
+        write_record(self.bio, 0x07, rec)
+    rec = BytesIO()
+    write_uint64(rec, self.chunk.message_start_time)
+    write_uint64(rec, self.chunk.message_end_time)
+    write_uint64(rec, chunk_start)
+    write_uint64(rec, chunk_end - chunk_start)
+    write_uint32(rec, len(offsets) * 10)
+    for cid, offset in offsets:
+        write_uint16(rec, cid)
+        write_uint64(rec, offset)
+    write_uint64(rec, self.bio.tell() - chunk_end)
+    write_string(rec, self.compression)
+    write_uint64(rec, len(compressed))
+    write_uint64(rec, self.chunk.bio.tell())
+    self.chunks.append(rec)
+    self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(list))

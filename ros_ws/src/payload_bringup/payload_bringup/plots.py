@@ -133,7 +133,7 @@ def figures(series: FlightSeries, r_x: float = None, r_y: float = None) -> list:
 
 
 def write_figures(series: Union[FlightSeries, Mapping], out_dir, r_x: float = None,
-                  r_y: float = None) -> list:
+                  r_y: float = None, select: slice = slice(None)) -> list:
     """Write the PNG figures for ``series`` into ``out_dir`` (created if needed).
 
     Parameters
@@ -144,6 +144,8 @@ def write_figures(series: Union[FlightSeries, Mapping], out_dir, r_x: float = No
         Output directory.
     r_x, r_y : float, optional
         Formation targets [m]; drawn as dashed lines in Figs. 9-10 when given.
+    select : slice, optional
+        Only these of :func:`figures` (two processes draw one part each).
 
     Returns
     -------
@@ -155,7 +157,7 @@ def write_figures(series: Union[FlightSeries, Mapping], out_dir, r_x: float = No
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [_page(len(rows)).draw(out / name, series.t, title, rows)
-            for name, title, rows in figures(series, r_x, r_y)]
+            for name, title, rows in figures(series, r_x, r_y)[select]]
 
 
 _PAGES: dict = {}

@@ -95,19 +95,19 @@ def report(bag, figures: bool = True, out_dir=None):
     return report_series(lambda: analyze.load_series(bag), bag, figures, out_dir)
 
 
-def report_log(log, flat: dict, bag, figures: bool = True, out_dir=None, worker=None):
+def report_log(log, flat: dict, bag, figures: bool = True, out_dir=None, workers=()):
     """:func:`report` of the bag that ``bagwrite.write_flight(bag, log, flat)`` writes, from
     the flight log in memory (:func:`payload_bringup.analyze.log_series`: the same series
-    and info); ``./fly --mode inprocess`` while the bag is being written. ``worker``: see
+    and info); ``./fly --mode inprocess`` while the bag is being written. ``workers``: see
     :func:`report_series`."""
     return report_series(lambda: analyze.log_series(log, flat, bag), bag, figures, out_dir,
-                         worker)
+                         workers)
 
 
-def report_series(load, bag, figures: bool = True, out_dir=None, worker=None):
+def report_series(load, bag, figures: bool = True, out_dir=None, workers=()):
     """:func:`report` with the ``(series, info)`` of ``load()`` (which may raise BagError);
-    ``worker``: a :class:`payload_bringup.forked.Forked` warmed by :func:`warm_figures`
-    that is given the matplotlib figures (:func:`_figures`)."""
+    ``workers``: :class:`payload_bringup.forked.Forked` workers warmed by
+    :func:`warm_figures`, one per part of :data:`MPL_PARTS` (:func:`_figures`)."""
     try:
         series, info = load()
     except (BagError, OSError) as exc:
@@ -130,7 +130,7 @@ def report_series(load, bag, figures: bool = True, out_dir=None, worker=None):
     except OSError as exc:
         _err(f'error: cannot create {out}: {exc}')
         return m
-    written = _figures(series, info, out, worker) if figures else []
+    written = _figures(series, info, out, workers) if figures else []
     try:   # the Timing section and the outage figure (payload_bringup.timing_report)
         flat = info['params']
         info['timing_lines'], fig = timing_report.section(
@@ -155,27 +155,35 @@ def _append_radio(path: pathlib.Path, bag) -> None:
             f.write('\n' + '\n'.join(faults.report_lines(json.loads(radio.read_text()))))
 
 
-def _figures(series, info: dict, out, worker=None) -> list:
+# The matplotlib figures in two parts of about equal cost (``./fly --mode inprocess``: one
+# per worker): the first five 2D figures, then the others and the 3D overview.
+MPL_PARTS = (slice(0, 5), slice(5, None))
+
+
+def _figures(series, info: dict, out, workers=()) -> list:
     """The figures on two cores, their paths: the matplotlib ones (:func:`_write_mpl`, the
-    2D plots and the 3D overview) in ``worker`` (a warm forked child, ``./fly --mode
-    inprocess``) or here, and ``flight.gif`` (PIL, :func:`_write_gif`) here or in a forked
-    child (:class:`FigureWorker`). A failure of either is a warning, never the report's
-    loss."""
-    if worker is not None:
-        _value, send_error = _call(worker.submit, _write_mpl, series, info, out)
-        worker = None if send_error else worker     # then both here and in a child
-    if worker is not None:
+    2D plots and the 3D overview) in ``workers`` (warm forked children, one part of
+    :data:`MPL_PARTS` each: ``./fly --mode inprocess``) or here, and ``flight.gif`` (PIL,
+    :func:`_write_gif`) here or in a forked child (:class:`FigureWorker`). A failure is a
+    warning, never the report's loss."""
+    workers = list(workers)
+    if len(workers) == len(MPL_PARTS):
+        sent = [_call(w.submit, _write_mpl, series, info, out, part)[1] is None
+                for w, part in zip(workers, MPL_PARTS)]
+        workers = workers if all(sent) else []     # else all here (and the GIF in a child)
+    if workers:
         gif, gif_error = _call(_write_gif, series, info, out)
-        mpl, mpl_error = worker.result()
+        parts = [w.result() for w in workers]
     else:
         with FigureWorker(_write_gif, series, info, out) as child:
-            mpl, mpl_error = _call(_write_mpl, series, info, out)
+            parts = [_call(_write_mpl, series, info, out)]
             gif, gif_error = child.result()
-    for what, error in (('figures', mpl_error), ('flight.gif', gif_error)):
-        if error:
-            info['warnings'].append(f'{what} failed: {error}')
-            _err(f'warning: {what} failed: {error}')
-    return [pathlib.Path(p) for p in (mpl or []) + (gif or [])]
+    mpl = [p for paths, _e in parts for p in paths or ()]
+    errors = [('figures', e) for _p, e in parts] + [('flight.gif', gif_error)]
+    for what, error in (pair for pair in errors if pair[1]):
+        info['warnings'].append(f'{what} failed: {error}')
+        _err(f'warning: {what} failed: {error}')
+    return [pathlib.Path(p) for p in mpl + (gif or [])]
 
 
 def _call(fn, *args) -> tuple:
@@ -185,14 +193,17 @@ def _call(fn, *args) -> tuple:
         return None, f'{type(exc).__name__}: {exc}'
 
 
-def _write_mpl(series, info: dict, out) -> list:
-    """The matplotlib figures: :func:`plots_write` and ``overview3d.png``."""
-    from payload_bringup import animation
+def _write_mpl(series, info: dict, out, part: slice = slice(None)) -> list:
+    """The matplotlib figures: :func:`plots_write` of ``part`` of the 2D figures, and
+    ``overview3d.png`` with the last part."""
     flat = info['params']
     paths = plots_write(series, out, float(flat['formation.r_x']),
-                        float(flat['formation.r_y']))
-    return paths + [animation.write_overview(animation.from_series(series, info),
-                                             pathlib.Path(out) / 'overview3d.png')]
+                        float(flat['formation.r_y']), part)
+    if part.stop is None:
+        from payload_bringup import animation
+        paths.append(animation.write_overview(animation.from_series(series, info),
+                                              pathlib.Path(out) / 'overview3d.png'))
+    return paths
 
 
 def _write_gif(series, info: dict, out) -> list:
@@ -225,10 +236,10 @@ class FigureWorker(Forked):
         return [pathlib.Path(p) for p in paths or ()], error
 
 
-def plots_write(series, out_dir, r_x: float, r_y: float) -> list:
+def plots_write(series, out_dir, r_x: float, r_y: float, select: slice = slice(None)) -> list:
     """:func:`payload_bringup.plots.write_figures` (imported late: matplotlib is slow)."""
     from payload_bringup import plots
-    return plots.write_figures(series, out_dir, r_x=r_x, r_y=r_y)
+    return plots.write_figures(series, out_dir, r_x=r_x, r_y=r_y, select=select)
 
 
 def _err(text: str) -> None:

@@ -1,5 +1,6 @@
 """payload_bringup.report.FigureWorker: the 3D figures drawn in a forked child beside the 2D
 ones (what the child returns, raises or dies of reaches the caller)."""
+import contextlib
 import os
 import pathlib
 import time
@@ -115,15 +116,11 @@ def test_failing_figures_do_not_lose_the_report(tmp_path, monkeypatch, use_worke
     monkeypatch.setattr(report, '_write_mpl', _fail)
     monkeypatch.setattr(report, '_write_gif', _fail)
     log = synthetic_flight.synthetic_log(200)
-    worker = forked.Forked() if use_worker else None
-    if worker is not None:
-        worker.__enter__()
-    try:
+    with contextlib.ExitStack() as stack:
+        workers = [stack.enter_context(forked.Forked()) for _ in report.MPL_PARTS] \
+            if use_worker else []
         m = report.report_log(log, params.defaults(), tmp_path / 'bag', figures=True,
-                              out_dir=tmp_path / 'rep', worker=worker)
-    finally:
-        if worker is not None:
-            worker.__exit__(None, None, None)
+                              out_dir=tmp_path / 'rep', workers=workers)
     text = (tmp_path / 'rep' / 'report.md').read_text()
     assert m is not None and '| payload position error RMS |' in text
     assert 'figures failed: RuntimeError: no figures today' in text
