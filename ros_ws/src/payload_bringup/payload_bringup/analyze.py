@@ -20,8 +20,11 @@ warning (``no /sim/drone_3/odom: formation metrics of drones 3-4 skipped``) and 
 computed; a truncated bag is read up to its last complete chunk (:func:`bagread.read_raw`).
 The report (markdown and figures) is :mod:`payload_bringup.report`.
 
-A 60 s flight (180 k messages, 68 MB) loads in about 1.2 s (rosbags' reader is 1.0 s of
-it); the report with figures takes about 4 s.
+:func:`log_series` gives the same series and info for an in-process flight log without
+its bag (``./fly --mode inprocess``): the topics' fields are the values the bag writer
+encodes, and both go through :func:`series_from_topics` (a test checks that they agree
+on every field). A 60 s flight (232 k messages, 114 MB with the scene) loads from its bag
+in 1.8-3.6 s (rosbags' reader is most of it), from its log in 0.2 s.
 """
 from __future__ import annotations
 

@@ -6,6 +6,9 @@ figures (:mod:`payload_bringup.plots`, equivalents of the paper's Figs. 4-10), t
 in 3D (:mod:`payload_bringup.animation`: ``flight.gif`` and ``overview3d.png``) and a
 markdown report to ``<bag>_report/`` (or ``out_dir``). Its command line is ``fly analyze
 BAG`` (and the ``analyze`` console script), in :mod:`payload_bringup.fly`.
+``./fly --mode inprocess`` reports from the flight log in memory instead (:func:`report_log`,
+:func:`payload_bringup.analyze.log_series`: the series and info the bag would give) while
+the bag is being written, its figures drawn by workers it forked before the flight.
 """
 from __future__ import annotations
 
