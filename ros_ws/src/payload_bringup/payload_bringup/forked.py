@@ -19,6 +19,8 @@ always left closed.
 """
 from __future__ import annotations
 
+import contextlib
+import os
 import sys
 
 
@@ -79,6 +81,30 @@ class Forked:
             self._conn.close()
 
 
+@contextlib.contextmanager
+def _idle_priority():
+    """SCHED_IDLE while warming up, then the policy before: the warm-up takes only CPU that
+    nothing else wants (three workers warming beside the flight's loop would share its two
+    cores with it). Only where the policy can be restored (root, or RLIMIT_NICE allowing
+    nice 0); elsewhere the warm-up runs at the normal priority."""
+    try:
+        import resource
+        policy = os.sched_getscheduler(0)
+        param = os.sched_getparam(0)
+        able = os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_NICE)[0] >= 20
+        if able and policy == os.SCHED_OTHER:
+            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+        else:
+            able = False
+    except (AttributeError, OSError, ImportError):
+        able = False
+    try:
+        yield
+    finally:
+        if able:
+            os.sched_setscheduler(0, policy, param)
+
+
 def _join_through_interrupts(proc) -> None:
     """Wait for ``proc`` even if Ctrl-C is pressed again meanwhile."""
     while proc.is_alive():
@@ -91,10 +117,11 @@ def _join_through_interrupts(proc) -> None:
 def _child(conn, job, warm) -> None:
     try:
         if warm is not None:
-            try:
-                warm()
-            except Exception:  # noqa: BLE001 - warming is an optimisation only
-                pass
+            with _idle_priority():
+                try:
+                    warm()
+                except Exception:  # noqa: BLE001 - warming is an optimisation only
+                    pass
         fn, args = conn.recv() if job is None else job
         result = (fn(*args), None)
     except EOFError:         # never given a call

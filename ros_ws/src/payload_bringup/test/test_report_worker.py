@@ -125,3 +125,20 @@ def test_failing_figures_do_not_lose_the_report(tmp_path, monkeypatch, use_worke
     assert m is not None and '| payload position error RMS |' in text
     assert 'figures failed: RuntimeError: no figures today' in text
     assert 'flight.gif failed: RuntimeError: no figures today' in text
+
+
+def _write_policy(out):
+    (pathlib.Path(out) / 'policy.txt').write_text(str(os.sched_getscheduler(0)))
+
+
+def _both_policies(out):
+    return int((pathlib.Path(out) / 'policy.txt').read_text()), os.sched_getscheduler(0)
+
+
+def test_the_warm_up_runs_at_idle_priority_and_the_call_at_the_one_before(tmp_path):
+    with forked.Forked(warm=lambda: _write_policy(tmp_path)) as worker:
+        worker.submit(_both_policies, tmp_path)
+        (during, after), error = worker.result()
+    assert error is None and after == os.sched_getscheduler(0)
+    if os.geteuid() == 0:
+        assert during == os.SCHED_IDLE != after
