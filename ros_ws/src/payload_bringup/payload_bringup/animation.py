@@ -250,7 +250,7 @@ class _View:
 
 def _runs(px: np.ndarray) -> list:
     """The NaN-free runs of a polyline of pixels (n, 2), each a flat [x0, y0, x1, ...]."""
-    ok = np.concatenate(([False], np.all(np.isfinite(px), axis=1), [False]))
+    ok = np.concatenate(([False], np.all(validate.finite_mask(px), axis=1), [False]))
     edges = np.flatnonzero(ok[1:] != ok[:-1]).reshape(-1, 2)
     return [px[a:b].ravel().tolist() for a, b in edges.tolist()]
 
@@ -274,7 +274,7 @@ def _dashed(draw, a, b, fill, width: int, dash: float) -> None:
 
 
 def _dots(draw, px, fill, radius: float, square: bool = False) -> None:
-    for x, y in px[np.all(np.isfinite(px), axis=1)].tolist():
+    for x, y in px[np.all(validate.finite_mask(px), axis=1)].tolist():
         box = [x - radius, y - radius, x + radius, y + radius]
         (draw.rectangle if square else draw.ellipse)(box, fill=fill)
 

@@ -12,6 +12,7 @@ one call that :meth:`Forked.submit` sends it (its arguments pickled through a pi
 flight log is ~10 MB, ~20 ms). A worker never given a call ends when the block is left.
 Where ``fork`` is not available the call runs in this process, in :meth:`Forked.result`.
 
+``nice``: the call runs at this niceness (a job that may wait for a longer one).
 Leaving the block early (an exception, Ctrl-C) ends the child, or with ``wait=True``
 waits for a child that has its call: the bag writer closes its bag on the SIGINT that
 Ctrl-C sends it too (and finishes it when only the parent was interrupted), so the bag is
@@ -27,9 +28,9 @@ import sys
 class Forked:
     """One call in a forked child (module doc)."""
 
-    def __init__(self, fn=None, *args, wait: bool = False, warm=None) -> None:
+    def __init__(self, fn=None, *args, wait: bool = False, warm=None, nice: int = 0) -> None:
         self._job = None if fn is None else (fn, args)
-        self._wait, self._warm = wait, warm
+        self._wait, self._warm, self._nice = wait, warm, nice
         self._proc = self._conn = None
 
     def __enter__(self) -> 'Forked':
@@ -39,8 +40,8 @@ class Forked:
             self._conn, child = ctx.Pipe()
             sys.stdout.flush()
             sys.stderr.flush()
-            self._proc = ctx.Process(target=_child, args=(child, self._job, self._warm),
-                                     daemon=True)
+            self._proc = ctx.Process(target=_child, daemon=True,
+                                     args=(child, self._job, self._warm, self._nice))
             self._proc.start()
             child.close()
         return self
@@ -114,7 +115,7 @@ def _join_through_interrupts(proc) -> None:
             continue
 
 
-def _child(conn, job, warm) -> None:
+def _child(conn, job, warm, nice: int) -> None:
     try:
         if warm is not None:
             with _idle_priority():
@@ -123,6 +124,8 @@ def _child(conn, job, warm) -> None:
                 except Exception:  # noqa: BLE001 - warming is an optimisation only
                     pass
         fn, args = conn.recv() if job is None else job
+        if nice:
+            os.nice(nice)
         result = (fn(*args), None)
     except EOFError:         # never given a call
         return

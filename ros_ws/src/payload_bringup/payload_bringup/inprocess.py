@@ -266,7 +266,7 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
     from payload_bringup.forked import Forked
     with contextlib.ExitStack() as stack:
         writer = stack.enter_context(Forked(warm=_warm_bag, wait=True))
-        workers = [stack.enter_context(Forked(warm=report_mod.warm_figures))
+        workers = [stack.enter_context(Forked(warm=report_mod.warm_figures, nice=FIGURES_NICE))
                    for _part in report_mod.MPL_PARTS] if report and figures else []
         log = run(flat, progress=progress)
         try:
@@ -286,6 +286,11 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
         print(f'fly: error: writing the bag {bag} failed: {error}', file=sys.stderr)
         return 1
     return 1 if log.failure else 0
+
+
+# The figure workers draw at this niceness: the bag writer, the longest single job after the
+# flight (~1.3 s of CPU), then has a core to itself while the figures share the other.
+FIGURES_NICE = 5
 
 
 def _warm_bag() -> None:

@@ -142,3 +142,14 @@ def test_the_warm_up_runs_at_idle_priority_and_the_call_at_the_one_before(tmp_pa
     assert error is None and after == os.sched_getscheduler(0)
     if os.geteuid() == 0:
         assert during == os.SCHED_IDLE != after
+
+
+def _niceness():
+    return os.nice(0)
+
+
+def test_the_call_runs_at_the_niceness_asked(tmp_path):
+    with forked.Forked(warm=lambda: None, nice=3) as worker:
+        worker.submit(_niceness)
+        value, error = worker.result()
+    assert error is None and value == os.nice(0) + 3
