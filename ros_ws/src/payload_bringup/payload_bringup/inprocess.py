@@ -326,11 +326,61 @@ def run(flat: dict, progress: bool = False, max_steps: int | None = None) -> Fli
     return log.finish()
 
 
-def fly(flat: dict, bag, progress: bool = True) -> int:
-    """Run, write the bag, return 0 (flew the whole duration) or 1 (stopped early)."""
-    from payload_bringup import bagwrite
-    log = run(flat, progress=progress)
-    bagwrite.write_flight(bag, log, flat)
+def fly(flat: dict, bag, progress: bool = True, report: bool = False,
+        figures: bool = True) -> int:
+    """Run, write the bag and, with ``report``, the report (with ``figures``); return 0 (flew
+    the whole duration), 1 (stopped early, or the bag could not be written) or 130 (Ctrl-C
+    after the flight: the bag is closed and readable).
+
+    Workers are forked before the flight (:class:`payload_bringup.forked.Forked`) and
+    import and warm up (rosbags and the scene; matplotlib and the figures) on the core the
+    flight leaves idle. After it one writes the bag (``wait``: never cut short) while this
+    process prints the flight's figures and makes the report from the log in memory
+    (:func:`payload_bringup.report.report_log`: the series the bag's reader would give, a
+    test checks every field), drawing the GIF while two workers draw the matplotlib
+    figures (one part of ``report.MPL_PARTS`` each).
+    """
+    import contextlib
+    from payload_bringup import report as report_mod
+    from payload_bringup.forked import Forked
+    with contextlib.ExitStack() as stack:
+        writer = stack.enter_context(Forked(warm=_warm_bag, wait=True))
+        workers = [stack.enter_context(Forked(warm=report_mod.warm_figures, nice=FIGURES_NICE))
+                   for _part in report_mod.MPL_PARTS] if report and figures else []
+        log = run(flat, progress=progress)
+        try:
+            from payload_bringup import bagwrite
+            writer.submit(bagwrite.write_flight, bag, log, flat)
+            _print_flight(flat, log)
+            if report:
+                report_mod.report_log(log, flat, bag, figures=figures, workers=workers)
+            _counts, error = writer.result()
+        except KeyboardInterrupt:
+            print('fly: interrupted (the bag is closed)', file=sys.stderr)
+            return 130
+    if error == 'interrupted':     # the bag writer's Ctrl-C: it closed the bag
+        print('fly: interrupted (the bag is closed)', file=sys.stderr)
+        return 130
+    if error:
+        print(f'fly: error: writing the bag {bag} failed: {error}', file=sys.stderr)
+        return 1
+    return 1 if log.failure else 0
+
+
+# The figure workers draw at this niceness: the bag writer, the longest single job after the
+# flight (~1.3 s of CPU), then has a core to itself while the figures share the other.
+FIGURES_NICE = 5
+
+
+def _warm_bag() -> None:
+    """What the bag writer's first call pays: rosbags, the type store, the scene's
+    modules (a worker does it during the flight)."""
+    from payload_bringup import bagio, bagwrite   # noqa: F401 - imported to warm
+    bagio.typestore()
+
+
+def _print_flight(flat: dict, log) -> None:
+    """The flight's speed, with the rotor model its saturation, and its failure (stderr)."""
     sim_s = log.steps * flat['rate_hz'] ** -1 if log.steps else 0.0
     print(f'fly: in-process flight: {log.steps} steps, {sim_s:.1f} s sim in {log.wall_s:.1f} s '
           f'wall ({sim_s / max(log.wall_s, 1e-9):.1f}x real time)', file=sys.stderr)
@@ -347,5 +397,3 @@ def fly(flat: dict, bag, progress: bool = True) -> int:
               file=sys.stderr)
     if log.failure:
         print(f'fly: flight failed: {log.failure}', file=sys.stderr)
-        return 1
-    return 0

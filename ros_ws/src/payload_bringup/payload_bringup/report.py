@@ -6,6 +6,9 @@ figures (:mod:`payload_bringup.plots`, equivalents of the paper's Figs. 4-10), t
 in 3D (:mod:`payload_bringup.animation`: ``flight.gif`` and ``overview3d.png``) and a
 markdown report to ``<bag>_report/`` (or ``out_dir``). Its command line is ``fly analyze
 BAG`` (and the ``analyze`` console script), in :mod:`payload_bringup.fly`.
+``./fly --mode inprocess`` reports from the flight log in memory instead (:func:`report_log`,
+:func:`payload_bringup.analyze.log_series`: the series and info the bag would give) while
+the bag is being written, its figures drawn by workers it forked before the flight.
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import sys
 from payload_bringup import analyze, metrics, timing_report
 from payload_bringup.analyze import BagError
 from payload_bringup.bagcontract import PARAMS
+from payload_bringup.forked import Forked
 
 
 def report_dir(bag) -> pathlib.Path:
@@ -91,8 +95,24 @@ def report(bag, figures: bool = True, out_dir=None):
     Output goes to ``out_dir`` (default :func:`report_dir`). Returns None (after a message on
     stderr) when the bag has no usable ground truth. Never raises for a bad bag.
     """
+    return report_series(lambda: analyze.load_series(bag), bag, figures, out_dir)
+
+
+def report_log(log, flat: dict, bag, figures: bool = True, out_dir=None, workers=()):
+    """:func:`report` of the bag that ``bagwrite.write_flight(bag, log, flat)`` writes, from
+    the flight log in memory (:func:`payload_bringup.analyze.log_series`: the same series
+    and info); ``./fly --mode inprocess`` while the bag is being written. ``workers``: see
+    :func:`report_series`."""
+    return report_series(lambda: analyze.log_series(log, flat, bag), bag, figures, out_dir,
+                         workers)
+
+
+def report_series(load, bag, figures: bool = True, out_dir=None, workers=()):
+    """:func:`report` with the ``(series, info)`` of ``load()`` (which may raise BagError);
+    ``workers``: :class:`payload_bringup.forked.Forked` workers warmed by
+    :func:`warm_figures`, one per part of :data:`MPL_PARTS` (:func:`_figures`)."""
     try:
-        series, info = analyze.load_series(bag)
+        series, info = load()
     except (BagError, OSError) as exc:
         _err(f'error: {exc}')
         return None
@@ -113,21 +133,7 @@ def report(bag, figures: bool = True, out_dir=None):
     except OSError as exc:
         _err(f'error: cannot create {out}: {exc}')
         return m
-    written = []
-    if figures:
-        flat = info['params']
-        with FigureWorker(_write_3d, series, info, out) as worker:   # the 3D figures beside
-            try:
-                written = plots_write(series, out, float(flat['formation.r_x']),
-                                      float(flat['formation.r_y']))
-            except Exception as exc:  # noqa: BLE001 - a plot failure must not lose the report
-                info['warnings'].append(f'figures failed: {type(exc).__name__}: {exc}')
-                _err(f'warning: figures failed: {type(exc).__name__}: {exc}')
-            paths, error = worker.result()
-        written += paths
-        if error:
-            info['warnings'].append(f'3D figures failed: {error}')
-            _err(f'warning: 3D figures failed: {error}')
+    written = _figures(series, info, out, workers) if figures else []
     try:   # the Timing section and the outage figure (payload_bringup.timing_report)
         flat = info['params']
         info['timing_lines'], fig = timing_report.section(
@@ -152,76 +158,91 @@ def _append_radio(path: pathlib.Path, bag) -> None:
             f.write('\n' + '\n'.join(faults.report_lines(json.loads(radio.read_text()))))
 
 
-def _write_3d(series, info: dict, out) -> list:
+# The matplotlib figures in two parts of about equal cost (``./fly --mode inprocess``: one
+# per worker): the first five 2D figures, then the others and the 3D overview.
+MPL_PARTS = (slice(0, 5), slice(5, None))
+
+
+def _figures(series, info: dict, out, workers=()) -> list:
+    """The figures on two cores, their paths: the matplotlib ones (:func:`_write_mpl`, the
+    2D plots and the 3D overview) in ``workers`` (warm forked children, one part of
+    :data:`MPL_PARTS` each: ``./fly --mode inprocess``) or here, and ``flight.gif`` (PIL,
+    :func:`_write_gif`) here or in a forked child (:class:`FigureWorker`). A failure is a
+    warning, never the report's loss."""
+    workers = list(workers)
+    if len(workers) == len(MPL_PARTS):
+        sent = [_call(w.submit, _write_mpl, series, info, out, part)[1] is None
+                for w, part in zip(workers, MPL_PARTS)]
+        workers = workers if all(sent) else []     # else all here (and the GIF in a child)
+    if workers:
+        gif, gif_error = _call(_write_gif, series, info, out)
+        parts = [w.result() for w in workers]
+    else:
+        with FigureWorker(_write_gif, series, info, out) as child:
+            parts = [_call(_write_mpl, series, info, out)]
+            gif, gif_error = child.result()
+    mpl = [p for paths, _e in parts for p in paths or ()]
+    errors = [('figures', e) for _p, e in parts] + [('flight.gif', gif_error)]
+    for what, error in (pair for pair in errors if pair[1]):
+        info['warnings'].append(f'{what} failed: {error}')
+        _err(f'warning: {what} failed: {error}')
+    return [pathlib.Path(p) for p in mpl + (gif or [])]
+
+
+def _call(fn, *args) -> tuple:
+    try:
+        return fn(*args), None
+    except Exception as exc:  # noqa: BLE001 - a figure failure must not lose the report
+        return None, f'{type(exc).__name__}: {exc}'
+
+
+def _write_mpl(series, info: dict, out, part: slice = slice(None)) -> list:
+    """The matplotlib figures: :func:`plots_write` of ``part`` of the 2D figures, and
+    ``overview3d.png`` with the last part."""
+    flat = info['params']
+    paths = plots_write(series, out, float(flat['formation.r_x']),
+                        float(flat['formation.r_y']), part)
+    if part.stop is None:
+        from payload_bringup import animation
+        paths.append(animation.write_overview(animation.from_series(series, info),
+                                              pathlib.Path(out) / 'overview3d.png'))
+    return paths
+
+
+def _write_gif(series, info: dict, out) -> list:
     from payload_bringup import animation
-    return animation.write_all(series, info, out)
+    return [animation.write_gif(animation.from_series(series, info),
+                                pathlib.Path(out) / 'flight.gif')]
 
 
-class FigureWorker:
+def warm_figures() -> None:
+    """Import matplotlib and draw once what :func:`_write_mpl` draws (fonts, the reused
+    figures of :mod:`payload_bringup.plots`, the 3D axes): the work a forked worker does
+    before it is given the figures of a flight."""
+    from payload_bringup import animation, plots
+    plots.warm()
+    animation.warm_overview()
+
+
+class FigureWorker(Forked):
     """``fn(*args)`` (a list of paths) in a forked child while the caller draws the other
-    figures: matplotlib holds the GIL, so two figure sets on two cores need two processes.
-    On the project's 2-core machine the 3D figures (the GIF: ~11 s for a 60 s flight) and the
-    2D ones (~7 s) then take the longer of the two instead of their sum. Where ``fork`` is
-    not available the work runs in this process, in :meth:`result`.
+    figures (:class:`payload_bringup.forked.Forked`): the 3D figures and the 2D ones then
+    take the longer of the two instead of their sum on two cores.
 
     ``with FigureWorker(fn, *args) as w: ...; paths, error = w.result()``: ``error`` is None
     or the text of the child's exception (or of its death); leaving the block early (an
     exception, Ctrl-C) ends the child.
     """
 
-    def __init__(self, fn, *args) -> None:
-        self._fn, self._args, self._proc, self._conn = fn, args, None, None
-
-    def __enter__(self) -> 'FigureWorker':
-        import multiprocessing
-        if 'fork' in multiprocessing.get_all_start_methods():
-            ctx = multiprocessing.get_context('fork')
-            self._conn, child = ctx.Pipe(duplex=False)
-            sys.stdout.flush()
-            sys.stderr.flush()
-            self._proc = ctx.Process(target=_figure_child, args=(child, self._fn, self._args),
-                                     daemon=True)
-            self._proc.start()
-            child.close()
-        return self
-
     def result(self) -> tuple:
-        """``(paths, error)`` once the work is done (waits for the child)."""
-        if self._proc is None:
-            try:
-                return self._fn(*self._args), None
-            except Exception as exc:  # noqa: BLE001 - reported as the figures' warning
-                return [], f'{type(exc).__name__}: {exc}'
-        try:
-            paths, error = self._conn.recv()
-        except EOFError:
-            paths, error = [], None
-        self._proc.join()
-        if error is None and self._proc.exitcode != 0:
-            error = f'the figure process ended with exit code {self._proc.exitcode}'
-        return [pathlib.Path(p) for p in paths], error
-
-    def __exit__(self, *exc) -> None:
-        if self._proc is not None and self._proc.is_alive():
-            self._proc.terminate()
-            self._proc.join(5.0)
-        if self._conn is not None:
-            self._conn.close()
+        paths, error = super().result()
+        return [pathlib.Path(p) for p in paths or ()], error
 
 
-def _figure_child(conn, fn, args) -> None:
-    try:
-        result = ([str(p) for p in fn(*args)], None)
-    except Exception as exc:  # noqa: BLE001 - sent to the parent, which warns
-        result = ([], f'{type(exc).__name__}: {exc}')
-    conn.send(result)
-    conn.close()
-
-
-def plots_write(series, out_dir, r_x: float, r_y: float) -> list:
+def plots_write(series, out_dir, r_x: float, r_y: float, select: slice = slice(None)) -> list:
     """:func:`payload_bringup.plots.write_figures` (imported late: matplotlib is slow)."""
     from payload_bringup import plots
-    return plots.write_figures(series, out_dir, r_x=r_x, r_y=r_y)
+    return plots.write_figures(series, out_dir, r_x=r_x, r_y=r_y, select=select)
 
 
 def _err(text: str) -> None:
