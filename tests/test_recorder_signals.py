@@ -1,4 +1,5 @@
-"""The recorder's SIGINT/SIGTERM: a signal in the middle of writing a message loses nothing.
+"""The recorder's SIGINT/SIGTERM: a signal between taking messages and writing them loses
+nothing.
 
 With rclpy's handler Python raised KeyboardInterrupt wherever the recorder's main thread was;
 once between taking a message from DDS and writing it, and the bag of a fresh-clone CI run
@@ -12,7 +13,6 @@ import time
 import pytest
 
 N_MESSAGES = 40
-SIGNAL_AT = 10      # the write during which the signal arrives
 
 
 def _wait(predicate, timeout_s: float, what: str, spin) -> None:
@@ -23,7 +23,7 @@ def _wait(predicate, timeout_s: float, what: str, spin) -> None:
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_signal_during_a_write_loses_no_message(rclpy_context, tmp_path, sig):
+def test_signal_during_a_write_loses_no_message(rclpy_context, tmp_path, sig, monkeypatch):
     rclpy = pytest.importorskip('rclpy')
     from rclpy.parameter import Parameter
     from payload_bringup.recorder_node import RecorderNode
@@ -47,23 +47,26 @@ def test_signal_during_a_write_loses_no_message(rclpy_context, tmp_path, sig):
               20.0, 'the recorder never matched the talker', lambda: time.sleep(0.05))
         for k in range(N_MESSAGES):
             pub.publish(String(data=str(k)))
-        storage = rec._writer.storage
-        write, calls = storage.write, []
+        # A poll takes what is queued, then writes it as one batch (mcap_append): the signal
+        # arrives between the two, with messages taken from DDS and not yet in the bag.
+        from payload_bringup import mcap_append
+        assert rec._appender is not None          # the recorder's own (batch) path
+        write, calls = mcap_append.write_messages, []
 
-        def write_with_a_signal(connection, timestamp, data):
-            calls.append(1)
-            if len(calls) == SIGNAL_AT:
+        def write_with_a_signal(writer, appender, messages, t_ns):
+            if messages and not calls:
+                calls.append(len(messages))
                 os.kill(os.getpid(), sig)
                 t_end = time.monotonic() + 0.05     # Python bytecode: the handler runs here
                 while time.monotonic() < t_end:
                     pass
-            write(connection, timestamp, data)
+            write(writer, appender, messages, t_ns)
 
-        storage.write = write_with_a_signal
+        monkeypatch.setattr(mcap_append, 'write_messages', write_with_a_signal)
         got = []
         _wait(lambda: rec.count >= N_MESSAGES, 20.0,
               f'recorded {rec.count} of {N_MESSAGES}', lambda: (rec._poll(), time.sleep(0.01)))
-        assert len(calls) >= SIGNAL_AT
+        assert calls and calls[0] >= 1
         assert rec.done and rec.stop_signal == signal.Signals(sig).name
         rec.close()
         rec.destroy_node()

@@ -18,6 +18,7 @@ expected attributes; otherwise the bag writer takes the public path.
 from __future__ import annotations
 
 from importlib import metadata
+import struct
 
 import numpy as np
 
@@ -38,6 +39,44 @@ def record_header(channel: int, data_size: int) -> bytes:
     head['length'] = RECORD_HEADER.itemsize - 9 + data_size
     head['channel'] = channel
     return head.tobytes()
+
+
+_HEADER = struct.Struct('<BQHIQQ')   # RECORD_HEADER, one record at a time
+
+
+def message_records(messages: list, t_ns: int) -> tuple:
+    """MCAP message records of ``messages`` (``[(channel id, CDR bytes)]``), all logged at
+    ``t_ns``, as :meth:`ChunkAppender.append` takes them: ``(stream, ends, ts, cids)``.
+
+    The recorder's batch of one poll (payload_bringup.recorder_node): one ``struct`` call
+    per record and one join, instead of rosbags' ``Writer.write`` per message (about 10
+    ``BytesIO`` writes and ``int.to_bytes`` calls each). The records are the bytes that
+    ``McapWriter.write`` writes (sequence 0, log time = publish time).
+    """
+    extra = RECORD_HEADER.itemsize - 9
+    pack = _HEADER.pack
+    t = int(t_ns)
+    parts, sizes = [], []
+    for cid, data in messages:
+        parts.append(pack(MCAP_MESSAGE_OPCODE, extra + len(data), cid, 0, t, t))
+        parts.append(data)
+        sizes.append(RECORD_HEADER.itemsize + len(data))
+    stream = np.frombuffer(b''.join(parts), dtype=np.uint8)
+    n = len(sizes)
+    return (stream, np.cumsum(np.asarray(sizes, dtype=np.int64)),
+            np.full(n, t, dtype=np.int64),
+            np.fromiter((cid for cid, _d in messages), dtype=np.int64, count=n))
+
+
+def write_messages(writer, appender, messages: list, t_ns: int) -> None:
+    """``messages`` (``[(rosbags connection, CDR bytes)]``) logged at ``t_ns``, in order:
+    appended by ``appender`` (a :class:`ChunkAppender`), or where that is None by
+    ``writer.write`` of each (rosbags' public path; the same bytes)."""
+    if appender is not None:
+        appender.append_messages([(conn.id, data) for conn, data in messages], t_ns)
+        return
+    for conn, data in messages:
+        writer.write(conn, t_ns, data)
 
 
 def set_times(rows: np.ndarray, t_ns: np.ndarray) -> None:
@@ -77,6 +116,13 @@ class ChunkAppender:
     def for_writer(cls, writer):
         """An appender for ``writer``, or None where the private path is not verified."""
         return cls(writer) if _usable(writer) else None
+
+    def append_messages(self, messages: list, t_ns: int) -> None:
+        """``messages`` (``[(channel id, CDR bytes)]``) logged at ``t_ns``, in order: the
+        same bytes as ``Writer.write(connection, t_ns, data)`` of each in turn
+        (:func:`message_records`)."""
+        if messages:
+            self.append(*message_records(messages, t_ns))
 
     def append_block(self, block: np.ndarray, sizes: list, t_ns: np.ndarray,
                      channels: list) -> None:

@@ -3,12 +3,14 @@
 Subscribes with ``raw=True`` (CDR bytes go to the bag untouched) to the ``topics`` list (the
 graph's contract, so nothing is missed at start-up) and, with ``discover``, to every other
 topic that appears; QoS from the registry (payload_common.topics), ``topics.LOCKSTEP`` for
-unknown topics. Bag timestamps: the node's clock when a message is taken (sim time).
+unknown topics. Bag timestamps: the node's clock when a message is taken (sim time), read
+once per poll (one executor thread: /clock cannot advance during a poll).
 
 Polling: the subscriptions belong to a second node that no executor spins; a steady timer
 takes everything queued every ``poll_period_s`` (DDS keeps receiving into the readers'
 KEEP_LAST 1000 histories), so the recorder wakes 20 times a second instead of ~25 times per
-lockstep step (docs/results.md). Bag timestamps come in batches (analysis: header stamps).
+lockstep step (docs/results.md); bag timestamps come in batches. A poll's batch goes to the
+chunk at once (``mcap_append``: the bytes of rosbags' ``Writer.write``, at a fraction).
 
 Durability: the MCAP chunk is closed and the file flushed every ``flush_period_s`` (under
 1 ms each): a SIGKILL loses that much wall time plus one poll (0.035-0.165 s of sim time,
@@ -25,7 +27,7 @@ import signal
 import time
 
 import rclpy
-from payload_bringup import bagio
+from payload_bringup import bagio, mcap_append
 from payload_common import topics
 from payload_common.ros.node_runtime import run, stop_on_signals
 from payload_common.ros.topics import msg_class, publisher, qos_profile
@@ -54,16 +56,15 @@ class RecorderNode(Node):
             raise ValueError(f'bag_path {bag_path} exists already: rosbag2 bags are new folders')
         self._discover, self._drain_s, self._timing = p['discover'], p['drain_s'], p['timing']
         topics.recorder_qos(topics.CLOCK, self._timing)  # checks the timing's name
-        self._stop_on_finish = p['stop_on_finish']
-        self._store = bagio.typestore()
+        self._stop_on_finish, self._store = p['stop_on_finish'], bagio.typestore()
         self._writer = Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
+        self._appender = mcap_append.ChunkAppender.for_writer(self._writer)
         self._connections, self._subs = {}, {}   # topic -> subscription (None: not recordable)
         self._sub_node = rclpy.create_node('recorder_subscriptions', context=self.context,
                                            namespace=self.get_namespace())
-        self._ready_sent = False
         self._pub_ready = publisher(self, topics.RECORDER_READY)
-        self.count, self.finished_at, self.done = 0, None, False
+        self.count, self.finished_at, self.done, self._ready_sent = 0, None, False, False
         for entry in p['topics']:
             name, _, type_name = entry.partition(':')
             self._add_topic(name, type_name)
@@ -89,25 +90,24 @@ class RecorderNode(Node):
         self._subs[name] = sub
 
     def _poll(self) -> None:
-        """Take every message queued on every subscription (module doc)."""
-        for name, sub in self._subs.items():
-            if sub is None:
-                continue
-            conn = self._connections[name]
-            with sub.handle:
-                while True:
-                    taken = sub.handle.take_message(sub.msg_type, True)
-                    if taken is None:
-                        break
-                    self._on_message(conn, name, taken[0])
+        """Take every message queued on every subscription; write them (module doc)."""
+        now, batch = self.get_clock().now().nanoseconds, []
+        try:
+            for name, conn in self._connections.items():
+                sub = self._subs[name]
+                with sub.handle:
+                    while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+                        batch.append((conn, taken[0]))
+                        if name == topics.SIM_STATUS:
+                            self._on_status(conn, taken[0])
+        finally:   # what was taken is written, whatever ended the poll
+            mcap_append.write_messages(self._writer, self._appender, batch, now)
+            self.count += len(batch)
 
-    def _on_message(self, conn, name: str, data: bytes) -> None:
-        self._writer.write(conn, self.get_clock().now().nanoseconds, data)
-        self.count += 1
-        if name == topics.SIM_STATUS and self._stop_on_finish and self.finished_at is None:
-            msg = self._store.deserialize_cdr(data, conn.msgtype)
-            if msg.finished:
-                self.finished_at = time.monotonic()
+    def _on_status(self, conn, data: bytes) -> None:
+        if self._stop_on_finish and self.finished_at is None and \
+                self._store.deserialize_cdr(data, conn.msgtype).finished:
+            self.finished_at = time.monotonic()
 
     def _on_timer(self) -> None:
         if not self._ready_sent and all(s.get_publisher_count() > 0 for s in self._required):

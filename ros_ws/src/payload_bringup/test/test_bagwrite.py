@@ -136,3 +136,42 @@ def test_rclpy_deserializes_the_array_encoded_bytes(log):
                     np.testing.assert_array_equal(np.ravel(back[field]),
                                                   np.ravel(np.asarray(value)[k]
                                                            if np.ndim(value) else value))
+
+
+def test_appended_batches_are_byte_identical_to_writer_write(tmp_path, store):
+    """The recorder's path (mcap_append.write_messages, one batch per poll, every message of a
+    batch at one time) writes the bytes of Writer.write per message: the records, chunks
+    closed where rosbags closes them, the message indexes, summary and metadata."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    rng = np.random.default_rng(3)
+    names = ['/a', '/b', '/c']
+    msgs = [(names[int(rng.integers(3))], bytes(rng.integers(0, 256, int(rng.integers(8, 3000)),
+                                                             dtype=np.uint8)))
+            for _ in range(3000)]
+    batches, i, t = [], 0, 10 ** 9
+    while i < len(msgs):
+        n = int(rng.integers(0, 60))
+        batches.append((t, msgs[i:i + n]))
+        i, t = i + n, t + int(rng.integers(0, 3)) * 5_000_000
+    paths = {}
+    for fast in (True, False):
+        (tmp_path / str(fast)).mkdir()
+        path = tmp_path / str(fast) / 'bag'     # the name is in the bag's metadata
+        writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        writer.open()
+        conns = {n: writer.add_connection(n, 'std_msgs/msg/String', typestore=store)
+                 for n in names}
+        appender = mcap_append.ChunkAppender.for_writer(writer) if fast else None
+        assert (appender is not None) == fast
+        for k, (t_ns, batch) in enumerate(batches):
+            mcap_append.write_messages(writer, appender, [(conns[n], d) for n, d in batch],
+                                       t_ns)
+            if k % 40 == 39:
+                writer.storage.close_chunk()      # the recorder's flush
+        writer.close()
+        paths[fast] = path
+    fast, slow = ((paths[f] / 'bag.mcap').read_bytes() for f in (True, False))
+    assert len(slow) > 2 * mcap_append.CHUNK_LIMIT
+    assert fast == slow
+    assert ((paths[True] / 'metadata.yaml').read_text()
+            == (paths[False] / 'metadata.yaml').read_text())
