@@ -41,6 +41,8 @@ ENCAPSULATION = b'\x00\x01\x00\x00'
 _SIZES = {'u8': 1, 'u32': 4, 'i32': 4, 'u64': 8, 'f64': 8}
 _CODES = {'u8': 'B', 'u32': 'I', 'i32': 'i', 'u64': 'Q', 'f64': 'd'}
 _DTYPES = {'u8': 'u1', 'u32': '<u4', 'i32': '<i4', 'u64': '<u8', 'f64': '<f8'}
+_U32 = struct.Struct('<I')
+_ZEROS: dict = {}   # count -> (0.0,) * count
 
 
 class WireError(ValueError):
@@ -58,6 +60,13 @@ class Codec:
         self.type_name = type_name
         self.fields = [tuple(f) for f in fields]
         self._cache: dict = {}
+        self._str_names = [f[1] for f in self.fields if f[0] == 'str']
+        # The offset (after the encapsulation header) of the uint32 length of the one string
+        # of a message with exactly one (the header's frame_id): the same in every message.
+        self._one_string = None
+        if len(self._str_names) == 1:
+            self._one_string = next(off for kind, _n, _c, off in self._walk((1,))[1]
+                                    if kind == 'str') - 4
 
     def _walk(self, str_lens: tuple) -> tuple:
         """``(size, [(kind, name, count, offset)])`` for given string byte lengths (incl. NUL).
@@ -111,37 +120,66 @@ class Codec:
                 fmt.append(f'{count}{_CODES[kind]}' if count > 1 else _CODES[kind])
                 end = off + _SIZES[kind] * count
             plan.append((kind, name, count))
-        result = (struct.Struct(''.join(fmt)), plan)
+        packer = struct.Struct(''.join(fmt))
+        result = (packer, plan, *self._generate(packer, plan))
         self._cache[key] = result
         return result
 
+    def _generate(self, packer: struct.Struct, plan: list) -> tuple:
+        """``(encode(values, strs), decode(data))`` for one layout: the loops over ``plan``
+        written out once as Python source (one ``struct`` call and one dict display per
+        message, no per-field branching: the nodes encode ~25 and decode ~10 messages per
+        lockstep step). ``strs`` are the encoded strings (with their NUL), in order.
+        """
+        args, out, i, j = ['_ENC'], [], 1, 0
+        for kind, name, count in plan:
+            key = repr(name)
+            if kind == 'str':
+                args += [f'len(strs[{j}])', f'strs[{j}]']
+                out.append(f'{key}: r[{i + 1}][:-1].decode(errors="replace")')
+                i, j = i + 2, j + 1
+            elif count > 1:
+                args.append(f'*_seq(g({key}), {count}, {key})')
+                out.append(f'{key}: r[{i}:{i + count}]')
+                i += count
+            else:
+                args.append(f'float(g({key}, 0.0))' if kind == 'f64' else f'int(g({key}, 0))')
+                out.append(f'{key}: r[{i}]')
+                i += 1
+        source = (f'def encode(values, strs):\n    g = values.get\n'
+                  f'    return _pack({", ".join(args)})\n'
+                  f'def decode(data):\n    r = _unpack(data)\n'
+                  f'    return {{{", ".join(out)}}}\n')
+        scope = {'_ENC': ENCAPSULATION, '_pack': packer.pack, '_unpack': packer.unpack_from,
+                 '_seq': self._sequence}
+        exec(compile(source, f'<wire {self.type_name}>', 'exec'), scope)  # noqa: S102
+        return scope['encode'], scope['decode']
+
+    def _sequence(self, seq, count: int, name: str):
+        """A fixed float array's values (zeros if missing), as :meth:`encode` packs them."""
+        if seq is None:
+            return _ZEROS.setdefault(count, (0.0,) * count)
+        if type(seq) is np.ndarray and seq.ndim == 1 and seq.dtype.kind == 'f':
+            values = seq.tolist()
+        else:
+            values = [float(v) for v in seq]
+        if len(values) != count:
+            raise WireError(f'{self.type_name}.{name}: expected {count} values, '
+                            f'got {len(values)}')
+        return values
+
     def encode(self, values: dict) -> bytes:
         """Encode ``values`` (str fields as str; missing f64 fields are zeros)."""
-        strs = [values.get(f[1], '').encode() + b'\x00' for f in self.fields if f[0] == 'str']
-        packer, plan = self._format(tuple(len(s) for s in strs))
-        args = [ENCAPSULATION]
-        it = iter(strs)
-        for kind, name, count in plan:
-            if kind == 'str':
-                s = next(it)
-                args += [len(s), s]
-            elif count > 1:
-                seq = values.get(name)
-                if seq is None:
-                    args += [0.0] * count
-                else:
-                    if len(seq) != count:
-                        raise WireError(f'{self.type_name}.{name}: expected {count} values, '
-                                        f'got {len(seq)}')
-                    args += [float(v) for v in seq]
-            elif kind == 'f64':
-                args.append(float(values.get(name, 0.0)))
-            else:
-                args.append(int(values.get(name, 0)))
-        return packer.pack(*args)
+        strs = [values.get(n, '').encode() + b'\x00' for n in self._str_names]
+        return self._format(tuple([len(b) for b in strs]))[2](values, strs)
 
     def _string_lengths(self, data: bytes) -> tuple:
         """Walk the layout to find each string's length in ``data``."""
+        if self._one_string is not None:   # one string, at an offset that is always the same
+            off = self._one_string
+            if off + 8 > len(data):
+                raise WireError(f'{self.type_name}: truncated at a string')
+            return (_U32.unpack_from(data, 4 + off)[0],)
         lens = []
         off = 0
         body = memoryview(data)[4:]
@@ -163,25 +201,12 @@ class Codec:
 
     def decode(self, data: bytes) -> dict:
         """Decode CDR bytes into ``{field: value}`` (f64 arrays as tuples)."""
-        if len(data) < 4 or bytes(data[:2]) != b'\x00\x01':
+        if len(data) < 4 or data[0] != 0 or data[1] != 1:
             raise WireError(f'{self.type_name}: not little-endian CDR')
-        packer, plan = self._format(self._string_lengths(data))
+        packer, _plan, _encode, decode = self._format(self._string_lengths(data))
         if len(data) < packer.size:
             raise WireError(f'{self.type_name}: {len(data)} bytes, expected {packer.size}')
-        raw = packer.unpack_from(data)
-        out = {}
-        i = 1
-        for kind, name, count in plan:
-            if kind == 'str':
-                out[name] = raw[i + 1][:-1].decode(errors='replace')
-                i += 2
-            elif count > 1:
-                out[name] = raw[i:i + count]
-                i += count
-            else:
-                out[name] = raw[i]
-                i += 1
-        return out
+        return decode(data)
 
     # --- many messages at once (numpy): the bag writer and the bag reader ----------------
 
