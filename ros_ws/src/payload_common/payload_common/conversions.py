@@ -9,6 +9,8 @@ Time is integer nanoseconds of sim time, so every process computes ``t = ns * 1e
 the same integer (bit-identical across modes). Quaternions are [x, y, z, w]. The message
 half (numpy -> message objects) is :mod:`payload_common.ros.conversions`.
 """
+import math
+
 import numpy as np
 
 from payload_common import validate
@@ -21,13 +23,31 @@ class BadMessage(ValueError):
 def finite_array(values, what: str, unit_norm: bool = False) -> np.ndarray:
     """A decoded field (sequence of floats) -> float64 array, checked finite
     (``validate.finite_array``); with ``unit_norm`` a unit quaternion
-    (``validate.unit_quaternion``). BadMessage names the field."""
+    (``validate.unit_quaternion``). BadMessage names the field.
+
+    A decoded field is a tuple of Python floats (``payload_common.wire``): a finite sum proves
+    every element finite (``validate.all_finite``), and the norm of a quaternion is taken
+    on the floats, so the array is made once and the checks cost no numpy call (the nodes
+    convert some 10 fields per message). Anything else, or a field that fails a check, takes
+    ``validate``'s path, which raises its own error.
+    """
+    if type(values) is tuple and _finite_floats(values) and (not unit_norm or (
+            len(values) == 4 and abs(math.sqrt(sum([v * v for v in values])) - 1.0)
+            <= validate.UNIT_QUATERNION_TOL)):
+        return np.array(values, dtype=float)
     try:
         if unit_norm:
             return validate.unit_quaternion(what, values)
         return validate.finite_array(what, values)
     except ValueError as exc:
         raise BadMessage(str(exc)) from None
+
+
+def _finite_floats(values: tuple) -> bool:
+    try:
+        return math.isfinite(sum(values))
+    except TypeError:   # not numbers (or complex): validate's path says what is wrong
+        return False
 
 
 def finite_float(value, what: str) -> float:

@@ -184,7 +184,10 @@ def finite_fields(fields: dict, items: tuple) -> None:
         fields[name] = finite_array(name, fields[name], shape)
 
 
-def unit_quaternion(name: str, value, tol: float = 1e-6) -> np.ndarray:
+UNIT_QUATERNION_TOL = 1e-6   # |norm - 1| of a unit quaternion
+
+
+def unit_quaternion(name: str, value, tol: float = UNIT_QUATERNION_TOL) -> np.ndarray:
     """``value`` as a finite float64 4-vector of norm 1 to ``tol``."""
     arr = finite_array(name, value, (4,))
     norm = float(np.linalg.norm(arr))
