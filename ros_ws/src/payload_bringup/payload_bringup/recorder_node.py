@@ -8,19 +8,18 @@ once per poll (one executor thread: /clock cannot advance during a poll).
 
 Polling: the subscriptions belong to a second node that no executor spins; a steady timer
 takes everything queued every ``poll_period_s`` (DDS keeps receiving into the readers'
-KEEP_LAST 1000 histories), so the recorder wakes 20 times a second instead of ~25 times per
-lockstep step (docs/results.md); bag timestamps come in batches. A poll's batch goes to the
-chunk at once (``mcap_append``: the bytes of rosbags' ``Writer.write``, at a fraction).
+KEEP_LAST 1000 histories): the recorder wakes 20 times a second, not ~25 times per lockstep
+step (docs/results.md); bag timestamps come in batches. A poll's batch goes to the chunk at
+once (``mcap_append``: the bytes of rosbags' ``Writer.write``, at a fraction of its cost).
 
 Durability: the MCAP chunk is closed and the file flushed every ``flush_period_s`` (under
 1 ms each): a SIGKILL loses that much wall time plus one poll (0.035-0.165 s of sim time,
 tests/test_bag_robustness.py, bags/README.md); SIGINT/SIGTERM close the bag (metadata.yaml),
 no message taken lost (``node_runtime.stop_on_signals``). With ``stop_on_finish`` the
 recorder ends ``drain_s`` after /sim/status reports ``finished``. Start-up: once every
-topic of ``topics`` has a matched publisher, it says so on ``/recorder/ready`` (the
-simulator waits for ``sim.wait_extra_subscribers``). Parameters: bag_path (required),
-topics ('name:pkg/msg/Type'), discover, poll_period_s, flush_period_s, drain_s,
-stop_on_finish, timing (lockstep | realtime: the registry's QoS of that mode).
+topic of ``topics`` has a matched publisher (checked every 20 ms: step 0 waits for it), it
+says so on ``/recorder/ready``. Parameters: bag_path (required), topics ('name:pkg/msg/Type'),
+discover, poll/flush_period_s, drain_s, stop_on_finish, timing (lockstep | realtime: QoS).
 """
 import pathlib
 import signal
@@ -49,8 +48,7 @@ class RecorderNode(Node):
         for pname in ('flush_period_s', 'poll_period_s'):
             if not 0.0 < p[pname] <= 10.0:
                 raise ValueError(f'{pname} must be in (0, 10] s, got {p[pname]}')
-        bag_path = p['bag_path']
-        if not bag_path:
+        if not (bag_path := p['bag_path']):
             raise ValueError('parameter bag_path is required (a directory that does not exist)')
         if pathlib.Path(bag_path).exists():
             raise ValueError(f'bag_path {bag_path} exists already: rosbag2 bags are new folders')
@@ -64,13 +62,13 @@ class RecorderNode(Node):
         self._sub_node = rclpy.create_node('recorder_subscriptions', context=self.context,
                                            namespace=self.get_namespace())
         self._pub_ready = publisher(self, topics.RECORDER_READY)
-        self.count, self.finished_at, self.done, self._ready_sent = 0, None, False, False
-        for entry in p['topics']:
-            name, _, type_name = entry.partition(':')
-            self._add_topic(name, type_name)
+        self.count, self.finished_at, self.done = 0, None, False
+        for entry in p['topics']:   # 'name:type'
+            self._add_topic(*entry.partition(':')[::2])
         self._required = [s for s in self._subs.values() if s is not None]
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.2, self._on_timer, clock=steady)
+        self._ready_timer = self.create_timer(0.02, self._announce, clock=steady)
         self.create_timer(p['flush_period_s'], self.flush, clock=steady)
         self.create_timer(p['poll_period_s'], self._poll, clock=steady)
 
@@ -109,11 +107,13 @@ class RecorderNode(Node):
                 self._store.deserialize_cdr(data, conn.msgtype).finished:
             self.finished_at = time.monotonic()
 
-    def _on_timer(self) -> None:
-        if not self._ready_sent and all(s.get_publisher_count() > 0 for s in self._required):
-            self._ready_sent = True
+    def _announce(self) -> None:
+        if all(s.get_publisher_count() > 0 for s in self._required):
+            self._ready_timer.cancel()
             self._pub_ready.publish(String(data=self.get_fully_qualified_name()))
             self.get_logger().info(f'recording {len(self._required)} topics: all matched')
+
+    def _on_timer(self) -> None:
         if self._discover:
             for name, types in self.get_topic_names_and_types():
                 if name not in self._subs and types:

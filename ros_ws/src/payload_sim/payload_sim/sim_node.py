@@ -38,7 +38,6 @@ class PayloadSimNode(Node):
         self._observers = declare_int(self, 'sim.wait_observers', 0, 0, 100,
                                       'observers to hear from on /graph/ready (the harness)')
         self._cfg = simulator.build(self._flat)
-        self._server = rtl.server(self._cfg, self._flat)
         timing = self._flat['timing']   # the onboard links' QoS (topics.ONBOARD_REALTIME)
         self._clock_period = self._flat['sim.clock_period_steps']
         self.exit_code, self._step_msgs, self._truth_msgs = 0, None, None
@@ -59,6 +58,7 @@ class PayloadSimNode(Node):
             subscription(self, topics.drone_cmd(i), lambda m, i=i: self._on_cmd(i, m),
                          raw=True, timing=timing)
         self._gate = StartGate(self, self._extra, self._observers)
+        self._server = rtl.server(self._cfg, self._flat)  # step 0: DDS matches meanwhile
         self.create_timer(0.05, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         stats = rtl.stats_for(timing)
         self._timing = TimingPublisher(self, stats, timing, self._server.t_ns)
