@@ -325,3 +325,24 @@ def test_array_errors_are_wire_errors():
         wire.ODOMETRY.decode_array([good[:300]])
     with pytest.raises(wire.WireError, match='little-endian'):
         wire.ODOMETRY.decode_array([b'\x01\x00\x00\x00' + good[4:]])
+
+
+@pytest.mark.parametrize('codec', list(wire.ALL.values()), ids=lambda c: c.type_name)
+def test_missing_fields_encode_as_zeros_and_arrays_as_floats(codec):
+    """The generated encoders: a missing field is zeros, an array may be a numpy array,
+    a list or a tuple (ints too), and a wrong length is an error."""
+    strings = {s: 'frame' for s in codec.string_fields()}
+    zeros, given = dict(strings), dict(strings)
+    for kind, name, count, _off in codec._walk(tuple(6 for _ in strings))[1]:
+        if kind == 'f64' and count > 1:
+            zeros[name] = np.zeros(count)
+            given[name] = list(range(count))
+    assert codec.encode(strings) == codec.encode(zeros)
+    as_floats = {k: (np.asarray(v, dtype=float) if isinstance(v, list) else v)
+                 for k, v in given.items()}
+    assert codec.encode(given) == codec.encode(as_floats) == codec.encode(
+        {k: (tuple(v) if isinstance(v, list) else v) for k, v in given.items()})
+    arrays = [k for k, v in given.items() if isinstance(v, list)]
+    if arrays:
+        with pytest.raises(wire.WireError, match='expected'):
+            codec.encode({**given, arrays[-1]: given[arrays[-1]][:-1]})

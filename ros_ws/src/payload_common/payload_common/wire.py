@@ -138,8 +138,10 @@ class Codec:
                 args += [f'len(strs[{j}])', f'strs[{j}]']
                 out.append(f'{key}: r[{i + 1}][:-1].decode(errors="replace")')
                 i, j = i + 2, j + 1
-            elif count > 1:
-                args.append(f'*_seq(g({key}), {count}, {key})')
+            elif count > 1:   # a missing array: its zeros without a call (odometries)
+                args.append(f'*(_ZEROS[{count}] if (v := g({key})) is None else '
+                            f'_seq(v, {count}, {key}))')
+                _ZEROS.setdefault(count, (0.0,) * count)
                 out.append(f'{key}: r[{i}:{i + count}]')
                 i += count
             else:
@@ -151,7 +153,7 @@ class Codec:
                   f'def decode(data):\n    r = _unpack(data)\n'
                   f'    return {{{", ".join(out)}}}\n')
         scope = {'_ENC': ENCAPSULATION, '_pack': packer.pack, '_unpack': packer.unpack_from,
-                 '_seq': self._sequence}
+                 '_seq': self._sequence, '_ZEROS': _ZEROS}
         exec(compile(source, f'<wire {self.type_name}>', 'exec'), scope)  # noqa: S102
         return scope['encode'], scope['decode']
 
