@@ -26,12 +26,12 @@ def finite_array(values, what: str, unit_norm: bool = False) -> np.ndarray:
     (``validate.unit_quaternion``). BadMessage names the field.
 
     A decoded field is a tuple of Python floats (``payload_common.wire``): a finite sum proves
-    every element finite (``validate.all_finite``), and the norm of a quaternion is taken
+    every element finite (``validate.floats_finite``), and the norm of a quaternion is taken
     on the floats, so the array is made once and the checks cost no numpy call (the nodes
     convert some 10 fields per message). Anything else, or a field that fails a check, takes
     ``validate``'s path, which raises its own error.
     """
-    if type(values) is tuple and _finite_floats(values) and (not unit_norm or (
+    if type(values) is tuple and validate.floats_finite(values) and (not unit_norm or (
             len(values) == 4 and abs(math.sqrt(sum([v * v for v in values])) - 1.0)
             <= validate.UNIT_QUATERNION_TOL)):
         return np.array(values, dtype=float)
@@ -41,13 +41,6 @@ def finite_array(values, what: str, unit_norm: bool = False) -> np.ndarray:
         return validate.finite_array(what, values)
     except ValueError as exc:
         raise BadMessage(str(exc)) from None
-
-
-def _finite_floats(values: tuple) -> bool:
-    try:
-        return math.isfinite(sum(values))
-    except TypeError:   # not numbers (or complex): validate's path says what is wrong
-        return False
 
 
 def finite_float(value, what: str) -> float:

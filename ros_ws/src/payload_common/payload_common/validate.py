@@ -96,6 +96,17 @@ def is_finite(value: float) -> bool:
     return math.isfinite(value)
 
 
+def floats_finite(values: tuple) -> bool:
+    """Whether every element of ``values`` (a tuple of Python floats, as a decoded message
+    field) is finite, by one sum (finite floats can only sum to a non-finite value by
+    overflow, which this reports as not finite too: the caller's full check then tells
+    which); False, not an error, for elements that are not numbers."""
+    try:
+        return math.isfinite(sum(values))
+    except TypeError:   # not numbers (or complex): the caller's full check says what
+        return False
+
+
 def all_finite(arr: np.ndarray) -> bool:
     """True iff every element of the float array ``arr`` is finite.
 

@@ -99,3 +99,11 @@ def test_finite_arrays_equals_finite_array_one_by_one(values):
             assert a.dtype == np.float64 and np.array_equal(a, b)
             if type(value) is np.ndarray and value.dtype == np.float64:
                 assert a is value            # checked, not copied
+
+
+def test_floats_finite_is_a_test_of_every_element():
+    import math
+    assert validate.floats_finite((1.0, -2.5, 0.0)) and validate.floats_finite(())
+    for bad in ((1.0, math.nan), (math.inf, 0.0), (0.0, -math.inf), (1e308, 1e308),
+                ('a', 1.0), (1j, 0.0), (None,)):
+        assert not validate.floats_finite(bad), bad
