@@ -32,19 +32,15 @@ RECORD_HEADER = np.dtype({'names': ['op', 'length', 'channel', 'sequence', 'log_
                                     'publish_time'],
                           'formats': ['u1', '<u8', '<u2', '<u4', '<u8', '<u8'],
                           'offsets': [0, 1, 9, 11, 15, 23], 'itemsize': 31})
+_HEADER = struct.Struct('<BQHIQQ')   # RECORD_HEADER's fields, for one record at a time
+assert _HEADER.size == RECORD_HEADER.itemsize
 CHUNK_LIMIT = 2 ** 20      # rosbags' McapWriter closes a chunk once it exceeds this [bytes]
 
 
 def record_header(channel: int, data_size: int) -> bytes:
     """The MCAP message record header of a message of ``data_size`` bytes (times zero)."""
-    head = np.zeros(1, dtype=RECORD_HEADER)
-    head['op'] = MCAP_MESSAGE_OPCODE
-    head['length'] = RECORD_HEADER.itemsize - 9 + data_size
-    head['channel'] = channel
-    return head.tobytes()
-
-
-_HEADER = struct.Struct('<BQHIQQ')   # RECORD_HEADER, one record at a time
+    return _HEADER.pack(MCAP_MESSAGE_OPCODE, RECORD_HEADER.itemsize - 9 + data_size, channel,
+                        0, 0, 0)
 
 
 def message_records(messages: list, t_ns: int) -> tuple:
