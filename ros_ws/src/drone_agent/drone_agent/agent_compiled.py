@@ -204,6 +204,12 @@ def step(cfg: core.AgentConfig, state, inputs: core.AgentInputs, dt: float) -> t
                            acc is not None, dt, ns, out)
     nxt = CompiledAgentState.__new__(CompiledAgentState)
     nxt.buf, nxt._reference = ns, None
+    return nxt, outputs_of(out)
+
+
+def outputs_of(out: np.ndarray) -> core.AgentOutputs:
+    """The kernel's outputs ``out`` (N_OUT,) -> :class:`~drone_agent.agent_control.
+    AgentOutputs` (its arrays views of ``out``)."""
     o = out.tolist()
     res = object.__new__(core.AgentOutputs)
     res.__dict__.update(
@@ -212,7 +218,45 @@ def step(cfg: core.AgentConfig, state, inputs: core.AgentInputs, dt: float) -> t
         u_world=out[abi.O_U:abi.O_U + 3], Phi_d=out[abi.O_PHI_D:abi.O_PHI_D + 3],
         saturated=tuple(v != 0.0 for v in o[abi.O_SAT:abi.O_SAT + 4]),
         mass_est=o[abi.O_MASS])
-    return nxt, res
+    return res
+
+
+# The lockstep fast path's inputs (FlatStep): the onboard relative measurement (6), the IMU
+# (quaternion, body rates: 7) and the radio (drone_agent.agent_io.RADIO_FLAT: 23) back to
+# back in one float64 buffer; the kernel's arguments are views of it.
+FLAT_REL, FLAT_IMU, FLAT_RADIO, FLAT_N = 0, 6, 13, 36
+
+
+class FlatStep:
+    """One agent's :func:`step` from its inputs as flat float tuples (the lockstep node's
+    fast path, :mod:`drone_agent.agent_endpoint`): one call of
+    :func:`drone_agent.agent_kernels.agent_step_flat`, which turns the IMU's and the
+    payload's quaternions into ``R_world_drone`` and ``R_world_payload`` as
+    ``so3.quat_to_rot`` does and checks the inputs as
+    :class:`~drone_agent.agent_control.AgentInputs` does. So :meth:`__call__` gives bit for
+    bit what :func:`step` gives with the inputs :mod:`drone_agent.agent_io` builds from
+    the same messages (``test/test_agent_endpoint.py``).
+    """
+
+    def __init__(self, cfg: core.AgentConfig, dt: float) -> None:
+        self.dt = check_dt(dt)
+        self.cfg = config_vector(cfg)
+        self._rd, self._ro = np.empty((3, 3)), np.empty((3, 3))
+
+    def __call__(self, state: CompiledAgentState, rel: tuple, imu: tuple,
+                 radio: tuple) -> tuple | None:
+        """``(next_state, outputs)``, or None when the kernel refuses an input (nothing
+        advanced: the caller builds the reference inputs, which raise the reference's
+        error). ``rel`` (6), ``imu`` (7), ``radio`` (23): offsets ``FLAT_*``."""
+        x = np.array(rel + imu + radio)
+        ns = np.empty(abi.N_STATE)
+        out = np.empty(abi.N_OUT)
+        if kernels.agent_step_flat(self.cfg, state.buf, x, True, self.dt, self._rd, self._ro,
+                                   ns, out):
+            return None
+        nxt = CompiledAgentState.__new__(CompiledAgentState)
+        nxt.buf, nxt._reference = ns, None
+        return nxt, outputs_of(out)
 
 
 class AgentBatch:

@@ -61,6 +61,8 @@ AOT_SIGNATURES = {
     # every drone in one call (rows of the stacked arguments; the in-process flight)
     'agents_step': f'i8({_A2}, {_A2}, {_A2}, {_A2}, {_A2}, {_A2}, {_A2}, {_A1}, {_A1}, '
                    f'{_A2}, {_A2}, {_A1}, {_A1}, b1, f8, {_A3}, {_A2}, {_A2})',
+    # one drone from its flat inputs (the lockstep node's fast path)
+    'agent_step_flat': f'i8({_A1}, {_A1}, {_A1}, b1, f8, {_A2}, {_A2}, {_A1}, {_A1})',
 }
 
 

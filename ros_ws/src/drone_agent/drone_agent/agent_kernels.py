@@ -531,3 +531,31 @@ def agents_step(c, s, rel_pos, rel_acc, quat_d, omega, Ro, wo, dwo, q_des, dq_de
         agent_step(c[i], s[i], rel_pos[i], rel_acc[i], Ro, wo, dwo, Rd[i], omega[i],
                    q_des[i], dq_des[i], force_des[i], acc_o, has_acc, dt, ns[i], out[i])
     return 0
+
+
+@njit(cache=True)
+def agent_step_flat(c, s, x, has_acc, dt, Rd, Ro, ns, out):
+    """:func:`agent_step` of one drone from its inputs back to back in ``x`` (the lockstep
+    node's fast path, ``agent_compiled.FlatStep``; offsets ``agent_compiled.FLAT_*``): the
+    relative measurement (6), the IMU's quaternion and body rates (7), the radio
+    (``agent_io.RADIO_FLAT``: 23). Both quaternions become ``Rd`` and ``Ro`` as the
+    reference's ``so3.quat_to_rot`` turns them; every input is checked as
+    ``agent_control.AgentInputs`` checks it. Returns 0 when the step ran, 1 when an input
+    fails (nothing written to ``ns``: the caller builds the reference inputs, which raise
+    the reference's error) and -1 (nothing read) where an array does not have its shape.
+    """
+    if not (c.shape[0] == N_CFG and s.shape[0] == N_STATE and x.shape[0] == 36
+            and ns.shape[0] == N_STATE and out.shape[0] == N_OUT and Rd.shape[0] == 3
+            and Rd.shape[1] == 3 and Ro.shape[0] == 3 and Ro.shape[1] == 3):
+        return -1
+    if not (_quat_to_rot(x[6:10], Rd) and _quat_to_rot(x[13:17], Ro)):
+        return 1
+    f = x[35]
+    q0, q1, q2 = x[29], x[30], x[31]
+    if not (_finite1(x[0:6]) and _finite2(Rd) and _finite1(x[10:13]) and _finite2(Ro)
+            and _finite1(x[20:35]) and math.isfinite(f) and f >= 0.0
+            and q0 * q0 + q1 * q1 + q2 * q2 > 0.0):
+        return 1
+    agent_step(c, s, x[0:3], x[3:6], Ro, x[23:26], x[26:29], Rd, x[10:13], x[29:32],
+               x[32:35], f, x[20:23], has_acc, dt, ns, out)
+    return 0

@@ -27,9 +27,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from drone_agent import agent_control as core
+from drone_agent import agent_io
 from drone_agent import config as agent_config
 from drone_agent import radio_fallback as rf
+import numpy as np
 from payload_common import lockstep
+from payload_common import so3
 from payload_common.timing import lost_from_sequence
 
 LOCKSTEP, REALTIME = 'lockstep', 'realtime'
@@ -87,14 +90,21 @@ class AgentRunner:
         self.joined = None          # set at the first onboard sample: joined mid-flight?
         self.radio_lost = 0
         self.radio_received = 0
+        # The lockstep fast path (module doc): the compiled law's FlatStep, else None.
+        self.flat = None
+        if timing == LOCKSTEP and getattr(self.law, 'FlatStep', None) is not None:
+            self.flat = self.law.FlatStep(cfg, dt)
 
-    def on_radio(self, seq: int, sample: rf.RadioSample) -> tuple:
-        """A radio sample arrived. Returns ``(status, computed or None)`` (status of the
-        lockstep collector, ``NEW`` in real time)."""
+    def _count_radio(self, seq: int) -> None:
         self.radio_received += 1
         if self._radio_seq is None or seq > self._radio_seq:
             self.radio_lost += lost_from_sequence(self._radio_seq, seq)
             self._radio_seq = int(seq)
+
+    def on_radio(self, seq: int, sample: rf.RadioSample) -> tuple:
+        """A radio sample arrived. Returns ``(status, computed or None)`` (status of the
+        lockstep collector, ``NEW`` in real time)."""
+        self._count_radio(seq)
         if self.radio is None or sample.stamp_ns > self.radio.stamp_ns:
             self.radio = sample
         if self.timing == REALTIME:
@@ -105,6 +115,34 @@ class AgentRunner:
         """An onboard sample (``slot`` in ``relative``, ``imu``) arrived, its share of the
         :class:`AgentInputs` fields. Returns ``(status, computed or None)``."""
         return self._add(slot, stamp_ns, fields)
+
+    def on_flat(self, slot: str, stamp_ns: int, values: tuple, seq: int | None = None) -> tuple:
+        """The lockstep fast path (:attr:`flat` set): one checked input as its flat floats
+        (``relative``: :func:`drone_agent.agent_io.relative_flat`, ``imu``: ``imu_flat``,
+        ``radio``: ``radio_flat``'s values with its ``seq``). Returns what
+        :meth:`on_onboard` / :meth:`on_radio` return for the same message; :attr:`radio`
+        is not kept (lockstep computes with the radio of the step)."""
+        if slot == 'radio':
+            self._count_radio(seq)
+        status, parts = self._sync.add(slot, stamp_ns, values)
+        if parts is None:
+            return status, None
+        if self.joined is None:
+            self.joined = stamp_ns > 0
+            if self.joined:
+                self.state = self.law.initial_state(self.cfg, joining=True)
+        done = self.flat(self.state, parts['relative'], parts['imu'], parts['radio'])
+        if done is None:   # refused: the reference's inputs raise the reference's error
+            rel, imu = parts['relative'], parts['imu']
+            onboard = {'relative': {'rel_pos_world': np.array(rel[:3]),
+                                    'rel_acc_world': np.array(rel[3:])},
+                       'imu': {'R_world_drone': so3.quat_to_rot(np.array(imu[:4])),
+                               'omega_drone_frd': np.array(imu[4:])}}
+            return status, self._compute(stamp_ns, onboard,
+                                         agent_io.sample_from_flat(stamp_ns, parts['radio']))
+        self.state, out = done
+        self.counts[rf.FRESH] += 1
+        return status, Computed(stamp_ns, out, rf.FRESH, 0.0)
 
     def _add(self, slot: str, stamp_ns: int, part) -> tuple:
         status, parts = self._sync.add(slot, int(stamp_ns), part)

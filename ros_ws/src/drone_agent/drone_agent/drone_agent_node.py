@@ -17,20 +17,19 @@ the ``agent`` role of payload_common.params.
 Triggers (drone_agent.agent_runner): lockstep, once relative, imu and radio stamped k are
 there (a repeat re-publishes the cached command: the simulator's re-request); real time,
 each onboard sample, with the newest radio sample by its age (drone_agent.radio_fallback).
-Each input is decoded and checked when it arrives; a bad one is rejected and never stored.
-Messages travel as serialized CDR (raw subscriptions, payload_common.wire) for speed.
+Each input is decoded and checked when it arrives (drone_agent.agent_endpoint: bytes in,
+the command's bytes out; in lockstep with the compiled law its fast path); a bad one is
+rejected and never stored. Messages travel as serialized CDR (raw subscriptions,
+payload_common.wire) for speed.
 """
 import time
 
-from drone_agent import agent_io
+from drone_agent.agent_endpoint import AgentEndpoint, Rejected
 from drone_agent import agent_runner
 from drone_agent import config as agent_config
 from drone_agent import radio_fallback
-from payload_common import conversions as cv
-from payload_common import frames
 from payload_common import lockstep
 from payload_common import topics
-from payload_common import wire
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.timing import TimingPublisher
 from payload_common.ros.ros_params import declare_for_role, declare_int
@@ -40,8 +39,7 @@ from rclpy.node import Node
 
 COUNTERS = ('radio_lost', 'deadline_missed') + tuple(
     f'fallback_{c}' for c in radio_fallback.CASES)
-ONBOARD = {'relative': (topics.RELATIVE_MEASUREMENT, wire.RELATIVE_MEASUREMENT),
-           'imu': (topics.IMU, wire.IMU)}
+ONBOARD = {'relative': topics.RELATIVE_MEASUREMENT, 'imu': topics.IMU}
 
 
 class DroneAgentNode(Node):
@@ -55,10 +53,9 @@ class DroneAgentNode(Node):
         flat = declare_for_role(self, 'agent')
         cfg, dt = agent_config.build(flat, self._index)
         timing = flat['timing']
-        self._dt_ns = lockstep.dt_ns_from_rate(flat['rate_hz'])
-        self._runner = agent_runner.AgentRunner(cfg, dt, radio_fallback.build(flat), timing)
-        self._last_cmd = None
-        self._frame = frames.drone_frame(self._index)
+        self._endpoint = AgentEndpoint(agent_runner.AgentRunner(
+            cfg, dt, radio_fallback.build(flat), timing), self._index,
+            lockstep.dt_ns_from_rate(flat['rate_hz']))
         self._stats = TimingStats(inputs=('radio',), counters=COUNTERS)
         self._stamp_ns = 0
 
@@ -67,11 +64,12 @@ class DroneAgentNode(Node):
         self._pub_cmd = publisher(self, own(topics.DRONE_CMD), relative=True, timing=timing)
         self._reject = RejectCounter(self)
         self._timing = TimingPublisher(self, self._stats, timing, lambda: self._stamp_ns)
-        for slot, (name, codec) in ONBOARD.items():
-            subscription(self, own(name), lambda d, s=slot, c=codec: self._on_onboard(s, c, d),
+        for slot, name in ONBOARD.items():
+            subscription(self, own(name), lambda d, s=slot: self._on(s, d),
                          relative=True, raw=True, timing=timing)
         deadline = flat['radio.deadline_s'] if timing == agent_runner.REALTIME else None
-        subscription(self, own(topics.RADIO), self._on_radio, relative=True, raw=True,
+        subscription(self, own(topics.RADIO), lambda d: self._on('radio', d), relative=True,
+                     raw=True,
                      timing=timing, deadline_s=deadline,
                      on_deadline=self._on_deadline if deadline else None)
         self._ready = ReadyAnnouncer(self, topics.agent(self._index))  # start gate
@@ -79,57 +77,25 @@ class DroneAgentNode(Node):
     def _on_deadline(self, info) -> None:
         self._stats.count('deadline_missed', info.total_count_change)
 
-    def _on_onboard(self, slot: str, codec: wire.Codec, data: bytes) -> None:
+    def _on(self, slot: str, data: bytes) -> None:
         t0 = time.perf_counter()
+        lost = self._endpoint.runner.radio_lost
         try:
-            msg = codec.decode(data)
-            fields = (agent_io.relative_fields(msg, self._index) if slot == 'relative'
-                      else agent_io.imu_fields(msg))
-        except (wire.WireError, cv.BadMessage) as exc:
+            cmd, computed = self._endpoint.on_message(slot, data)
+        except Rejected as exc:
             self._reject(slot, str(exc))
             return
-        try:
-            result = self._runner.on_onboard(slot, wire.stamp_ns(msg), fields)
-        except ValueError as exc:  # the core's own checks
-            self._reject(slot, str(exc))
-            return
-        self._done(t0, *result)
-
-    def _on_radio(self, data: bytes) -> None:
-        t0 = time.perf_counter()
-        try:
-            seq, sample = agent_io.radio_sample(wire.PAYLOAD_RADIO.decode(data), self._index)
-        except (wire.WireError, cv.BadMessage) as exc:
-            self._reject('radio', str(exc))
-            return
-        lost = self._runner.radio_lost
-        try:
-            result = self._runner.on_radio(seq, sample)
-        except ValueError as exc:
-            self._reject('radio', str(exc))
-            return
-        self._stats.count('radio_lost', self._runner.radio_lost - lost)
-        self._done(t0, *result)
-
-    def _done(self, t0: float, status: str, computed) -> None:
-        if status == lockstep.DUPLICATE and self._last_cmd is not None:
-            self._pub_cmd.publish(self._last_cmd)
+        if cmd is not None:
+            self._pub_cmd.publish(cmd)
+        if slot == 'radio':
+            self._stats.count('radio_lost', self._endpoint.runner.radio_lost - lost)
         if computed is None:
             return
         self._stats.count(f'fallback_{computed.case}')
         self._stamp_ns = computed.stamp_ns
-        out = computed.outputs
-        if out is None:
-            return
-        self._last_cmd = wire.DRONE_COMMAND.encode({
-            **wire.stamp_fields(computed.stamp_ns), 'frame_id': self._frame,
-            'step': computed.stamp_ns // self._dt_ns, 'drone_index': self._index,
-            'thrust': out.thrust, 'torque_body': out.torque_body,
-            'force_des_world': out.u_world, 'attitude_des_euler': out.Phi_d,
-            'q_hat_world': out.q_hat, 'dq_hat_world': out.dq_hat})
-        self._pub_cmd.publish(self._last_cmd)
-        self._stats.latency(time.perf_counter() - t0)
-        self._stats.age('radio', computed.age_s)
+        if computed.outputs is not None:
+            self._stats.latency(time.perf_counter() - t0)
+            self._stats.age('radio', computed.age_s)
 
     def close(self) -> None:
         self._timing.close()
