@@ -232,7 +232,9 @@ def run(node_factory, name: str, args=None) -> int:
     executor.add_node(node)
     profile = _profiler(name)
     try:
-        while rclpy.ok(context=node.context) and not getattr(node, 'done', False):
+        # No rclpy.ok() per callback (~2 us each, ~25 callbacks per step in the recorder):
+        # spin_once on a context that was shut down raises ExternalShutdownException.
+        while not getattr(node, 'done', False):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
