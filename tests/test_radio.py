@@ -7,7 +7,7 @@ import numpy as np
 from payload_common import conversions as cv
 from payload_common import so3
 from payload_common import wire
-from payload_controller.radio import radio_values
+from payload_controller.radio import radio_values, RadioPackers
 import pytest
 
 
@@ -71,3 +71,20 @@ def test_onboard_fields():
     imu = agent_io.imu_fields({'orientation': (0.0, 0.0, 0.0, 1.0),
                                'angular_velocity': (0.5, 0.0, 0.0)})
     np.testing.assert_array_equal(imu['R_world_drone'], np.eye(3))
+
+
+def test_radio_packers_send_the_bytes_of_radio_values():
+    """The node's encoder (RadioPackers) against wire.PAYLOAD_RADIO.encode of radio_values:
+    links as arrays (the compiled law), tuples and numpy scalars; several samples."""
+    rng = np.random.default_rng(4)
+    packers = RadioPackers()
+    for seq in (0, 1, 2 ** 40 + 3):
+        state = _state(rng)
+        state['step'], state['nanosec'] = seq + 5, int(rng.integers(0, 10 ** 9))
+        links = [_link(rng, force=f) for f in (15.5, np.float64(3.25), 7, 0.0)]
+        links[1].q_des_world = tuple(links[1].q_des_world.tolist())
+        links[2].dq_des_world = np.asarray(rng.normal(size=(4, 3)))[2]   # a row view
+        expected = [wire.PAYLOAD_RADIO.encode(radio_values(state, link, i, seq))
+                    for i, link in enumerate(links, start=1)]
+        assert packers.encode(state, links, seq) == expected
+    assert wire.PAYLOAD_RADIO.decode(expected[3])['drone_index'] == 4

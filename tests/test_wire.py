@@ -1,5 +1,7 @@
 """payload_common.wire produces rclpy's CDR layout (rclpy reads it back to the same message)
 and decodes rclpy's and rosbags' bytes."""
+import struct
+
 import numpy as np
 import pytest
 
@@ -346,3 +348,60 @@ def test_missing_fields_encode_as_zeros_and_arrays_as_floats(codec):
     if arrays:
         with pytest.raises(wire.WireError, match='expected'):
             codec.encode({**given, arrays[-1]: given[arrays[-1]][:-1]})
+
+
+# --- packers (constant strings and fields, the rest positional) ----------------------------
+
+def _packer_case(codec, rng):
+    """``(fixed, free, values)``: random strings; each numeric field constant (zeros, -0.0,
+    other values, a missing array) or free at random; ``values`` all of them for encode."""
+    fixed, values = {}, {}
+    for kind, name, count, _off in codec._walk(tuple(1 for _ in codec.string_fields()))[1]:
+        if kind == 'str':
+            fixed[name] = values[name] = 'f' * int(rng.integers(0, 12))
+            continue
+        if kind == 'f64':
+            value = _vec(rng, count)
+            if rng.random() < 0.3:
+                value[int(rng.integers(0, count))] = -0.0
+            value = value if count > 1 else value[0]
+        else:
+            value = int(rng.integers(0, 200 if kind == 'u8' else 2 ** 31))
+        choice = rng.integers(0, 4)
+        if choice == 0:     # a constant: zeros (pad bytes) or a missing array
+            value = None if count > 1 and rng.random() < 0.5 else (
+                [0.0] * count if count > 1 else 0 * value)
+            fixed[name] = value
+        elif choice == 1:   # a constant with non-zero bytes
+            fixed[name] = value
+        if value is not None:
+            values[name] = value
+    free = [values[n] for n in codec.free_fields(fixed)]
+    return fixed, free, values
+
+
+@pytest.mark.parametrize('codec', list(wire.ALL.values()) + [wire.tf_message(2)],
+                         ids=lambda c: c.type_name)
+def test_packer_is_encode(codec):
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        fixed, free, values = _packer_case(codec, rng)
+        pack = codec.packer(fixed)
+        free = [np.asarray(v).tolist() if isinstance(v, list) and rng.random() < 0.5 else v
+                for v in free]
+        assert pack(*free) == codec.encode(values), (fixed, free)
+
+
+def test_packer_errors():
+    with pytest.raises(wire.WireError, match='must be fixed'):
+        wire.IMU.packer({})
+    with pytest.raises(wire.WireError, match='no fields'):
+        wire.IMU.packer({'frame_id': 'a', 'orientaton': None})
+    with pytest.raises(wire.WireError, match='expected 9 values'):
+        wire.IMU.packer({'frame_id': 'a', 'orientation_covariance': [1.0]})
+    pack = wire.CLOCK.packer({})
+    assert pack(3, 4) == wire.CLOCK.encode({'sec': 3, 'nanosec': 4})
+    with pytest.raises(struct.error):
+        wire.RELATIVE_MEASUREMENT.packer({'frame_id': 'w'})(1, 2, 3, 4, [1.0, 2.0], [3.0])
+    assert wire.ODOMETRY.free_fields({'pose_covariance': None}) == [
+        'sec', 'nanosec', 'position', 'orientation', 'linear', 'angular', 'twist_covariance']

@@ -33,6 +33,7 @@ fields encode as zeros.
 """
 from __future__ import annotations
 
+import math
 import struct
 
 import numpy as np
@@ -174,6 +175,63 @@ class Codec:
         """Encode ``values`` (str fields as str; missing f64 fields are zeros)."""
         strs = [values.get(n, '').encode() + b'\x00' for n in self._str_names]
         return self._format(tuple([len(b) for b in strs]))[2](values, strs)
+
+    def packer(self, fixed: dict):
+        """A function ``pack(*free) -> bytes`` equal to :meth:`encode` of ``{**fixed,
+        **free}``, for a node that sends the same strings (and constant fields) every step.
+
+        ``fixed``: the constant fields (every string field must be among them; a constant
+        array is checked as :meth:`encode` checks it; ``name: None`` is a missing array,
+        zeros as there). ``pack`` takes every other field positionally, in message order
+        (:meth:`free_fields`; a stamp is its ``sec``, ``nanosec``), scalars as numbers and
+        arrays as sequences of their ``count`` floats (``tolist()`` of an array): one
+        ``struct`` call, no dict and no per-field check (struct checks the total count and
+        each value's type). Constants whose bytes are all zero (``0.0``, ``0``) are the
+        struct's pad bytes, the others its arguments; the layout is :meth:`_walk`'s.
+        """
+        missing = [n for n in self._str_names if n not in fixed]
+        if missing:
+            raise WireError(f'{self.type_name}.packer: string fields {missing} must be fixed')
+        strs = iter([fixed[n].encode() + b'\x00' for n in self._str_names])
+        items = self._walk(tuple(len(fixed[n].encode()) + 1 for n in self._str_names))[1]
+        unknown = set(fixed) - {name for _kind, name, _count, _off in items}
+        if unknown:
+            raise WireError(f'{self.type_name}.packer: no fields {sorted(unknown)}')
+        scope, params, args, fmt, end = {'_ENC': ENCAPSULATION}, [], ['_ENC'], ['<4s'], 4
+        for kind, name, count, off in items:
+            if off > end:
+                fmt.append(f'{off - end}x')
+            const = f'_K{len(scope)}'
+            if kind == 'str':
+                scope[const] = next(strs)
+                fmt.append(f'I{count}s')
+                args += [str(count), const]
+                end = off + 4 + count
+                continue
+            end = off + _SIZES[kind] * count
+            code = f'{count}{_CODES[kind]}' if count > 1 else _CODES[kind]
+            if name not in fixed:
+                params.append(f'a{len(params)}')
+                args.append(f'*{params[-1]}' if count > 1 else params[-1])
+            else:   # a constant: pad bytes if all its bytes are zero, else its values
+                value = (tuple(self._sequence(fixed[name], count, name)) if count > 1 else
+                         (float(fixed[name]),) if kind == 'f64' else (int(fixed[name]),))
+                if all(v == 0 and math.copysign(1.0, v) > 0 for v in value):
+                    code = f'{end - off}x'
+                else:
+                    scope[const] = value
+                    args.append(f'*{const}')
+            fmt.append(code)
+        scope['_pack'] = struct.Struct(''.join(fmt)).pack
+        source = f'def pack({", ".join(params)}):\n    return _pack({", ".join(args)})\n'
+        exec(compile(source, f'<wire {self.type_name} packer>', 'exec'), scope)  # noqa: S102
+        return scope['pack']
+
+    def free_fields(self, fixed) -> list:
+        """The names :meth:`packer` of ``fixed`` takes, in its argument order."""
+        lens = tuple(1 for _ in self._str_names)
+        return [name for kind, name, _c, _o in self._walk(lens)[1]
+                if kind != 'str' and name not in fixed]
 
     def _string_lengths(self, data: bytes) -> tuple:
         """Walk the layout to find each string's length in ``data``."""

@@ -36,7 +36,7 @@ from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
 from payload_common.timing import catch_up, lost_from_sequence, periods_since, TimingStats
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
-from payload_controller.radio import radio_values
+from payload_controller.radio import floats, RadioPackers
 from rclpy.node import Node
 
 
@@ -61,6 +61,8 @@ class PayloadControllerNode(Node):
                                 on_deadline=self._on_deadline if deadline else None)
                       for i in range(1, topics.N_DRONES + 1)]
         self._pub_ref = publisher(self, topics.REFERENCE)
+        self._radios = RadioPackers()   # the outputs' CDR: packers built once (wire)
+        self._pack_ref = wire.POSE_STAMPED.packer({'frame_id': frames.WORLD_NED})
         self._scene = scene.SceneConfig.from_params(flat)
         self._window = scene.ReferenceWindow(
             lambda t: reference.sample(self._cfg.reference, t).pos_world,
@@ -96,13 +98,10 @@ class PayloadControllerNode(Node):
         except ValueError as exc:
             self._reject(topics.PAYLOAD_STATE, str(exc))
             return
-        radios = [wire.PAYLOAD_RADIO.encode(radio_values(msg, link, i, self._seq))
-                  for i, link in enumerate(out.links, start=1)]
+        radios = self._radios.encode(msg, out.links, self._seq)
         self._seq += 1
-        ref = wire.POSE_STAMPED.encode({
-            'sec': msg['sec'], 'nanosec': msg['nanosec'], 'frame_id': frames.WORLD_NED,
-            'position': out.ref.pos_world,
-            'orientation': so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des))})
+        ref = self._pack_ref(msg['sec'], msg['nanosec'], floats(out.ref.pos_world), floats(
+            so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des))))
         self._last = (radios, ref)
         self._publish(radios, ref)
         self._stamp_ns = ns

@@ -5,6 +5,11 @@ measurements, IMUs), :func:`truth_messages` the ground truth (odometries), and
 :func:`decode_command` checks a received command; topics and frames are those of
 ``payload_sim.sim_node``. Twist convention of the odometries (REP-105): linear
 and angular velocity in the child frame.
+
+The node encodes with :class:`StepMessages`: the same bytes (``test/test_sim_messages.py``)
+from ``wire`` packers built once, with the constant frame ids and the constant fields
+(covariances) in their layouts, one ``struct`` call per message and no dicts; the two
+functions are the readable form of what it sends.
 """
 from payload_common import conversions as cv
 from payload_common import frames
@@ -72,6 +77,68 @@ def truth_messages(cfg: simulator.SimConfig, run: simulator.SimRun) -> list:
             'drone_index': i + 1, 'thrust': run.applied.thrust[i],
             'torque_body': run.applied.torque_body[i]}) for i in range(N_DRONES)]
     return [odom, *drone_odoms, *applied]
+
+
+class StepMessages:
+    """:func:`lockstep_messages` and :func:`truth_messages` of one configuration, byte for
+    byte, at a fraction of their cost (module doc): :meth:`lockstep`, :meth:`truth`."""
+
+    def __init__(self, cfg: simulator.SimConfig) -> None:
+        self._cfg = cfg
+        world = {'frame_id': frames.WORLD_NED}
+        drones = range(1, N_DRONES + 1)
+        self._clock = wire.CLOCK.packer({})
+        self._state = wire.PAYLOAD_STATE.packer(world)
+        self._rel = [wire.RELATIVE_MEASUREMENT.packer({**world, 'drone_index': i})
+                     for i in drones]
+        self._imu = [wire.IMU.packer({
+            'frame_id': frames.drone_frame(i), 'orientation_covariance': None,
+            'angular_velocity_covariance': None, 'linear_acceleration': None,
+            'linear_acceleration_covariance': NO_LINEAR_ACCELERATION}) for i in drones]
+        no_cov = {**world, 'pose_covariance': None, 'twist_covariance': None}
+        self._odom = [wire.ODOMETRY.packer({**no_cov, 'child_frame_id': child}) for child in
+                      (frames.PAYLOAD_FRD, *(frames.drone_frame(i) for i in drones))]
+        self._applied = [wire.DRONE_COMMAND.packer({
+            'frame_id': frames.drone_frame(i), 'drone_index': i, 'force_des_world': None,
+            'attitude_des_euler': None, 'q_hat_world': None, 'dq_hat_world': None})
+            for i in drones]
+
+    def lockstep(self, run: simulator.SimRun) -> tuple:
+        """:func:`lockstep_messages` of ``run`` (draws the step's noise)."""
+        meas = simulator.measure(self._cfg, run)
+        k = run.k
+        sec, nanosec = divmod(k * self._cfg.dt_ns, 1_000_000_000)
+        p = meas.payload
+        state = self._state(sec, nanosec, k, p.pos_world.tolist(),
+                            p.quat_world_payload.tolist(), p.vel_world.tolist(),
+                            p.acc_world.tolist(), p.omega_body.tolist(),
+                            p.domega_body.tolist())
+        rel = meas.relative
+        rels = [pack(sec, nanosec, k, pos, acc) for pack, pos, acc in zip(
+            self._rel, rel.pos_rel_world.tolist(), rel.acc_rel_world.tolist())]
+        imus = [pack(sec, nanosec, quat, omega) for pack, quat, omega in zip(
+            self._imu, meas.drones.quat_world_drone.tolist(), meas.drones.omega_body.tolist())]
+        return self._clock(sec, nanosec), state, rels, imus
+
+    def truth(self, run: simulator.SimRun) -> list:
+        """:func:`truth_messages` of ``run``."""
+        k, st = run.k, run.state
+        sec, nanosec = divmod(k * self._cfg.dt_ns, 1_000_000_000)
+        kin = simulator.truth(self._cfg, run)
+        out = [self._odom[0](sec, nanosec, st.pos_world.tolist(),
+                             so3.rot_to_quat(st.R_world_payload).tolist(),
+                             (st.R_world_payload.T @ st.vel_world).tolist(),
+                             st.omega_payload.tolist())]
+        rot, vel = st.R_world_drone, kin.vel_world
+        for i, pos, omega in zip(range(N_DRONES), kin.pos_world.tolist(),
+                                 st.omega_drone.tolist()):
+            out.append(self._odom[i + 1](sec, nanosec, pos, so3.rot_to_quat(rot[i]).tolist(),
+                                         (rot[i].T @ vel[i]).tolist(), omega))
+        if run.applied is None or k == 0:
+            return out + [None] * N_DRONES
+        sec, nanosec = divmod((k - 1) * self._cfg.dt_ns, 1_000_000_000)
+        return out + [pack(sec, nanosec, k - 1, thrust, torque) for pack, thrust, torque in zip(
+            self._applied, run.applied.thrust.tolist(), run.applied.torque_body.tolist())]
 
 
 def decode_command(data: bytes, index: int) -> tuple:

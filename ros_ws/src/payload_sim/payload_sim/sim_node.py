@@ -18,8 +18,7 @@ from payload_common.ros.topics import publisher, StartGate, subscription
 from payload_sim import lockstep_server as ls
 from payload_sim import realtime_loop as rtl
 from payload_sim import simulator
-from payload_sim.sim_messages import (decode_command, lockstep_messages, SceneMessages,
-                                      truth_messages)
+from payload_sim.sim_messages import decode_command, SceneMessages, StepMessages
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
@@ -38,6 +37,7 @@ class PayloadSimNode(Node):
         self._observers = declare_int(self, 'sim.wait_observers', 0, 0, 100,
                                       'observers to hear from on /graph/ready (the harness)')
         self._cfg = simulator.build(self._flat)
+        self._messages = StepMessages(self._cfg)   # the step's CDR (sim_messages)
         timing = self._flat['timing']   # the onboard links' QoS (topics.ONBOARD_REALTIME)
         self._clock_period = self._flat['sim.clock_period_steps']
         self.exit_code, self._step_msgs, self._truth_msgs = 0, None, None
@@ -88,7 +88,7 @@ class PayloadSimNode(Node):
         for act in actions:
             kind = type(act)
             if kind is ls.Publish:
-                self._step_msgs = lockstep_messages(self._cfg, self._server.run)
+                self._step_msgs = self._messages.lockstep(self._server.run)
                 self._truth_msgs = None  # encoded after the inputs are out (_send)
                 self._send()
                 for pub, data in zip(self._pub_viz, self._scene(self._server.run) or ()):
@@ -118,7 +118,7 @@ class PayloadSimNode(Node):
         if (k := self._server.run.k) % self._clock_period == 0 or k >= self._cfg.n_steps:
             self._pub_clock.publish(clock)
         if self._truth_msgs is None:
-            self._truth_msgs = truth_messages(self._cfg, self._server.run)
+            self._truth_msgs = self._messages.truth(self._server.run)
         for pub, data in zip(self._pub_truth, self._truth_msgs):
             if data is not None:
                 pub.publish(data)
