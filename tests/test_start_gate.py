@@ -245,3 +245,32 @@ def test_shutdown_tolerates_the_signal_handlers_race(monkeypatch, ros_domain_id)
     monkeypatch.setattr(rclpy, 'try_shutdown', real)
     node_runtime.shutdown(other)
     assert not rclpy.ok(context=other)
+
+
+@pytest.mark.ros
+def test_raw_publisher_sends_the_bytes_and_refuses_messages(rclpy_context):
+    """ros.topics.raw_publisher (the simulator's and the controller's per-step sends): the
+    bytes arrive as they were given; the publisher is the node's; a message object is a
+    TypeError (publish_raw takes bytes only)."""
+    import rclpy
+    from payload_common import wire
+    from payload_common.ros.topics import raw_publisher, subscription
+    from rclpy.executors import SingleThreadedExecutor
+    from rosgraph_msgs.msg import Clock
+    node = rclpy.create_node('raw_publisher_test', context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(node)
+    try:
+        got = []
+        subscription(node, topics.CLOCK, got.append, raw=True)
+        send = raw_publisher(node, topics.CLOCK)
+        assert list(node.publishers)[-1].topic_name == topics.CLOCK
+        assert _spin_until(ex, lambda: node.count_subscribers(topics.CLOCK) == 1)
+        data = wire.CLOCK.encode({'sec': 3, 'nanosec': 7})
+        assert _spin_until(ex, lambda: send(data) or got)
+        assert got[0] == data
+        with pytest.raises(TypeError):
+            send(Clock())
+    finally:
+        ex.shutdown()
+        node.destroy_node()

@@ -32,7 +32,7 @@ from payload_common import wire
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role
 from payload_common.ros.timing import TimingPublisher
-from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
+from payload_common.ros.topics import publisher, raw_publisher, ReadyAnnouncer, subscription
 from payload_common.timing import catch_up, lost_from_sequence, periods_since, TimingStats
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
@@ -57,10 +57,10 @@ class PayloadControllerNode(Node):
         # samples_skipped: payload samples never computed (real time, behind: newest first)
         self._stats = TimingStats(counters=('deadline_missed', 'samples_skipped'))
         deadline = flat['radio.deadline_s'] if timing == 'realtime' else None
-        self._pubs = [publisher(self, topics.radio(i), timing=timing, deadline_s=deadline,
-                                on_deadline=self._on_deadline if deadline else None)
-                      for i in range(1, topics.N_DRONES + 1)]
-        self._pub_ref = publisher(self, topics.REFERENCE)
+        self._pubs = [raw_publisher(self, topics.radio(i), timing=timing, deadline_s=deadline,
+                                    on_deadline=self._on_deadline if deadline else None)
+                      for i in range(1, topics.N_DRONES + 1)]   # send(bytes): ros.topics
+        self._pub_ref = raw_publisher(self, topics.REFERENCE)
         self._radios = RadioPackers()   # the outputs' CDR: packers built once (wire)
         self._pack_ref = wire.POSE_STAMPED.packer({'frame_id': frames.WORLD_NED})
         self._scene = scene.SceneConfig.from_params(flat)
@@ -119,8 +119,8 @@ class PayloadControllerNode(Node):
 
     def _publish(self, radios, ref) -> None:
         for pub, r in zip(self._pubs, radios):
-            pub.publish(r)
-        self._pub_ref.publish(ref)
+            pub(r)
+        self._pub_ref(ref)
 
     def close(self) -> None:
         self._timing.close()

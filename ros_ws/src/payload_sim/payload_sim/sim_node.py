@@ -14,7 +14,7 @@ from payload_common.ros import conversions as rcv
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role, declare_int
 from payload_common.ros.timing import TimingPublisher
-from payload_common.ros.topics import publisher, StartGate, subscription
+from payload_common.ros.topics import publisher, raw_publisher, StartGate, subscription
 from payload_sim import lockstep_server as ls
 from payload_sim import realtime_loop as rtl
 from payload_sim import simulator
@@ -41,14 +41,14 @@ class PayloadSimNode(Node):
         timing = self._flat['timing']   # the onboard links' QoS (topics.ONBOARD_REALTIME)
         self._clock_period = self._flat['sim.clock_period_steps']
         self.exit_code, self._step_msgs, self._truth_msgs = 0, None, None
-        self._pub_clock = publisher(self, topics.CLOCK)
-        self._pub_state = publisher(self, topics.PAYLOAD_STATE, timing=timing)
-        self._pub_rel = [publisher(self, topics.relative_measurement(i), timing=timing)
+        self._pub_clock = raw_publisher(self, topics.CLOCK)   # send(bytes): ros.topics
+        self._pub_state = raw_publisher(self, topics.PAYLOAD_STATE, timing=timing)
+        self._pub_rel = [raw_publisher(self, topics.relative_measurement(i), timing=timing)
                          for i in DRONES]
-        self._pub_imu = [publisher(self, topics.imu(i), timing=timing) for i in DRONES]
-        self._pub_truth = ([publisher(self, topics.PAYLOAD_ODOM)]   # truth_messages' order
-                           + [publisher(self, topics.drone_odom(i)) for i in DRONES]
-                           + [publisher(self, topics.drone_applied(i)) for i in DRONES])
+        self._pub_imu = [raw_publisher(self, topics.imu(i), timing=timing) for i in DRONES]
+        self._pub_truth = ([raw_publisher(self, topics.PAYLOAD_ODOM)]   # truth_messages' order
+                           + [raw_publisher(self, topics.drone_odom(i)) for i in DRONES]
+                           + [raw_publisher(self, topics.drone_applied(i)) for i in DRONES])
         self._pub_status, self._pub_params, self._pub_tf = (publisher(self, name) for name in (
             topics.SIM_STATUS, topics.SIM_PARAMS, topics.TF_STATIC))
         self._scene = SceneMessages(self._flat, self._cfg)  # /tf, /viz/scene: module doc
@@ -111,17 +111,17 @@ class PayloadSimNode(Node):
         """Lockstep inputs first (the critical path), then clock and ground truth."""
         clock, state, rels, imus = self._step_msgs
         for pub_r, r, pub_i, m in zip(self._pub_rel, rels, self._pub_imu, imus):
-            pub_r.publish(r)
-            pub_i.publish(m)
-        self._pub_state.publish(state)
+            pub_r(r)
+            pub_i(m)
+        self._pub_state(state)
         self._server.sent(time.monotonic())
         if (k := self._server.run.k) % self._clock_period == 0 or k >= self._cfg.n_steps:
-            self._pub_clock.publish(clock)
+            self._pub_clock(clock)
         if self._truth_msgs is None:
             self._truth_msgs = self._messages.truth(self._server.run)
         for pub, data in zip(self._pub_truth, self._truth_msgs):
             if data is not None:
-                pub.publish(data)
+                pub(data)
 
     def _status(self, act: ls.Status) -> None:
         finished = isinstance(act, ls.Finish)

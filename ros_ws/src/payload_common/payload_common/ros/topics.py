@@ -63,6 +63,16 @@ def publisher(node, name: str, relative: bool = False, timing: str = 'lockstep',
                                  event_callbacks=events)
 
 
+def raw_publisher(node, name: str, **kwargs):
+    """:func:`publisher` (same arguments) as ``send(data: bytes)``: serialized CDR through
+    the rclpy handle (``Publisher.handle.publish_raw``, what ``Publisher.publish`` calls for
+    bytes) without that method's per-call type dispatch and destruction guard (~1 us of its
+    ~2 us outside the middleware per message; the simulator sends 18 a step). The node
+    keeps the publisher, which outlives every call (destroyed with the node after its spin
+    loop, node_runtime.run); anything but bytes is a TypeError."""
+    return publisher(node, name, **kwargs).handle.publish_raw
+
+
 def subscription(node, name: str, callback, relative: bool = False, raw: bool = False,
                  timing: str = 'lockstep', deadline_s: float | None = None,
                  on_deadline=None):
