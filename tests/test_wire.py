@@ -405,3 +405,25 @@ def test_packer_errors():
         wire.RELATIVE_MEASUREMENT.packer({'frame_id': 'w'})(1, 2, 3, 4, [1.0, 2.0], [3.0])
     assert wire.ODOMETRY.free_fields({'pose_covariance': None}) == [
         'sec', 'nanosec', 'position', 'orientation', 'linear', 'angular', 'twist_covariance']
+
+
+@pytest.mark.parametrize('codec', list(wire.ALL.values()) + [wire.tf_message(2)],
+                         ids=lambda c: c.type_name)
+def test_unpacker_is_decode_for_its_layout_and_none_otherwise(codec):
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        _fixed, _free, values = _packer_case(codec, rng)
+        strings = {n: values[n] for n in codec.string_fields()}
+        data = codec.encode(values)
+        decoded = codec.decode(data)
+        flat = []
+        for name in codec.free_fields(strings):
+            v = decoded[name]
+            flat += list(v) if isinstance(v, tuple) else [v]
+        unpack = codec.unpacker(strings)
+        assert unpack(data) == tuple(flat)
+        assert unpack(data + b'\x00') is None and unpack(data[:-1]) is None
+        assert unpack(b'\x01\x00' + data[2:]) is None
+        if strings:   # another string length: not this layout (decode reads it)
+            longer = {n: s + 'xyzw' for n, s in strings.items()}
+            assert unpack(codec.encode({**values, **longer})) is None

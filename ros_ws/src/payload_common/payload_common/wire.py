@@ -227,6 +227,39 @@ class Codec:
         exec(compile(source, f'<wire {self.type_name} packer>', 'exec'), scope)  # noqa: S102
         return scope['pack']
 
+    def unpacker(self, strings: dict):
+        """A function ``unpack(data) -> tuple | None`` for received messages of one layout:
+        the numeric values :meth:`decode` would return, in message order (the stamp's
+        ``sec``, ``nanosec`` first, arrays flattened; the names: :meth:`free_fields` of
+        ``strings``), in one ``struct`` call without the dict; None for bytes of any other
+        layout (not exactly the size of these strings, another string length, not
+        little-endian CDR), which :meth:`decode` then reads or rejects. ``strings``: a
+        value for each string field, of the byte length expected (the content is not
+        compared: :meth:`decode` does not check it either)."""
+        lens = tuple(len(strings[n].encode()) + 1 for n in self._str_names)
+        items = self._walk(lens)[1]
+        fmt, end, checks = ['<4x'], 4, []
+        for kind, _name, count, off in items:
+            if off > end:
+                fmt.append(f'{off - end}x')
+            if kind == 'str':   # its length is checked, its bytes skipped
+                checks.append((off, count))
+                fmt.append(f'{4 + count}x')
+                end = off + 4 + count
+            else:
+                fmt.append(f'{count}{_CODES[kind]}' if count > 1 else _CODES[kind])
+                end = off + _SIZES[kind] * count
+        unpack, size = struct.Struct(''.join(fmt)).unpack, end
+
+        def unpacked(data: bytes):
+            if len(data) != size or data[0] != 0 or data[1] != 1:
+                return None
+            for off, n in checks:
+                if _U32.unpack_from(data, off)[0] != n:
+                    return None
+            return unpack(data)
+        return unpacked
+
     def free_fields(self, fixed) -> list:
         """The names :meth:`packer` of ``fixed`` takes, in its argument order."""
         lens = tuple(1 for _ in self._str_names)

@@ -141,14 +141,27 @@ class StepMessages:
             self._applied, run.applied.thrust.tolist(), run.applied.torque_body.tolist())]
 
 
+# A command in the layout the agents send (frame id drone_<i>/base_link_frd): its numbers
+# in one struct call (wire.Codec.unpacker: sec, nanosec, step, drone_index, thrust, torque,
+# ...); any other layout goes through wire.Codec.decode.
+_UNPACK_COMMAND = {i: wire.DRONE_COMMAND.unpacker({'frame_id': frames.drone_frame(i)})
+                   for i in range(1, N_DRONES + 1)}
+
+
 def decode_command(data: bytes, index: int) -> tuple:
     """A DroneCommand received on drone ``index``'s topic -> ``(ns, thrust [N], torque_body
     (3,) [N m])``. Raises WireError or BadMessage (non-finite values, another drone's)."""
-    msg = wire.DRONE_COMMAND.decode(data)
-    if msg['drone_index'] != index:
-        raise cv.BadMessage(f'drone_index {msg["drone_index"]} on {topics.drone_cmd(index)}')
-    return (wire.stamp_ns(msg), cv.finite_float(msg['thrust'], 'thrust'),
-            cv.finite_array(msg['torque_body'], 'torque_body'))
+    unpack = _UNPACK_COMMAND.get(index)
+    r = None if unpack is None else unpack(data)
+    if r is None:
+        msg = wire.DRONE_COMMAND.decode(data)
+        ns, drone, thrust, torque = (wire.stamp_ns(msg), msg['drone_index'], msg['thrust'],
+                                     msg['torque_body'])
+    else:
+        ns, drone, thrust, torque = r[0] * 1_000_000_000 + r[1], r[3], r[4], r[5:8]
+    if drone != index:
+        raise cv.BadMessage(f'drone_index {drone} on {topics.drone_cmd(index)}')
+    return ns, cv.finite_float(thrust, 'thrust'), cv.finite_array(torque, 'torque_body')
 
 
 class SceneMessages:

@@ -57,3 +57,37 @@ def test_step_messages_decode_to_the_run():
     assert imu['linear_acceleration_covariance'][0] == -1.0
     odom = wire.ODOMETRY.decode(StepMessages(cfg).truth(run)[0])
     assert odom['position'] == tuple(run.state.pos_world.tolist())
+
+
+def _command(index=2, frame='drone_2/base_link_frd', thrust=15.5, torque=(0.1, -0.2, 0.3)):
+    return wire.DRONE_COMMAND.encode({
+        'sec': 7, 'nanosec': 125_000_000, 'frame_id': frame, 'step': 1425,
+        'drone_index': index, 'thrust': thrust, 'torque_body': list(torque),
+        'force_des_world': [1.0, 2.0, 3.0], 'q_hat_world': [0.0, 0.0, 1.0]})
+
+
+@pytest.mark.parametrize('data', [
+    _command(), _command(thrust=0.0, torque=(-0.0, 0.0, 1e300)), _command(index=3),
+    _command(thrust=float('nan')), _command(torque=(0.0, float('inf'), 0.0)),
+    _command(frame='another_frame'), _command(frame='drone_2/base_link_frd' * 3, index=4),
+    _command()[:-3], b'\x01\x00\x00\x00' + _command()[4:]],
+    ids=['good', 'zeros', 'other-drone', 'nan-thrust', 'inf-torque', 'other-frame',
+         'long-frame-other-drone', 'truncated', 'big-endian'])
+def test_decode_command_fast_path_is_the_decoder(data, monkeypatch):
+    """decode_command on its one-struct path (the agents' layout) gives what wire's decoder
+    gives, the same errors included (another layout takes the decoder)."""
+    from payload_sim import sim_messages as sm
+
+    def outcome():
+        try:
+            ns, thrust, torque = sm.decode_command(data, 2)
+        except Exception as exc:   # noqa: BLE001 - the error is the outcome compared
+            return type(exc), str(exc)
+        assert type(torque) is np.ndarray and torque.shape == (3,)
+        return ns, thrust, torque.tolist()
+
+    fast = outcome()
+    monkeypatch.setattr(sm, '_UNPACK_COMMAND', {})
+    assert fast == outcome()
+    if fast[0] == 7_125_000_000:
+        assert fast[1] in (15.5, 0.0)
