@@ -32,11 +32,11 @@ from payload_common import wire
 from payload_common.ros.node_runtime import RejectCounter, run
 from payload_common.ros.ros_params import declare_for_role
 from payload_common.ros.timing import TimingPublisher
-from payload_common.ros.topics import publisher, ReadyAnnouncer, subscription
+from payload_common.ros.topics import publisher, raw_publisher, ReadyAnnouncer, subscription
 from payload_common.timing import catch_up, lost_from_sequence, periods_since, TimingStats
 from payload_controller import config as ctrl_config
 from payload_controller import payload_control as core
-from payload_controller.radio import radio_values
+from payload_controller.radio import floats, RadioPackers
 from rclpy.node import Node
 
 
@@ -57,10 +57,12 @@ class PayloadControllerNode(Node):
         # samples_skipped: payload samples never computed (real time, behind: newest first)
         self._stats = TimingStats(counters=('deadline_missed', 'samples_skipped'))
         deadline = flat['radio.deadline_s'] if timing == 'realtime' else None
-        self._pubs = [publisher(self, topics.radio(i), timing=timing, deadline_s=deadline,
-                                on_deadline=self._on_deadline if deadline else None)
-                      for i in range(1, topics.N_DRONES + 1)]
-        self._pub_ref = publisher(self, topics.REFERENCE)
+        self._pubs = [raw_publisher(self, topics.radio(i), timing=timing, deadline_s=deadline,
+                                    on_deadline=self._on_deadline if deadline else None)
+                      for i in range(1, topics.N_DRONES + 1)]   # send(bytes): ros.topics
+        self._pub_ref = raw_publisher(self, topics.REFERENCE)
+        self._radios = RadioPackers()   # the outputs' CDR: packers built once (wire)
+        self._pack_ref = wire.POSE_STAMPED.packer({'frame_id': frames.WORLD_NED})
         self._scene = scene.SceneConfig.from_params(flat)
         self._window = scene.ReferenceWindow(
             lambda t: reference.sample(self._cfg.reference, t).pos_world,
@@ -96,13 +98,10 @@ class PayloadControllerNode(Node):
         except ValueError as exc:
             self._reject(topics.PAYLOAD_STATE, str(exc))
             return
-        radios = [wire.PAYLOAD_RADIO.encode(radio_values(msg, link, i, self._seq))
-                  for i, link in enumerate(out.links, start=1)]
+        radios = self._radios.encode(msg, out.links, self._seq)
         self._seq += 1
-        ref = wire.POSE_STAMPED.encode({
-            'sec': msg['sec'], 'nanosec': msg['nanosec'], 'frame_id': frames.WORLD_NED,
-            'position': out.ref.pos_world,
-            'orientation': so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des))})
+        ref = self._pack_ref(msg['sec'], msg['nanosec'], floats(out.ref.pos_world), floats(
+            so3.rot_to_quat(so3.euler_zyx_to_rot(out.ref.euler_des))))
         self._last = (radios, ref)
         self._publish(radios, ref)
         self._stamp_ns = ns
@@ -120,8 +119,8 @@ class PayloadControllerNode(Node):
 
     def _publish(self, radios, ref) -> None:
         for pub, r in zip(self._pubs, radios):
-            pub.publish(r)
-        self._pub_ref.publish(ref)
+            pub(r)
+        self._pub_ref(ref)
 
     def close(self) -> None:
         self._timing.close()
