@@ -334,7 +334,8 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
 
     Workers are forked before the flight (:class:`payload_bringup.forked.Forked`) and
     import and warm up (rosbags and the scene; matplotlib and the figures) on the core the
-    flight leaves idle. After it one writes the bag (``wait``: never cut short) while this
+    flight leaves idle (at the idle priority until the flight ends: ``Forked.hurry``). After
+    it one writes the bag (``wait``: never cut short) while this
     process prints the flight's figures and makes the report from the log in memory
     (:func:`payload_bringup.report.report_log`: the series the bag's reader would give, a
     test checks every field), drawing the GIF while two workers draw the matplotlib
@@ -348,6 +349,8 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
         workers = [stack.enter_context(Forked(warm=report_mod.warm_figures, nice=FIGURES_NICE))
                    for _part in report_mod.MPL_PARTS] if report and figures else []
         log = run(flat, progress=progress)
+        for worker in (writer, *workers):   # what is left of their warm-ups: no longer idle
+            worker.hurry()
         try:
             from payload_bringup import bagwrite
             writer.submit(bagwrite.write_flight, bag, log, flat)

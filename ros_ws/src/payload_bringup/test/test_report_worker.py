@@ -153,3 +153,48 @@ def test_the_call_runs_at_the_niceness_asked(tmp_path):
         worker.submit(_niceness)
         value, error = worker.result()
     assert error is None and value == os.nice(0) + 3
+
+
+def _wait_for(path, timeout_s=20.0):
+    end = time.monotonic() + timeout_s
+    while not path.exists() and time.monotonic() < end:
+        time.sleep(0.01)
+    return path.exists()
+
+
+def _warm_until_go(out):
+    """Warm until the parent creates ``go``; then record the policy it warmed at."""
+    seen = _wait_for(pathlib.Path(out) / 'go')
+    (pathlib.Path(out) / 'warm.txt').write_text(f'{int(seen)} {os.sched_getscheduler(0)}')
+
+
+def _length_and_warm(out, data):
+    seen, policy = (pathlib.Path(out) / 'warm.txt').read_text().split()
+    return len(data), bool(int(seen)), int(policy)
+
+
+def test_submit_returns_while_the_worker_is_still_warming(tmp_path):
+    big = bytes(4_000_000)             # far more than a pipe holds: a write would block
+    with forked.Forked(warm=lambda: _warm_until_go(tmp_path)) as worker:
+        worker.submit(_length_and_warm, tmp_path, big)
+        (tmp_path / 'go').touch()      # only once submit has returned
+        (length, seen, _policy), error = worker.result()
+    assert error is None and length == len(big)
+    assert seen, 'submit blocked until the warm-up was over'
+
+
+def test_hurry_lets_the_rest_of_the_warm_up_run_at_the_policy_before(tmp_path):
+    with forked.Forked(warm=lambda: _warm_until_go(tmp_path)) as worker:
+        worker.hurry()
+        (tmp_path / 'go').touch()
+        worker.submit(_length_and_warm, tmp_path, b'')
+        (_length, seen, policy), error = worker.result()
+    assert error is None and seen
+    assert policy == os.sched_getscheduler(0)
+
+
+def test_a_worker_that_ended_before_its_call_is_an_error_not_a_hang(tmp_path):
+    with forked.Forked(warm=lambda: os._exit(4)) as worker:
+        worker._proc.join()
+        with pytest.raises(BrokenPipeError):
+            worker.submit(_niceness)
