@@ -35,7 +35,7 @@ import numpy as np
 from payload_common import geometry
 from payload_common import params as pparams
 
-from payload_bringup import bagcontract, bagio, bagread, kinematics, metrics, timing_report
+from payload_bringup import bagcontract, bagread, kinematics, metrics, timing_report
 from payload_bringup.bagcontract import (drone_applied, drone_cmd, drone_odom, link_setpoint,
                                          N_DRONES, radio, PARAMS, PAYLOAD_ODOM, REFERENCE,
                                          STATUS)
@@ -100,6 +100,7 @@ def load_series(bag) -> tuple:
     info = {'bag': str(bag), **rinfo, 'warnings': warnings,
             'topics': {t: len(d) for t, (_m, d) in raw.items()}}
     truncated = [r for r in rinfo.get('recovery', ()) if not r['complete']]
+    from payload_bringup import bagio    # rosbags: not for log_series (./fly's start-up)
     store = bagio.typestore()
 
     flat = pparams.defaults()

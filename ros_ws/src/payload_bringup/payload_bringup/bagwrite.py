@@ -26,7 +26,7 @@ import pathlib
 import numpy as np
 from payload_common import frames, params, validate
 
-from payload_bringup import bagcontract, bagio, kinematics, mcap_append, scene_bag
+from payload_bringup import bagcontract, kinematics, mcap_append, scene_bag
 
 N_DRONES = bagcontract.N_DRONES
 _APPLIED = frozenset(t.name for t in bagcontract.applied_topics())
@@ -130,6 +130,7 @@ def write_flight(bag_path, log, flat: dict, fast: bool = True, clock: bool = Tru
         (:mod:`payload_bringup.scene_bag`), each after the block of steps that holds it.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
+    from payload_bringup import bagio   # rosbags: imported here (analyze.log_series is not)
     store = bagio.typestore()
     n = int(log.steps)
     topics = [t for t in bagcontract.step_topics() if clock or t.name != bagcontract.CLOCK]

@@ -352,8 +352,7 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
         for worker in (writer, *workers):   # what is left of their warm-ups: no longer idle
             worker.hurry()
         try:
-            from payload_bringup import bagwrite
-            writer.submit(bagwrite.write_flight, bag, log, flat)
+            writer.submit(_write_bag, bag, log, flat)
             _print_flight(flat, log)
             if report:
                 report_mod.report_log(log, flat, bag, figures=figures, workers=workers)
@@ -380,6 +379,13 @@ def _warm_bag() -> None:
     modules (a worker does it during the flight)."""
     from payload_bringup import bagio, bagwrite   # noqa: F401 - imported to warm
     bagio.typestore()
+
+
+def _write_bag(bag, log, flat: dict) -> dict:
+    """:func:`payload_bringup.bagwrite.write_flight` in the bag writer (which imported it
+    while warming; this process never imports rosbags)."""
+    from payload_bringup import bagwrite
+    return bagwrite.write_flight(bag, log, flat)
 
 
 def _print_flight(flat: dict, log) -> None:

@@ -396,6 +396,51 @@ def _geometry(params: SystemParams, y: np.ndarray) -> list:
     return [base, rot, q, w, omega, r_o, gyro, s, skq, qx, mb, w2, g6, mass6, None]
 
 
+_LAPACK = []   # the module of dposv and dpotrs, once loaded (_lapack)
+
+
+def _lapack():
+    """scipy's LAPACK wrappers (``scipy.linalg.lapack.dposv`` and ``dpotrs`` are the
+    functions of its extension ``scipy.linalg._flapack``), loaded on first use.
+
+    The compiled backend (the default) comes here only for the initial state
+    (:func:`payload_sim.simulator.start`), on every flight's critical path: ``import
+    scipy.linalg`` takes 0.26-0.33 s (its array-API layer imports most of numpy's
+    submodules), the extension alone 5 ms. So the extension is loaded by itself (as
+    ``scipy.linalg._flapack``: a later ``import scipy.linalg`` finds it loaded and uses
+    the same functions, tested); where that fails, from ``scipy.linalg``.
+    """
+    if not _LAPACK:
+        import sys
+        module = sys.modules.get('scipy.linalg._flapack')
+        if module is None:
+            try:
+                module = _load_flapack()
+            except (ImportError, OSError, StopIteration):
+                module = None
+        if module is None:
+            from scipy.linalg import lapack as module
+        _LAPACK.append(module)
+    return _LAPACK[0]
+
+
+def _load_flapack():
+    """``scipy.linalg._flapack`` loaded from its file without the packages above it."""
+    import importlib.machinery
+    import importlib.util
+    import pathlib
+    spec = importlib.util.find_spec('scipy')      # finds it, does not import it
+    if spec is None or spec.origin is None:
+        return None
+    folder = pathlib.Path(spec.origin).parent / 'linalg'
+    path = next(folder / f'_flapack{suffix}' for suffix in importlib.machinery.EXTENSION_SUFFIXES
+                if (folder / f'_flapack{suffix}').is_file())
+    spec = importlib.util.spec_from_file_location('scipy.linalg._flapack', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def _solve_spd(geo: list, rhs: np.ndarray) -> np.ndarray:
     """``mass6^-1 rhs`` by Cholesky (LAPACK dposv/dpotrs), the factor kept in ``geo``.
 
@@ -404,9 +449,7 @@ def _solve_spd(geo: list, rhs: np.ndarray) -> np.ndarray:
     fraction of np.linalg.solve's overhead. Should LAPACK report failure (never for finite
     data) np.linalg.solve decides, as before.
     """
-    # scipy.linalg imported on first use: the compiled backend (the default) never comes
-    # here, and the import costs the simulator ~0.4 s of start-up (docs/realtime.md).
-    from scipy.linalg import lapack
+    lapack = _lapack()
     factor = geo[14]
     if factor is not None:
         x, info = lapack.dpotrs(factor, rhs)

@@ -488,3 +488,17 @@ def test_fused_kinematics_equal_payload_common_geometry(seed):
         geometry.drone_accelerations(acc.acc_payload_world, r_o, state.omega_payload,
                                      acc.domega_payload, rho, l_len, acc.ddq_link_world),
         rtol=0, atol=1e-11)
+
+
+def test_the_lapack_of_the_solve_is_scipys_without_importing_scipy_linalg():
+    """_lapack loads scipy's LAPACK extension alone (start-up), and it is the one whose
+    functions scipy.linalg.lapack gives when imported later."""
+    import subprocess
+    import sys
+    code = ('import sys; from payload_sim import dynamics as d; m = d._lapack(); '
+            'assert m.__name__ == "scipy.linalg._flapack", m.__name__; '
+            'assert "scipy.linalg" not in sys.modules, "scipy.linalg imported"; '
+            'from scipy.linalg import lapack; '
+            'assert lapack.dposv is m.dposv and lapack.dpotrs is m.dpotrs; print("ok")')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == 'ok', out.stderr
