@@ -244,3 +244,109 @@ def test_cdr_equals_rclpy_serialization():
     want = TFMessage(transforms=out)
     assert len(serialize_message(want)) == len(tf_data)
     assert deserialize_message(tf_data, TFMessage) == want
+
+
+def _scenes(m, seed=0):
+    """``m`` random scenes: poses (non-unit quaternions too), set-points, trails and
+    windows of changing lengths (0 .. 6 points)."""
+    rng = np.random.default_rng(seed)
+    pos = rng.normal(size=(m, 3)) * 5.0
+    quat = rng.normal(size=(m, 4))
+    drones = rng.normal(size=(m, 4, 3)) * 3.0
+    dquat = rng.normal(size=(m, 4, 4))
+    q_des = rng.normal(size=(m, 4, 3))
+    ref = rng.normal(size=(m, 3))
+    trails = [rng.normal(size=(int(rng.integers(0, 7)), 3)) for _ in range(m)]
+    windows = [rng.normal(size=(int(rng.integers(0, 7)), 3)) for _ in range(m)]
+    t_ns = 1_000_000_000 * rng.integers(0, 100, m) + rng.integers(0, 1_000_000_000, m)
+    return pos, quat, drones, dquat, q_des, ref, trails, windows, t_ns
+
+
+def _fields(m):
+    arrays = (m.position, m.orientation, m.points)
+    return (m.ns, m.id, m.type, tuple(m.scale), tuple(m.color), m.frame_id,
+            *(np.asarray(v, dtype=float).tobytes() for v in arrays))
+
+
+@pytest.mark.parametrize('over', [{}, {'actuators.layout': 'plus', 'viz.line_width': 0.013,
+                                       'viz.rotor_radius': 0.31, 'payload.mass': 3.0}])
+def test_marker_rows_are_the_per_scene_markers_bit_for_bit(over):
+    """actual_marker_rows / desired_marker_rows and their encoding: in every scene the
+    per-step functions' markers, values and bytes (what the graph's nodes publish)."""
+    cfg = _cfg(**over)
+    m = 40
+    pos, quat, drones, dquat, q_des, ref, trails, windows, t_ns = _scenes(m)
+    actual = scene.actual_marker_rows(cfg, pos, quat, drones, dquat, trails)
+    desired = scene.desired_marker_rows(cfg, pos, quat, q_des, ref, windows)
+    enc_a = scene_cdr.encode_marker_arrays(actual, t_ns)
+    enc_d = scene_cdr.encode_marker_arrays(desired, t_ns)
+    tfs = scene_cdr.encode_tf_messages(*scene.truth_transform_rows(pos, quat, drones, dquat),
+                                       t_ns)
+    assert len(enc_a) == len(enc_d) == len(tfs) == m
+    for j in range(m):
+        per_a = scene.actual_markers(cfg, pos[j], quat[j], drones[j], dquat[j], trails[j])
+        per_d = scene.desired_markers(cfg, pos[j], quat[j], q_des[j], ref[j], windows[j])
+        assert [_fields(r.row(j)) for r in actual] == [_fields(mk) for mk in per_a]
+        assert [_fields(r.row(j)) for r in desired] == [_fields(mk) for mk in per_d]
+        assert enc_a[j] == scene_cdr.encode_marker_array(per_a, int(t_ns[j]))
+        assert enc_d[j] == scene_cdr.encode_marker_array(per_d, int(t_ns[j]))
+        assert tfs[j] == scene_cdr.encode_tf_message(
+            scene.truth_transforms(pos[j], quat[j], drones[j], dquat[j]), int(t_ns[j]))
+
+
+def _rows_of(per_scene, uniform=True):
+    """MarkerRows of scenes of markers with the same structure: points stacked where
+    ``uniform`` and their count is the same in every scene, else a list."""
+    rows = []
+    for i, first in enumerate(per_scene[0]):
+        ms = [s[i] for s in per_scene]
+        pts = [np.asarray(mk.points, dtype=float).reshape(-1, 3) for mk in ms]
+        if uniform and len({len(p) for p in pts}) == 1:
+            pts = np.stack(pts)
+        rows.append(scene.MarkerRows(
+            first.ns, first.id, first.type, first.scale, first.color,
+            position=np.stack([np.asarray(mk.position, dtype=float) for mk in ms]),
+            orientation=np.stack([np.asarray(mk.orientation, dtype=float) for mk in ms]),
+            points=pts, frame_id=first.frame_id))
+    return rows
+
+
+@pytest.mark.parametrize('order', ['as drawn', 'odd strings', 'reversed', 'lists only'])
+def test_marker_arrays_equal_the_message_of_each_scene(order):
+    """Every start offset modulo 8 (strings of odd lengths), a marker of changing point
+    count first (so every one after it is packed per scene) or last, point lists of one
+    count: each message is encode_marker_array's."""
+    cfg = _cfg()
+    m = 9
+    pos, quat, drones, dquat, q_des, ref, trails, windows, t_ns = _scenes(m, seed=3)
+    per_scene = []
+    for j in range(m):
+        ms = scene.actual_markers(cfg, pos[j], quat[j], drones[j], dquat[j], trails[j]) + \
+            scene.desired_markers(cfg, pos[j], quat[j], q_des[j], ref[j], windows[j])
+        if order == 'odd strings':
+            ms = [dataclasses.replace(mk, ns=mk.ns + 'x' * i, frame_id='f' * (i + 1))
+                  for i, mk in enumerate(ms)]
+        elif order == 'reversed':
+            ms = ms[::-1]
+        per_scene.append(ms)
+    rows = _rows_of(per_scene, uniform=order != 'lists only')
+    got = scene_cdr.encode_marker_arrays(rows, t_ns)
+    for j in range(m):
+        assert got[j] == scene_cdr.encode_marker_array(per_scene[j], int(t_ns[j]))
+    one = _rows_of([ms[:1] for ms in per_scene[:1]], uniform=order != 'lists only')
+    assert scene_cdr.encode_marker_arrays(one, t_ns[:1]) == \
+        [scene_cdr.encode_marker_array(per_scene[0][:1], int(t_ns[0]))]
+    assert scene_cdr.encode_marker_arrays(rows, np.zeros(0, dtype=np.int64)) == []
+
+
+def test_reference_windows_are_the_sliding_windows():
+    cfg = _cfg(**{'viz.period_steps': 10, 'viz.trail_s': 0.2})     # 5 samples back
+    dt_ns = 5_000_000
+
+    def at(t):
+        return [t, 2.0 * t, -t]
+    sliding = scene.ReferenceWindow(at, dt_ns, cfg)
+    windows = scene.reference_windows(at, 12, dt_ns, cfg)
+    assert len(windows) == 12
+    for j, win in enumerate(windows):
+        assert np.array_equal(win, sliding(10 * j))

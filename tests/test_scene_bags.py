@@ -107,3 +107,50 @@ def test_the_check_can_fail(tmp_path):
     log.drone_pos[10, 2, 0] += 1e-6
     with pytest.raises(AssertionError):
         check_scene_bag(bag, log, flat)
+
+
+def _per_step_scene(log, flat):
+    """The scene of a flight built step by step with the functions the graph's simulator
+    and controller nodes call (payload_common.scene, scene_cdr): the reference for the
+    in-process writer, which builds all scenes at once."""
+    from payload_bringup import scene_bag
+    from payload_common import reference, scene, scene_cdr
+    from payload_common.lockstep import dt_ns_from_rate
+    from payload_controller import config as ctrl_config
+    cfg = scene.SceneConfig.from_params(flat)
+    ref_cfg = ctrl_config.build(flat)[0].reference
+    dt_ns = dt_ns_from_rate(flat['rate_hz'])
+    steps = scene_bag.scene_steps(log.steps, flat)
+    window = scene.ReferenceWindow(lambda t: reference.sample(ref_cfg, t).pos_world, dt_ns,
+                                   cfg)
+    out = []
+    for j, k in enumerate(steps):
+        t_ns = int(log.t_ns[k])
+        trail = scene.trail_from_positions(cfg, dt_ns, log.pos[steps], j)
+        actual = scene.actual_markers(cfg, log.pos[k], log.quat[k], log.drone_pos[k],
+                                      log.drone_quat[k], trail)
+        desired = scene.desired_markers(cfg, log.pos[k], log.quat[k], log.q_des[k],
+                                        log.ref_pos[k], window(k))
+        tfs = scene.truth_transforms(log.pos[k], log.quat[k], log.drone_pos[k],
+                                     log.drone_quat[k])
+        out += [(scene_bag.TF, t_ns, scene_cdr.encode_tf_message(tfs, t_ns)),
+                (scene_bag.SCENE, t_ns, scene_cdr.encode_marker_array(actual, t_ns)),
+                (scene_bag.SCENE, t_ns, scene_cdr.encode_marker_array(desired, t_ns))]
+    return out
+
+
+@pytest.mark.parametrize('over', [{'viz.period_steps': 3, 'viz.trail_s': 0.1},
+                                  {'viz.period_steps': 1, 'viz.trail_s': 0.02},
+                                  {'viz.period_steps': 7}])
+def test_the_writers_scene_is_the_per_step_scene_byte_for_byte(over):
+    """All scenes at once (scene_bag.scene_messages) = the per-step construction, also while
+    the trail and the reference window grow and once they are full."""
+    from payload_bringup import inprocess, scene_bag
+    flat = params.resolve({'duration_s': 0.6, **over})
+    log = inprocess.run(flat)
+    want = _per_step_scene(log, flat)
+    assert len(want) == 3 * len(scene_bag.scene_steps(log.steps, flat))
+    assert scene_bag.scene_messages(log, flat) == want
+    k = scene_bag.scene_steps(log.steps, flat)[-2]
+    log.drone_quat[k, 2, 1] += 1e-12     # the comparison sees one changed coordinate
+    assert scene_bag.scene_messages(log, flat) != want

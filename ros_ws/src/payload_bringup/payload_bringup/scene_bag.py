@@ -33,25 +33,34 @@ def scene_steps(n: int, flat: dict) -> list:
 
 
 def scene_messages(log, flat: dict) -> list:
-    """``[(topic, t_ns, cdr bytes)]`` of the flight's scene steps, in time order."""
+    """``[(topic, t_ns, cdr bytes)]`` of the flight's scene steps, in time order.
+
+    All scenes at once (:func:`payload_common.scene.actual_marker_rows` and
+    :func:`~payload_common.scene.desired_marker_rows`, encoded by
+    :func:`payload_common.scene_cdr.encode_marker_arrays` and
+    :func:`~payload_common.scene_cdr.encode_tf_messages`): the same bytes as the graph's
+    per-step functions give for each step (``tests/test_scene_bags.py``)."""
     cfg = scene.SceneConfig.from_params(flat)
+    steps = scene_steps(log.steps, flat)
+    if not steps:
+        return []
     ref_cfg = ctrl_config.build(flat)[0].reference
     dt_ns = dt_ns_from_rate(flat['rate_hz'])
-    steps = scene_steps(log.steps, flat)
-    positions = np.asarray(log.pos)[steps]
-    window = scene.ReferenceWindow(lambda t: reference.sample(ref_cfg, t).pos_world, dt_ns,
-                                   cfg)
+    k = np.asarray(steps)
+    t_ns = np.asarray(log.t_ns)[k].astype(np.int64)
+    pos, quat = np.asarray(log.pos)[k], np.asarray(log.quat)[k]
+    drone_pos, drone_quat = np.asarray(log.drone_pos)[k], np.asarray(log.drone_quat)[k]
+    trails = [scene.trail_from_positions(cfg, dt_ns, pos, j) for j in range(len(steps))]
+    windows = scene.reference_windows(lambda t: reference.sample(ref_cfg, t).pos_world,
+                                      len(steps), dt_ns, cfg)
+    tf = scene_cdr.encode_tf_messages(
+        *scene.truth_transform_rows(pos, quat, drone_pos, drone_quat), t_ns)
+    actual = scene_cdr.encode_marker_arrays(
+        scene.actual_marker_rows(cfg, pos, quat, drone_pos, drone_quat, trails), t_ns)
+    desired = scene_cdr.encode_marker_arrays(
+        scene.desired_marker_rows(cfg, pos, quat, np.asarray(log.q_des)[k],
+                                  np.asarray(log.ref_pos)[k], windows), t_ns)
     out = []
-    for j, k in enumerate(steps):
-        t_ns = int(log.t_ns[k])
-        tfs = scene.truth_transforms(log.pos[k], log.quat[k], log.drone_pos[k],
-                                     log.drone_quat[k])
-        actual = scene.actual_markers(cfg, log.pos[k], log.quat[k], log.drone_pos[k],
-                                      log.drone_quat[k],
-                                      scene.trail_from_positions(cfg, dt_ns, positions, j))
-        desired = scene.desired_markers(cfg, log.pos[k], log.quat[k], log.q_des[k],
-                                        log.ref_pos[k], window(k))
-        out += [(TF, t_ns, scene_cdr.encode_tf_message(tfs, t_ns)),
-                (SCENE, t_ns, scene_cdr.encode_marker_array(actual, t_ns)),
-                (SCENE, t_ns, scene_cdr.encode_marker_array(desired, t_ns))]
+    for j, t in enumerate(t_ns.tolist()):
+        out += [(TF, t, tf[j]), (SCENE, t, actual[j]), (SCENE, t, desired[j])]
     return out

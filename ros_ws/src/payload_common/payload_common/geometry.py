@@ -125,6 +125,23 @@ def joint_positions_rel(R_world_payload, rho_payload) -> np.ndarray:
     return _rotate(r_o, rho)
 
 
+def joint_positions_rel_poses(R_world_payload, rho_payload) -> np.ndarray:
+    """:func:`joint_positions_rel` of each pose of a stack: ``R_world_payload`` (..., 3, 3)
+    with ``rho_payload`` (4, 3) -> (..., 4, 3), bit for bit (the same matrix product per
+    pose: NumPy's stacked ``matmul`` calls the BLAS kernel of the single product for each)."""
+    r_o = np.asarray(R_world_payload, dtype=float)
+    return np.asarray(rho_payload, dtype=float) @ np.swapaxes(r_o, -1, -2)
+
+
+def drone_positions_poses(pos_world, R_world_payload, rho_payload, link_length,
+                          q_link_world) -> np.ndarray:
+    """:func:`drone_positions` of each pose of a stack (bit for bit): ``pos_world``
+    (..., 3), ``R_world_payload`` (..., 3, 3), ``q_link_world`` (..., 4, 3) -> (..., 4, 3)."""
+    s = joint_positions_rel_poses(R_world_payload, rho_payload)
+    return np.asarray(pos_world, dtype=float)[..., None, :] + s - float(link_length) * \
+        np.asarray(q_link_world, dtype=float)
+
+
 def drone_positions(pos_world, R_world_payload, rho_payload, link_length,
                     q_link_world) -> np.ndarray:
     """Eq. (25): ``p_i = p_o + R_o rho_i - l q_i`` [m], ``world_ned``.

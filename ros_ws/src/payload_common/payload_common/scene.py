@@ -5,6 +5,10 @@ writer) build ``/tf`` and ``/viz/scene`` with these functions, so every bag has 
 scene; :mod:`payload_common.scene_cdr` encodes it. Everything is in ``world_ned`` [m];
 quaternions are [x, y, z, w].
 
+A whole flight's scenes at once (the in-process bag writer): :func:`actual_marker_rows`,
+:func:`desired_marker_rows`, :func:`truth_transform_rows` and :func:`reference_windows`,
+the same values bit for bit as the per-step functions the nodes call (``tests/test_scene.py``).
+
 Rate: every ``viz.period_steps`` control steps (10: 20 Hz of sim time at 200 Hz), stamped
 with the sim time of the state drawn (step k, ``k % period == 0``).
 
@@ -86,6 +90,35 @@ class Marker:
     orientation: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
     points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     frame_id: str = frames.WORLD_NED
+
+
+@dataclass(frozen=True, eq=False)
+class MarkerRows:
+    """One marker of ``m`` successive scenes (:func:`actual_marker_rows`,
+    :func:`desired_marker_rows`; :func:`payload_common.scene_cdr.encode_marker_arrays`):
+    the constant fields of :class:`Marker` and, per scene, ``position`` (m, 3),
+    ``orientation`` (m, 4) and ``points`` (m, n, 3), or a list of m (n_j, 3) arrays where
+    their count changes. A (3,) position, a (4,) orientation or (n, 3) points are the same
+    in every scene. :meth:`row` is the marker of one scene."""
+
+    ns: str
+    id: int
+    type: int
+    scale: tuple
+    color: tuple
+    position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    orientation: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    points: object = field(default_factory=lambda: np.zeros((0, 3)))
+    frame_id: str = frames.WORLD_NED
+
+    def row(self, j: int) -> Marker:
+        """The :class:`Marker` of scene ``j``."""
+        pts = self.points
+        pts = pts[j] if isinstance(pts, list) or pts.ndim == 3 else pts
+        pos = self.position[j] if self.position.ndim == 2 else self.position
+        quat = self.orientation[j] if self.orientation.ndim == 2 else self.orientation
+        return Marker(self.ns, self.id, self.type, self.scale, self.color, position=pos,
+                      orientation=quat, points=pts, frame_id=self.frame_id)
 
 
 @dataclass(frozen=True, eq=False)
@@ -180,6 +213,23 @@ def truth_transforms(pos_world, quat_world_payload, drone_pos_world,
     return out
 
 
+def truth_transform_rows(pos_world, quat_world_payload, drone_pos_world,
+                         drone_quat_world) -> tuple:
+    """:func:`truth_transforms` of ``m`` scenes (shapes as :func:`actual_marker_rows`):
+    ``(frame pairs, translations (m, 5, 3), rotations (m, 5, 4))``, the same frames and
+    values (for :func:`payload_common.scene_cdr.encode_tf_messages`)."""
+    pos = np.asarray(pos_world, dtype=float).reshape(-1, 1, 3)
+    m = pos.shape[0]
+    pairs = [(frames.WORLD_NED, frames.PAYLOAD_FRD)] + [
+        (frames.WORLD_NED, frames.drone_frame(i + 1)) for i in range(N_DRONES)]
+    translations = np.concatenate(
+        [pos, np.asarray(drone_pos_world, dtype=float).reshape(m, N_DRONES, 3)], axis=1)
+    rotations = np.concatenate(
+        [np.asarray(quat_world_payload, dtype=float).reshape(m, 1, 4),
+         np.asarray(drone_quat_world, dtype=float).reshape(m, N_DRONES, 4)], axis=1)
+    return pairs, translations, rotations
+
+
 def _segments(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """LINE_LIST points: start_0, end_0, start_1, end_1, ..."""
     return np.stack([starts, ends], axis=1).reshape(-1, 3)
@@ -229,6 +279,60 @@ def actual_markers(cfg: SceneConfig, pos_world, quat_world_payload, drone_pos_wo
     trail = np.asarray(trail_world, dtype=float).reshape(-1, 3)
     out.append(Marker('payload_trail', 0, LINE_STRIP, (w, 0.0, 0.0), ACTUAL_TRAIL,
                       points=trail))
+    return out
+
+
+def _segments_rows(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """:func:`_segments` of each scene: (m, k, 3) starts and ends -> (m, 2 k, 3)."""
+    m = starts.shape[0]
+    return np.stack([starts, ends], axis=2).reshape(m, -1, 3)
+
+
+def actual_marker_rows(cfg: SceneConfig, pos_world, quat_world_payload, drone_pos_world,
+                       drone_quat_world, trails) -> list:
+    """:func:`actual_markers` of ``m`` scenes at once, as :class:`MarkerRows` in the same
+    order: ``pos_world`` (m, 3), ``quat_world_payload`` (m, 4), ``drone_pos_world`` (m, 4,
+    3), ``drone_quat_world`` (m, 4, 4), ``trails`` a list of m trails. The same values bit
+    for bit (the per-pose operations of :func:`payload_common.so3.quat_to_rot_many` and
+    :func:`payload_common.geometry.joint_positions_rel_poses`; ``tests/test_scene.py``)."""
+    pos = np.asarray(pos_world, dtype=float).reshape(-1, 3)
+    m = pos.shape[0]
+    quat = np.asarray(quat_world_payload, dtype=float).reshape(m, 4)
+    joints = pos[:, None, :] + geometry.joint_positions_rel_poses(
+        so3.quat_to_rot_many(quat), cfg.joint_offsets_payload)
+    drones = np.asarray(drone_pos_world, dtype=float).reshape(m, N_DRONES, 3)
+    q_d = np.asarray(drone_quat_world, dtype=float).reshape(m, N_DRONES, 4)
+    w = cfg.line_width
+    out = [
+        MarkerRows('payload', 0, CUBE, tuple(float(s) for s in cfg.payload_size),
+                   ACTUAL_PAYLOAD, position=pos, orientation=quat),
+        MarkerRows('payload_joints', 0, SPHERE_LIST, (3 * w, 3 * w, 3 * w), ACTUAL_JOINT,
+                   points=joints),
+        MarkerRows('payload_arms', 0, LINE_LIST, (w, 0.0, 0.0), ACTUAL_LINK,
+                   points=_segments_rows(np.repeat(pos[:, None, :], N_DRONES, axis=1),
+                                         joints)),
+        MarkerRows('links', 0, LINE_LIST, (w, 0.0, 0.0), ACTUAL_LINK,
+                   points=_segments_rows(joints, drones)),
+    ]
+    if cfg.rotor_offsets_body is None:
+        raise ValueError('scene: the rotor layout (actuators.layout, actuators.arm_length) '
+                         'is needed to draw the drones')
+    offsets = cfg.rotor_offsets_body
+    a = float(np.linalg.norm(offsets[0]))
+    # rotor centres (m, 4 drones, 4 rotors, 3): drone + offsets @ R_i^T, per drone and scene
+    centres = drones[:, :, None, :] + offsets @ np.swapaxes(so3.quat_to_rot_many(q_d), -1, -2)
+    for i in range(N_DRONES):
+        out.append(MarkerRows('drones', i + 1, CUBE, (0.5 * a, 0.5 * a, 0.25 * a),
+                              DRONE_COLOURS[i], position=drones[:, i], orientation=q_d[:, i]))
+        for j in range(4):
+            out.append(MarkerRows('rotors', 4 * i + j + 1, CYLINDER,
+                                  (2.0 * cfg.rotor_radius, 2.0 * cfg.rotor_radius, w),
+                                  ROTOR, position=centres[:, i, j], orientation=q_d[:, i]))
+    # each drone's arms are the segments rotor 0-1 and 2-3: its four centres in order
+    out.append(MarkerRows('drone_arms', 0, LINE_LIST, (w, 0.0, 0.0), ACTUAL_LINK,
+                          points=centres.reshape(m, 4 * N_DRONES, 3)))
+    out.append(MarkerRows('payload_trail', 0, LINE_STRIP, (w, 0.0, 0.0), ACTUAL_TRAIL,
+                          points=[np.asarray(t, dtype=float).reshape(-1, 3) for t in trails]))
     return out
 
 
@@ -295,6 +399,43 @@ def desired_markers(cfg: SceneConfig, pos_world, quat_world_payload, q_des_world
                position=np.asarray(ref_pos_world, dtype=float)),
         Marker('reference_path', 0, LINE_STRIP, (w, 0.0, 0.0), DESIRED_PATH,
                points=np.asarray(ref_path_world, dtype=float).reshape(-1, 3)),
+    ]
+
+
+def reference_windows(reference_at, n_scenes: int, dt_ns: int, cfg: SceneConfig) -> list:
+    """:func:`reference_window` at the scene steps ``k = j period_steps``, ``j <
+    n_scenes`` (each an (n, 3) view of one array of samples, each sample computed once):
+    what :class:`ReferenceWindow` gives at these steps, the same values."""
+    n = cfg.window_samples(dt_ns) - 1
+    p = cfg.period_steps
+    dt_ns = int(dt_ns)
+    samples = np.array([np.asarray(reference_at(i * p * dt_ns * 1e-9), dtype=float)
+                        for i in range(int(n_scenes) + n)], dtype=float).reshape(-1, 3)
+    return [samples[max(0, j - n):j + n + 1] for j in range(int(n_scenes))]
+
+
+def desired_marker_rows(cfg: SceneConfig, pos_world, quat_world_payload, q_des_world,
+                        ref_pos_world, ref_paths_world) -> list:
+    """:func:`desired_markers` of ``m`` scenes at once, as :class:`MarkerRows` in the same
+    order (shapes as :func:`actual_marker_rows`; ``q_des_world`` (m, 4, 3),
+    ``ref_pos_world`` (m, 3), ``ref_paths_world`` a list of m windows), bit for bit."""
+    pos = np.asarray(pos_world, dtype=float).reshape(-1, 3)
+    m = pos.shape[0]
+    r_o = so3.quat_to_rot_many(np.asarray(quat_world_payload, dtype=float).reshape(m, 4))
+    joints = pos[:, None, :] + geometry.joint_positions_rel_poses(r_o, cfg.joint_offsets_payload)
+    q_des = np.asarray(q_des_world, dtype=float).reshape(m, N_DRONES, 3)
+    drones_des = geometry.drone_positions_poses(pos, r_o, cfg.joint_offsets_payload,
+                                                cfg.link_length, q_des)
+    w = cfg.line_width
+    a = 2.0 * cfg.rotor_radius
+    return [
+        MarkerRows('links_desired', 0, LINE_LIST, (w, 0.0, 0.0), DESIRED,
+                   points=_segments_rows(joints, drones_des)),
+        MarkerRows('drones_desired', 0, SPHERE_LIST, (a, a, a), DESIRED, points=drones_des),
+        MarkerRows('reference', 0, SPHERE, (6 * w, 6 * w, 6 * w), DESIRED_PATH,
+                   position=np.asarray(ref_pos_world, dtype=float).reshape(m, 3)),
+        MarkerRows('reference_path', 0, LINE_STRIP, (w, 0.0, 0.0), DESIRED_PATH,
+                   points=[np.asarray(p, dtype=float).reshape(-1, 3) for p in ref_paths_world]),
     ]
 
 

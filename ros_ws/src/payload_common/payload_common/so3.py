@@ -153,6 +153,29 @@ def quat_to_rot_single(q: np.ndarray) -> np.ndarray | None:
     )).reshape(3, 3)   # a flat tuple is several times cheaper for np.array than rows
 
 
+def quat_to_rot_many(q: np.ndarray) -> np.ndarray:
+    """:func:`quat_to_rot` of each quaternion of ``q`` (..., 4) -> (..., 3, 3), bit for bit:
+    the operations of :func:`quat_to_rot_single` in the same order, element-wise (IEEE
+    arithmetic, a correctly rounded square root); a zero quaternion gives NaN, as there.
+    For a whole flight's scene at once instead of per step."""
+    q = np.asarray(q, dtype=float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    with np.errstate(invalid='ignore', divide='ignore'):
+        norm = np.sqrt(x * x + y * y + z * z + w * w)
+        x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - z * w)
+    out[..., 0, 2] = 2 * (x * z + y * w)
+    out[..., 1, 0] = 2 * (x * y + z * w)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - x * w)
+    out[..., 2, 0] = 2 * (x * z - y * w)
+    out[..., 2, 1] = 2 * (y * z + x * w)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
 def rot_to_quat(r: np.ndarray) -> np.ndarray:
     """Unit quaternion ``[x, y, z, w]`` (w >= 0) of the rotation matrix ``r``, (3, 3)."""
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(r, dtype=float).tolist()

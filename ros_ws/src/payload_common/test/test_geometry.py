@@ -154,3 +154,22 @@ def test_cross_single_equals_numpy():
         a, b = rng.normal(size=3), rng.normal(size=3)
         np.testing.assert_allclose(so3.cross_single(a.tolist(), b.tolist()), so3.cross(a, b),
                                    atol=1e-15)
+
+
+def test_the_stacked_poses_are_the_single_poses_bit_for_bit():
+    """joint_positions_rel_poses and drone_positions_poses: per pose, exactly the single
+    pose's numbers (the scene of a whole flight is built with them, the bag compared by
+    byte)."""
+    rng = np.random.default_rng(5)
+    n = 300
+    pos = rng.normal(size=(n, 3)) * 10.0
+    rot = so3.quat_to_rot_many(rng.normal(size=(n, 4)))
+    q = rng.normal(size=(n, 4, 3))
+    joints = geo.joint_positions_rel_poses(rot, RHO)
+    drones = geo.drone_positions_poses(pos, rot, RHO, L_LEN, q)
+    for k in range(n):
+        assert np.array_equal(joints[k], geo.joint_positions_rel(rot[k], RHO))
+        assert np.array_equal(drones[k], geo.drone_positions(pos[k], rot[k], RHO, L_LEN, q[k]))
+    np.testing.assert_array_equal(
+        geo.joint_positions_rel_poses(rot[:6].reshape(2, 3, 3, 3), RHO),
+        joints[:6].reshape(2, 3, 4, 3))

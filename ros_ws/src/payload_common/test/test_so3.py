@@ -116,3 +116,17 @@ def test_cross_and_skew_map_equal_numpy():
     np.testing.assert_array_equal(so3.cross(a, b), np.cross(a, b))
     np.testing.assert_array_equal(so3.cross(a, b[0]), np.cross(a, b[0]))
     np.testing.assert_allclose((a @ so3.SKEW_MAP).reshape(6, 3, 3), so3.skew(a), atol=0)
+
+
+def test_quat_to_rot_many_is_quat_to_rot_bit_for_bit(quats):
+    """Non-unit quaternions, unit ones, a zero one (NaN, as quat_to_rot), any leading shape."""
+    stack = np.concatenate([quats, quats / np.linalg.norm(quats, axis=1, keepdims=True),
+                            np.zeros((1, 4))])
+    many = so3.quat_to_rot_many(stack)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        for q, r in zip(stack, many):
+            assert np.array_equal(so3.quat_to_rot(q), r, equal_nan=True)
+    assert np.isnan(many[-1]).all()
+    np.testing.assert_array_equal(so3.quat_to_rot_many(stack[:12].reshape(3, 4, 4)),
+                                  many[:12].reshape(3, 4, 3, 3))
+    assert so3.quat_to_rot_many(np.zeros((0, 4))).shape == (0, 3, 3)
