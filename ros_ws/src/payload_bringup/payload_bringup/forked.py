@@ -155,6 +155,10 @@ def _join_through_interrupts(proc) -> None:
 
 
 def _child(conn, job, warm, nice: int, hurried=None) -> None:
+    import multiprocessing
+    # The caller's safety net (a daemon child ends with it) would forbid this child
+    # workers of its own (report._write_mpl_parts forks one): here it is a parent too.
+    multiprocessing.current_process().daemon = False
     try:
         if warm is not None:
             with _idle_priority(hurried):

@@ -338,24 +338,27 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
     it one writes the bag (``wait``: never cut short) while this
     process prints the flight's figures and makes the report from the log in memory
     (:func:`payload_bringup.report.report_log`: the series the bag's reader would give, a
-    test checks every field), drawing the GIF while two workers draw the matplotlib
-    figures (one part of ``report.MPL_PARTS`` each).
+    test checks every field), drawing the GIF while the figure worker draws the matplotlib
+    figures (one part of ``report.MPL_PARTS`` there, the other in a child it forks then,
+    which inherits its warm-up: ``report._write_mpl_parts``).
     """
     import contextlib
     from payload_bringup import report as report_mod
     from payload_bringup.forked import Forked
     with contextlib.ExitStack() as stack:
         writer = stack.enter_context(Forked(warm=_warm_bag, wait=True))
-        workers = [stack.enter_context(Forked(warm=report_mod.warm_figures, nice=FIGURES_NICE))
-                   for _part in report_mod.MPL_PARTS] if report and figures else []
+        figure_worker = stack.enter_context(
+            Forked(warm=report_mod.warm_figures, nice=FIGURES_NICE)) \
+            if report and figures else None
         log = run(flat, progress=progress)
-        for worker in (writer, *workers):   # what is left of their warm-ups: no longer idle
-            worker.hurry()
+        for worker in (writer, figure_worker):   # the rest of their warm-ups: not idle
+            if worker is not None:
+                worker.hurry()
         try:
             writer.submit(_write_bag, bag, log, flat)
             _print_flight(flat, log)
             if report:
-                report_mod.report_log(log, flat, bag, figures=figures, workers=workers)
+                report_mod.report_log(log, flat, bag, figures=figures, worker=figure_worker)
             _counts, error = writer.result()
         except KeyboardInterrupt:
             print('fly: interrupted (the bag is closed)', file=sys.stderr)
@@ -369,9 +372,11 @@ def fly(flat: dict, bag, progress: bool = True, report: bool = False,
     return 1 if log.failure else 0
 
 
-# The figure workers draw at this niceness: the bag writer, the longest single job after the
-# flight (~1.3 s of CPU), then has a core to itself while the figures share the other.
-FIGURES_NICE = 5
+# The figure worker draws at this niceness. It was 5 while the bag writer was the longest
+# job after the flight (1.3 s of CPU): now the figure parts are (~0.75 s each, the bag
+# 0.6 s), and a niceness only orders this command's jobs among themselves: on a machine
+# shared with other work it loses CPU to that work.
+FIGURES_NICE = 0
 
 
 def _warm_bag() -> None:

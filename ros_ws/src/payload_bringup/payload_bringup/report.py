@@ -8,10 +8,11 @@ markdown report to ``<bag>_report/`` (or ``out_dir``). Its command line is ``fly
 BAG`` (and the ``analyze`` console script), in :mod:`payload_bringup.fly`.
 ``./fly --mode inprocess`` reports from the flight log in memory instead (:func:`report_log`,
 :func:`payload_bringup.analyze.log_series`: the series and info the bag would give) while
-the bag is being written, its figures drawn by workers it forked before the flight.
+the bag is being written, its figures drawn by a worker it forked before the flight.
 """
 from __future__ import annotations
 
+import contextlib
 import pathlib
 import sys
 
@@ -98,19 +99,19 @@ def report(bag, figures: bool = True, out_dir=None):
     return report_series(lambda: analyze.load_series(bag), bag, figures, out_dir)
 
 
-def report_log(log, flat: dict, bag, figures: bool = True, out_dir=None, workers=()):
+def report_log(log, flat: dict, bag, figures: bool = True, out_dir=None, worker=None):
     """:func:`report` of the bag that ``bagwrite.write_flight(bag, log, flat)`` writes, from
     the flight log in memory (:func:`payload_bringup.analyze.log_series`: the same series
-    and info); ``./fly --mode inprocess`` while the bag is being written. ``workers``: see
+    and info); ``./fly --mode inprocess`` while the bag is being written. ``worker``: see
     :func:`report_series`."""
     return report_series(lambda: analyze.log_series(log, flat, bag), bag, figures, out_dir,
-                         workers)
+                         worker)
 
 
-def report_series(load, bag, figures: bool = True, out_dir=None, workers=()):
+def report_series(load, bag, figures: bool = True, out_dir=None, worker=None):
     """:func:`report` with the ``(series, info)`` of ``load()`` (which may raise BagError);
-    ``workers``: :class:`payload_bringup.forked.Forked` workers warmed by
-    :func:`warm_figures`, one per part of :data:`MPL_PARTS` (:func:`_figures`)."""
+    ``worker``: a :class:`payload_bringup.forked.Forked` worker warmed by
+    :func:`warm_figures` that draws the matplotlib figures (:func:`_figures`)."""
     try:
         series, info = load()
     except (BagError, OSError) as exc:
@@ -133,7 +134,7 @@ def report_series(load, bag, figures: bool = True, out_dir=None, workers=()):
     except OSError as exc:
         _err(f'error: cannot create {out}: {exc}')
         return m
-    written = _figures(series, info, out, workers) if figures else []
+    written = _figures(series, info, out, worker) if figures else []
     try:   # the Timing section and the outage figure (payload_bringup.timing_report)
         flat = info['params']
         info['timing_lines'], fig = timing_report.section(
@@ -158,25 +159,24 @@ def _append_radio(path: pathlib.Path, bag) -> None:
             f.write('\n' + '\n'.join(faults.report_lines(json.loads(radio.read_text()))))
 
 
-# The matplotlib figures in two parts of about equal cost (``./fly --mode inprocess``: one
-# per worker): the first five 2D figures, then the others and the 3D overview.
+# The matplotlib figures in two parts of about equal cost, drawn at once by two processes
+# (_write_mpl_parts): the first five 2D figures, then the others and the 3D overview.
 MPL_PARTS = (slice(0, 5), slice(5, None))
 
 
-def _figures(series, info: dict, out, workers=()) -> list:
-    """The figures on two cores, their paths: the matplotlib ones (:func:`_write_mpl`, the
-    2D plots and the 3D overview) in ``workers`` (warm forked children, one part of
-    :data:`MPL_PARTS` each: ``./fly --mode inprocess``) or here, and ``flight.gif`` (PIL,
-    :func:`_write_gif`) here or in a forked child (:class:`FigureWorker`). A failure is a
-    warning, never the report's loss."""
-    workers = list(workers)
-    if len(workers) == len(MPL_PARTS):
-        sent = [_call(w.submit, _write_mpl, series, info, out, part)[1] is None
-                for w, part in zip(workers, MPL_PARTS)]
-        workers = workers if all(sent) else []     # else all here (and the GIF in a child)
-    if workers:
+def _figures(series, info: dict, out, worker=None) -> list:
+    """The figures on two cores, their paths: the matplotlib ones (the 2D plots and the 3D
+    overview) in ``worker`` (a warm forked child: :func:`_write_mpl_parts`, ``./fly --mode
+    inprocess``) or here (:func:`_write_mpl`), and ``flight.gif`` (PIL, :func:`_write_gif`)
+    here, or in a forked child (:class:`FigureWorker`) when there is no worker. A failure
+    is a warning, never the report's loss."""
+    if worker is not None and _call(worker.submit, _write_mpl_parts, series, info,
+                                    out)[1] is not None:
+        worker = None                    # it has ended: all here (and the GIF in a child)
+    if worker is not None:
         gif, gif_error = _call(_write_gif, series, info, out)
-        parts = [w.result() for w in workers]
+        value, error = worker.result()
+        parts = list(value) if value is not None else [(None, error)]
     else:
         with FigureWorker(_write_gif, series, info, out) as child:
             parts = [_call(_write_mpl, series, info, out)]
@@ -187,6 +187,17 @@ def _figures(series, info: dict, out, workers=()) -> list:
         info['warnings'].append(f'{what} failed: {error}')
         _err(f'warning: {what} failed: {error}')
     return [pathlib.Path(p) for p in mpl + (gif or [])]
+
+
+def _write_mpl_parts(series, info: dict, out) -> list:
+    """``[(paths, error)]`` of each part of :data:`MPL_PARTS`: the last ones in children
+    forked here (from the warm worker: its matplotlib and its reused figures, and the
+    series, are theirs without a second import or a pickle), the first in this process."""
+    with contextlib.ExitStack() as stack:
+        others = [stack.enter_context(FigureWorker(_write_mpl, series, info, out, part))
+                  for part in MPL_PARTS[1:]]
+        first = _call(_write_mpl, series, info, out, MPL_PARTS[0])
+        return [first] + [w.result() for w in others]
 
 
 def _call(fn, *args) -> tuple:

@@ -117,10 +117,9 @@ def test_failing_figures_do_not_lose_the_report(tmp_path, monkeypatch, use_worke
     monkeypatch.setattr(report, '_write_gif', _fail)
     log = synthetic_flight.synthetic_log(200)
     with contextlib.ExitStack() as stack:
-        workers = [stack.enter_context(forked.Forked()) for _ in report.MPL_PARTS] \
-            if use_worker else []
+        worker = stack.enter_context(forked.Forked()) if use_worker else None
         m = report.report_log(log, params.defaults(), tmp_path / 'bag', figures=True,
-                              out_dir=tmp_path / 'rep', workers=workers)
+                              out_dir=tmp_path / 'rep', worker=worker)
     text = (tmp_path / 'rep' / 'report.md').read_text()
     assert m is not None and '| payload position error RMS |' in text
     assert 'figures failed: RuntimeError: no figures today' in text
@@ -198,3 +197,34 @@ def test_a_worker_that_ended_before_its_call_is_an_error_not_a_hang(tmp_path):
         worker._proc.join()
         with pytest.raises(BrokenPipeError):
             worker.submit(_niceness)
+
+
+def _part_file(_series, _info, out, part=slice(None)):
+    if part.start == 5:
+        raise RuntimeError('no second part today')
+    path = pathlib.Path(out) / f'part{part.start}.txt'
+    path.write_text(str(os.getpid()))
+    return [path]
+
+
+def test_the_figure_worker_draws_the_parts_in_two_processes(tmp_path, monkeypatch):
+    """_write_mpl_parts in a warm worker: the first part there, each other one in a child
+    it forks (the warm-up and the series are inherited); a part that fails is an error of
+    its own, the others' figures are kept."""
+    def parts(_series, _info, out, part=slice(None)):
+        path = pathlib.Path(out) / f'part{part.start}.txt'
+        path.write_text(str(os.getpid()))
+        return [path]
+    monkeypatch.setattr(report, '_write_mpl', parts)
+    with forked.Forked(warm=lambda: None) as worker:
+        worker.submit(report._write_mpl_parts, None, {}, tmp_path)
+        got, error = worker.result()
+    assert error is None
+    assert [(list(map(str, p)), e) for p, e in got] == [
+        ([str(tmp_path / 'part0.txt')], None), ([str(tmp_path / 'part5.txt')], None)]
+    pids = {(tmp_path / f'part{k}.txt').read_text() for k in (0, 5)}
+    assert len(pids) == 2 and str(os.getpid()) not in pids
+    monkeypatch.setattr(report, '_write_mpl', _part_file)
+    got = report._write_mpl_parts(None, {}, tmp_path)
+    assert got[0] == ([tmp_path / 'part0.txt'], None)
+    assert got[1] == ([], 'RuntimeError: no second part today')
