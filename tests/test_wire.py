@@ -350,57 +350,26 @@ def test_missing_fields_encode_as_zeros_and_arrays_as_floats(codec):
             codec.encode({**given, arrays[-1]: given[arrays[-1]][:-1]})
 
 
-# --- the hot path's flat tuple and fixed-string encoder (drone_agent.agent_endpoint) ------
-
-def _numbers(codec, values) -> list:
-    """The numeric values of a decoded message in message order (what fixed_encoder takes)."""
-    out = []
-    for kind, name, _count, _off in codec._walk(tuple(1 for _ in codec.string_fields()))[1]:
-        if kind != 'str':
-            v = values[name]
-            out += list(v) if isinstance(v, tuple) else [v]
-    return out
-
+# --- the unpacker's field positions (drone_agent.agent_endpoint) -------------------------
 
 @pytest.mark.parametrize('seed', [0, 1])
-def test_flat_and_fixed_encoder_agree_with_decode_and_encode(seed):
+def test_unpacked_index_is_where_the_unpacker_puts_each_field(seed):
     for codec, values, _msg in _cases(np.random.default_rng(seed)):
         data = codec.encode(values)
         decoded = codec.decode(data)
-        flat = codec.flat(data)
-        assert flat[0] == wire.ENCAPSULATION
+        strings = {s: decoded[s] for s in codec.string_fields()}
+        flat = codec.unpacker(strings)(data)
+        assert flat is not None, codec.type_name
         for kind, name, count, _off in codec._walk(
                 tuple(1 for _ in codec.string_fields()))[1]:
-            i = codec.flat_index(name)
-            got = flat[i:i + 2] if kind == 'str' else flat[i:i + count]
             if kind == 'str':
-                assert got[1][:-1].decode() == decoded[name], (codec.type_name, name)
-            else:
-                want = decoded[name]
-                assert list(got) == (list(want) if isinstance(want, tuple) else [want]), (
-                    codec.type_name, name)
-        strings = {s: decoded[s] for s in codec.string_fields()}
-        encode = codec.fixed_encoder(strings)
-        assert encode(*_numbers(codec, decoded)) == data, codec.type_name
-
-
-def test_flat_and_fixed_encoder_errors():
-    with pytest.raises(wire.WireError, match='not little-endian'):
-        wire.IMU.flat(b'\x01\x00\x00\x00' + bytes(300))
-    data = wire.IMU.encode({'frame_id': 'x'})
-    with pytest.raises(wire.WireError, match='bytes, expected'):
-        wire.IMU.flat(data[:-8])
-    with pytest.raises(KeyError, match='no field'):
-        wire.IMU.flat_index('thrust')
-    with pytest.raises(wire.WireError, match='takes 20 numbers, got 2'):
-        wire.DRONE_COMMAND.fixed_encoder({'frame_id': 'a'})(1, 2)
-    # another frame length: the same field positions
-    long = wire.RELATIVE_MEASUREMENT.encode({'frame_id': 'a' * 37, 'drone_index': 3,
-                                             'relative_position_world': (1.0, 2.0, 3.0)})
-    r = wire.RELATIVE_MEASUREMENT.flat(long)
-    i = wire.RELATIVE_MEASUREMENT.flat_index('relative_position_world')
-    assert r[wire.RELATIVE_MEASUREMENT.flat_index('drone_index')] == 3
-    assert r[i:i + 3] == (1.0, 2.0, 3.0)
+                continue
+            i = codec.unpacked_index(name)
+            want = decoded[name]
+            assert list(flat[i:i + count]) == (list(want) if isinstance(want, tuple)
+                                               else [want]), (codec.type_name, name)
+    with pytest.raises(KeyError, match='no numeric field'):
+        wire.IMU.unpacked_index('frame_id')
 
 
 # --- packers (constant strings and fields, the rest positional) ----------------------------

@@ -43,7 +43,8 @@ def _steps(n: int) -> list:
                 **head, 'step': k, 'drone_index': 1,
                 'relative_position_world': np.array([1.0, 0.0, 0.0]) - 2 * link + noise[0],
                 'relative_acceleration_world': noise[1]}),
-            'imu': wire.IMU.encode({**head, 'orientation': quat,
+            'imu': wire.IMU.encode({**head, 'frame_id': 'drone_1/base_link_frd',
+                                    'orientation': quat,
                                     'angular_velocity': noise[2]}),
             'radio': wire.PAYLOAD_RADIO.encode({
                 **head, 'seq': k, 'step': k, 'drone_index': 1, 'orientation': quat,

@@ -260,6 +260,19 @@ class Codec:
             return unpack(data)
         return unpacked
 
+    def unpacked_index(self, name: str) -> int:
+        """Position of numeric field ``name`` (its first element) in :meth:`unpacker`'s
+        tuple: the numeric values in message order, a stamp as ``sec``, ``nanosec``, arrays
+        flattened (the same for any string lengths)."""
+        i = 0
+        for kind, field, count, _off in self._walk(tuple(1 for _ in self._str_names))[1]:
+            if kind == 'str':
+                continue
+            if field == name:
+                return i
+            i += count
+        raise KeyError(f'{self.type_name} has no numeric field {name!r}')
+
     def free_fields(self, fixed) -> list:
         """The names :meth:`packer` of ``fixed`` takes, in its argument order."""
         lens = tuple(1 for _ in self._str_names)
@@ -300,62 +313,6 @@ class Codec:
         if len(data) < packer.size:
             raise WireError(f'{self.type_name}: {len(data)} bytes, expected {packer.size}')
         return decode(data)
-
-    def flat(self, data: bytes) -> tuple:
-        """Decode CDR bytes into the flat tuple of ``struct`` values (the encapsulation
-        header first; a stamp is ``sec, nanosec``; a string is its byte length and its bytes
-        with the NUL; an f64 array its elements): :meth:`decode` without the dict, for a
-        node's hot path. :meth:`flat_index` gives where a field starts."""
-        if len(data) < 4 or data[0] != 0 or data[1] != 1:
-            raise WireError(f'{self.type_name}: not little-endian CDR')
-        packer = self._format(self._string_lengths(data))[0]
-        if len(data) < packer.size:
-            raise WireError(f'{self.type_name}: {len(data)} bytes, expected {packer.size}')
-        return packer.unpack_from(data)
-
-    def flat_index(self, name: str) -> int:
-        """Position of field ``name`` (its first element) in :meth:`flat`'s tuple, the same
-        for any string lengths (a string is always two items)."""
-        i = 1
-        for kind, field, count in self._format(tuple(1 for _ in self._str_names))[1]:
-            if field == name:
-                return i
-            i += 2 if kind == 'str' else count
-        raise KeyError(f'{self.type_name} has no field {name!r}')
-
-    def fixed_encoder(self, strings: dict):
-        """``encode(*numbers) -> bytes`` for messages whose string fields are the constant
-        ``strings``: the numeric fields' values in message order (a stamp is ``sec,
-        nanosec``; an f64 array its elements written out), packed by one ``struct`` call.
-        Byte-identical to :meth:`encode` of the same values (``test_wire``)."""
-        strs = [strings.get(n, '').encode() + b'\x00' for n in self._str_names]
-        packer, plan = self._format(tuple(len(b) for b in strs))[:2]
-        before, j = [], 0   # per position in the numbers: the constants packed before it
-        consts: list = [ENCAPSULATION]
-        for kind, _name, count in plan:
-            if kind == 'str':
-                consts += [len(strs[j]), strs[j]]
-                j += 1
-                continue
-            for _ in range(count):
-                before.append(tuple(consts))
-                consts = []
-        n = len(before)
-        args, scope = [], {'_pack': packer.pack}
-        for i, c in enumerate(before):
-            for m, value in enumerate(c):
-                scope[f'_c{i}_{m}'] = value
-                args.append(f'_c{i}_{m}')
-            args.append(f'v[{i}]')
-        for m, value in enumerate(consts):   # constants after the last number
-            scope[f'_e{m}'] = value
-            args.append(f'_e{m}')
-        source = (f'def encode(*v):\n    if len(v) != {n}:\n        raise _err(len(v))\n'
-                  f'    return _pack({", ".join(args)})\n')
-        scope['_err'] = lambda got: WireError(
-            f'{self.type_name}: fixed_encoder takes {n} numbers, got {got}')
-        exec(compile(source, f'<wire {self.type_name} fixed>', 'exec'), scope)  # noqa: S102
-        return scope['encode']
 
     # --- many messages at once (numpy): the bag writer and the bag reader ----------------
 
