@@ -181,3 +181,18 @@ def test_the_fast_path_is_lockstep_and_compiled_only():
     assert ar.AgentRunner(ref, dt, rf.build(flat), ar.LOCKSTEP).flat is None
     base, _ = agent_config.build({**flat, 'controller': 'baseline'}, 2)
     assert ar.AgentRunner(base, dt, rf.build(flat), ar.LOCKSTEP).flat is None
+
+
+def test_messages_of_another_layout_take_the_general_path_and_match_it():
+    """Other frame ids than the simulator's and the controller's (another string length):
+    no struct layout of the fast path fits, the general path decodes them, same bytes."""
+    pair = (_endpoint(True), _endpoint(False))
+    rng = np.random.default_rng(6)
+    codecs = {'relative': wire.RELATIVE_MEASUREMENT, 'imu': wire.IMU,
+              'radio': wire.PAYLOAD_RADIO}
+    for k in range(5):
+        _data, values = _messages(k, rng)
+        for slot in ae.SLOTS:
+            out = _both(pair, slot, codecs[slot].encode(
+                {**values[slot], 'frame_id': 'another_frame_of_another_length'}))
+        assert out is not None
