@@ -111,6 +111,23 @@ def orthonormalize(r: np.ndarray) -> np.ndarray:
     return u @ vt
 
 
+def _rot_of_unit(shape: tuple, x, y, z, w) -> np.ndarray:
+    """The rotation matrices (shape + (3, 3)) of the unit quaternions of components
+    ``x, y, z, w`` (arrays of ``shape``), element-wise in the order of
+    :func:`quat_to_rot_single`."""
+    out = np.empty(shape + (3, 3))
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - z * w)
+    out[..., 0, 2] = 2 * (x * z + y * w)
+    out[..., 1, 0] = 2 * (x * y + z * w)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - x * w)
+    out[..., 2, 0] = 2 * (x * z - y * w)
+    out[..., 2, 1] = 2 * (y * z + x * w)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
 def quat_to_rot(q: np.ndarray) -> np.ndarray:
     """Rotation matrix ``R_a_b`` of the unit quaternion ``q_a_b = [x, y, z, w]``, (..., 4).
 
@@ -123,17 +140,7 @@ def quat_to_rot(q: np.ndarray) -> np.ndarray:
             return out
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty(q.shape[:-1] + (3, 3))
-    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    out[..., 0, 1] = 2 * (x * y - z * w)
-    out[..., 0, 2] = 2 * (x * z + y * w)
-    out[..., 1, 0] = 2 * (x * y + z * w)
-    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    out[..., 1, 2] = 2 * (y * z - x * w)
-    out[..., 2, 0] = 2 * (x * z - y * w)
-    out[..., 2, 1] = 2 * (y * z + x * w)
-    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return out
+    return _rot_of_unit(q.shape[:-1], x, y, z, w)
 
 
 def quat_to_rot_single(q: np.ndarray) -> np.ndarray | None:
@@ -163,17 +170,7 @@ def quat_to_rot_many(q: np.ndarray) -> np.ndarray:
     with np.errstate(invalid='ignore', divide='ignore'):
         norm = np.sqrt(x * x + y * y + z * z + w * w)
         x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    out = np.empty(q.shape[:-1] + (3, 3))
-    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    out[..., 0, 1] = 2 * (x * y - z * w)
-    out[..., 0, 2] = 2 * (x * z + y * w)
-    out[..., 1, 0] = 2 * (x * y + z * w)
-    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    out[..., 1, 2] = 2 * (y * z - x * w)
-    out[..., 2, 0] = 2 * (x * z - y * w)
-    out[..., 2, 1] = 2 * (y * z + x * w)
-    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return out
+    return _rot_of_unit(q.shape[:-1], x, y, z, w)
 
 
 def rot_to_quat(r: np.ndarray) -> np.ndarray:
