@@ -221,12 +221,6 @@ def outputs_of(out: np.ndarray) -> core.AgentOutputs:
     return res
 
 
-# The lockstep fast path's inputs (FlatStep): the onboard relative measurement (6), the IMU
-# (quaternion, body rates: 7) and the radio (drone_agent.agent_io.RADIO_FLAT: 23) back to
-# back in one float64 buffer; the kernel's arguments are views of it.
-FLAT_REL, FLAT_IMU, FLAT_RADIO, FLAT_N = 0, 6, 13, 36
-
-
 class FlatStep:
     """One agent's :func:`step` from its inputs as flat float tuples (the lockstep node's
     fast path, :mod:`drone_agent.agent_endpoint`): one call of
@@ -247,7 +241,8 @@ class FlatStep:
                  radio: tuple) -> tuple | None:
         """``(next_state, outputs)``, or None when the kernel refuses an input (nothing
         advanced: the caller builds the reference inputs, which raise the reference's
-        error). ``rel`` (6), ``imu`` (7), ``radio`` (23): offsets ``FLAT_*``."""
+        error). ``rel`` (6), ``imu`` (7), ``radio`` (23): the layout ``FLAT_*`` of
+        :mod:`drone_agent.agent_kernel_abi`."""
         x = np.array(rel + imu + radio)
         ns = np.empty(abi.N_STATE)
         out = np.empty(abi.N_OUT)

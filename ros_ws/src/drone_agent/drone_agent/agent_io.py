@@ -50,7 +50,17 @@ def imu_flat(msg: dict) -> tuple:
 
 def imu_fields(msg: dict) -> dict:
     """Decoded sensor_msgs/Imu -> ``R_world_drone``, ``omega_drone_frd`` [rad/s]."""
-    v = imu_flat(msg)
+    return imu_from_flat(imu_flat(msg))
+
+
+def relative_from_flat(v: tuple) -> dict:
+    """:func:`relative_flat`'s six floats -> :func:`relative_fields`' arrays."""
+    return {'rel_pos_world': np.array(v[:3]), 'rel_acc_world': np.array(v[3:])}
+
+
+def imu_from_flat(v: tuple) -> dict:
+    """:func:`imu_flat`'s seven floats -> :func:`imu_fields`' ``R_world_drone`` and
+    ``omega_drone_frd``."""
     return {'R_world_drone': so3.quat_to_rot(np.array(v[:4])),
             'omega_drone_frd': np.array(v[4:])}
 

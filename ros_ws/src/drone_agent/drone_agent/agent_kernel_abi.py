@@ -49,6 +49,11 @@ N_STATE = 82
 O_THRUST, O_TORQUE, O_Q, O_DQ, O_U, O_PHI_D, O_SAT, O_MASS = 0, 1, 4, 7, 10, 13, 16, 20
 N_OUT = 21
 
+# --- the lockstep fast path's inputs (agent_kernels.agent_step_flat) ------------------------
+# The onboard relative measurement (rel_pos 3, rel_acc 3), the IMU (quaternion 4, body rates
+# 3) and the radio (drone_agent.agent_io.RADIO_FLAT: 23) back to back in one float64 vector.
+FLAT_REL, FLAT_IMU, FLAT_RADIO, FLAT_N = 0, 6, 13, 36
+
 THRUST_EPS = 1e-9   # agent_control.THRUST_EPS (a test holds the two equal)
 
 AOT_MODULE = 'drone_agent_kernels'

@@ -40,6 +40,7 @@ from drone_agent.agent_kernel_abi import (
     C_UPAR, C_W_G, C_W_INERTIA, C_W_NORM, C_W_ON, C_W_TAU, C_W_TM, C_W_TURN, N_CFG, N_OUT,
     N_STATE, O_DQ, O_MASS, O_PHI_D, O_Q, O_SAT, O_THRUST, O_TORQUE, O_U, S_AMFC3, S_AMFC4A,
     S_AMFC4R, S_FF3, S_FF4A, S_FF4R, S_KF, S_W, THRUST_EPS)
+from drone_agent.agent_kernel_abi import FLAT_IMU, FLAT_N, FLAT_RADIO, FLAT_REL
 
 _LAMBDA_TOL = 1e-9          # payload_common.rotors._LAMBDA_TOL
 _TAKE_OVER_MIN_TILT = 0.05  # agent_control.TAKE_OVER_MIN_TILT
@@ -536,26 +537,30 @@ def agents_step(c, s, rel_pos, rel_acc, quat_d, omega, Ro, wo, dwo, q_des, dq_de
 @njit(cache=True)
 def agent_step_flat(c, s, x, has_acc, dt, Rd, Ro, ns, out):
     """:func:`agent_step` of one drone from its inputs back to back in ``x`` (the lockstep
-    node's fast path, ``agent_compiled.FlatStep``; offsets ``agent_compiled.FLAT_*``): the
-    relative measurement (6), the IMU's quaternion and body rates (7), the radio
-    (``agent_io.RADIO_FLAT``: 23). Both quaternions become ``Rd`` and ``Ro`` as the
-    reference's ``so3.quat_to_rot`` turns them; every input is checked as
+    node's fast path, ``agent_compiled.FlatStep``; the layout ``FLAT_*`` of
+    ``agent_kernel_abi``): the relative measurement (6), the IMU's quaternion and body rates
+    (7), the radio (``agent_io.RADIO_FLAT``: 23). Both quaternions become ``Rd`` and ``Ro``
+    as the reference's ``so3.quat_to_rot`` turns them; every input is checked as
     ``agent_control.AgentInputs`` checks it. Returns 0 when the step ran, 1 when an input
     fails (nothing written to ``ns``: the caller builds the reference inputs, which raise
     the reference's error) and -1 (nothing read) where an array does not have its shape.
     """
-    if not (c.shape[0] == N_CFG and s.shape[0] == N_STATE and x.shape[0] == 36
+    if not (c.shape[0] == N_CFG and s.shape[0] == N_STATE and x.shape[0] == FLAT_N
             and ns.shape[0] == N_STATE and out.shape[0] == N_OUT and Rd.shape[0] == 3
             and Rd.shape[1] == 3 and Ro.shape[0] == 3 and Ro.shape[1] == 3):
         return -1
-    if not (_quat_to_rot(x[6:10], Rd) and _quat_to_rot(x[13:17], Ro)):
+    b, d = FLAT_REL, FLAT_IMU
+    r = FLAT_RADIO   # RADIO_FLAT: quat 0, velocity 4, acc 7, w 10, dw 13, q_des 16,
+    #                  dq_des 19, force 22 (the velocity is neither checked nor used)
+    if not (_quat_to_rot(x[d:d + 4], Rd) and _quat_to_rot(x[r:r + 4], Ro)):
         return 1
-    f = x[35]
-    q0, q1, q2 = x[29], x[30], x[31]
-    if not (_finite1(x[0:6]) and _finite2(Rd) and _finite1(x[10:13]) and _finite2(Ro)
-            and _finite1(x[20:35]) and math.isfinite(f) and f >= 0.0
+    f = x[r + 22]
+    q0, q1, q2 = x[r + 16], x[r + 17], x[r + 18]
+    if not (_finite1(x[b:b + 6]) and _finite2(Rd) and _finite1(x[d + 4:d + 7])
+            and _finite2(Ro) and _finite1(x[r + 7:r + 22]) and math.isfinite(f) and f >= 0.0
             and q0 * q0 + q1 * q1 + q2 * q2 > 0.0):
         return 1
-    agent_step(c, s, x[0:3], x[3:6], Ro, x[23:26], x[26:29], Rd, x[10:13], x[29:32],
-               x[32:35], f, x[20:23], has_acc, dt, ns, out)
+    agent_step(c, s, x[b:b + 3], x[b + 3:b + 6], Ro, x[r + 10:r + 13], x[r + 13:r + 16], Rd,
+               x[d + 4:d + 7], x[r + 16:r + 19], x[r + 19:r + 22], f, x[r + 7:r + 10],
+               has_acc, dt, ns, out)
     return 0

@@ -30,9 +30,7 @@ from drone_agent import agent_control as core
 from drone_agent import agent_io
 from drone_agent import config as agent_config
 from drone_agent import radio_fallback as rf
-import numpy as np
 from payload_common import lockstep
-from payload_common import so3
 from payload_common.timing import lost_from_sequence
 
 LOCKSTEP, REALTIME = 'lockstep', 'realtime'
@@ -127,22 +125,23 @@ class AgentRunner:
         status, parts = self._sync.add(slot, stamp_ns, values)
         if parts is None:
             return status, None
-        if self.joined is None:
-            self.joined = stamp_ns > 0
-            if self.joined:
-                self.state = self.law.initial_state(self.cfg, joining=True)
+        self._join(stamp_ns)
         done = self.flat(self.state, parts['relative'], parts['imu'], parts['radio'])
         if done is None:   # refused: the reference's inputs raise the reference's error
-            rel, imu = parts['relative'], parts['imu']
-            onboard = {'relative': {'rel_pos_world': np.array(rel[:3]),
-                                    'rel_acc_world': np.array(rel[3:])},
-                       'imu': {'R_world_drone': so3.quat_to_rot(np.array(imu[:4])),
-                               'omega_drone_frd': np.array(imu[4:])}}
+            onboard = {'relative': agent_io.relative_from_flat(parts['relative']),
+                       'imu': agent_io.imu_from_flat(parts['imu'])}
             return status, self._compute(stamp_ns, onboard,
                                          agent_io.sample_from_flat(stamp_ns, parts['radio']))
         self.state, out = done
         self.counts[rf.FRESH] += 1
         return status, Computed(stamp_ns, out, rf.FRESH, 0.0)
+
+    def _join(self, stamp_ns: int) -> None:
+        """At the first computed sample: joined mid-flight (module doc) if after t = 0."""
+        if self.joined is None:
+            self.joined = stamp_ns > 0
+            if self.joined:
+                self.state = self.law.initial_state(self.cfg, joining=True)
 
     def _add(self, slot: str, stamp_ns: int, part) -> tuple:
         status, parts = self._sync.add(slot, int(stamp_ns), part)
@@ -153,10 +152,7 @@ class AgentRunner:
 
     def _compute(self, stamp_ns: int, onboard: dict, radio) -> Computed:
         """Raises ValueError (the core's checks) without changing the state."""
-        if self.joined is None:
-            self.joined = stamp_ns > 0
-            if self.joined:
-                self.state = self.law.initial_state(self.cfg, joining=True)
+        self._join(stamp_ns)
         case, age_s, fields = rf.radio_fields(self.fallback, radio, stamp_ns)
         rel, imu = onboard['relative'], onboard['imu']
         if case == rf.NONE:
